@@ -1,0 +1,31 @@
+# Two commands set everything up on a fresh machine:
+#   make demo   -> .venv, the package, and the paper's example (figures in ./out)
+#   make test   -> .venv, the test extras, and the whole (fast) test suite
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+OUT    ?= out
+
+.PHONY: demo test test-slow clean
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e .
+	touch $@
+
+$(VENV)/.installed-test: $(VENV)/.installed
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $@
+
+demo: $(VENV)/.installed
+	MPLBACKEND=Agg $(PY) -m adaptive_nn_control reproduce --out $(OUT)
+
+test: $(VENV)/.installed-test
+	MPLBACKEND=Agg $(PY) -m pytest -q
+
+test-slow: $(VENV)/.installed-test
+	MPLBACKEND=Agg $(PY) -m pytest -q -m slow
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info
