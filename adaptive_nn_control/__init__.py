@@ -1,0 +1,70 @@
+"""adaptive_nn_control: stable local neural control of uncertain MIMO plants.
+
+Implements "Stable Local Neural Control of Uncertain Systems" as
+python-control blocks: RBF networks learn every unknown function of
+``xdot = f(x) + G(x) u``, a certainty-equivalent control cancels the
+dynamics, and a tanh-smoothed sliding-mode term with adaptive bounds keeps
+the trajectories bounded.
+"""
+
+# -- bases ---------------------------------------------------------------
+from .bases import (
+    Basis,
+    FunctionBasis,
+    GaussianRBF,
+    HatBasis,
+    MultiResolutionRBF,
+    NormalizedGaussianRBF,
+    TensorProductBasis,
+)
+
+# -- networks ------------------------------------------------------------
+from .networks import Network, fit_weights
+
+# -- plants --------------------------------------------------------------
+from .plants import ControlAffinePlant, control_affine_plant, paper_plant
+
+# -- gains and the M-matrix condition ------------------------------------
+from .gains import KAPPA, comparison_matrix, find_pairing, m_matrix_margin, sliding_control
+
+# -- simulation ----------------------------------------------------------
+from .simulation import DEFAULT_SOLVER, SimulationError, check_response, simulate
+
+# -- the paper's example ---------------------------------------------------
+from .example import (
+    PAPER_DEFAULTS,
+    PaperExample,
+    paper_bounds,
+    paper_controller,
+    paper_example,
+    paper_reference,
+)
+
+# -- the controller ------------------------------------------------------
+from .controller import (
+    NeuralSMCController,
+    closed_loop,
+    closed_loop_initial_state,
+    create_neural_smc_iosystem,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    # bases
+    "Basis", "FunctionBasis", "GaussianRBF", "HatBasis", "MultiResolutionRBF",
+    "NormalizedGaussianRBF", "TensorProductBasis",
+    # networks
+    "Network", "fit_weights",
+    # plants
+    "ControlAffinePlant", "control_affine_plant", "paper_plant",
+    # gains
+    "KAPPA", "comparison_matrix", "find_pairing", "m_matrix_margin", "sliding_control",
+    # simulation
+    "DEFAULT_SOLVER", "SimulationError", "check_response", "simulate",
+    # the paper's example
+    "PAPER_DEFAULTS", "PaperExample", "paper_bounds", "paper_controller", "paper_example",
+    "paper_reference",
+    # controller
+    "NeuralSMCController", "closed_loop", "closed_loop_initial_state", "create_neural_smc_iosystem",
+]

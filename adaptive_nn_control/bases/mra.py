@@ -1,0 +1,99 @@
+"""The paper's multi-resolution RBF structure."""
+
+import numpy as np
+
+from .gaussian import GaussianRBF
+
+__all__ = ["MultiResolutionRBF"]
+
+
+class MultiResolutionRBF(GaussianRBF):
+    r"""Dyadic multi-resolution Gaussian RBFs plus a bias: the paper's networks.
+
+    The paper uses "32 RBF basis functions in a Multi-Resolution Analysis
+    structure on a domain of [-8, 8]" without giving the construction. This
+    class uses the reading that matches the count exactly, a dyadic ladder
+    of Gaussian levels as in a wavelet MRA:
+
+    - level ``l = 0 .. levels-1`` splits the domain into ``2**l`` equal
+      cells of width ``h_l = (upper - lower) / 2**l`` and puts one Gaussian
+      at the midpoint of each cell, ``c = lower + (i + 1/2) h_l``;
+    - its width (standard deviation) is ``width_factor * h_l``, so every
+      level overlaps its neighbours in the same proportion and the fine
+      levels stay local;
+    - a constant bias feature (1) comes last.
+
+    With the defaults (``levels=5``, ``bias=True``) that is 1 + 2 + 4 + 8 + 16
+    Gaussians plus the bias: 32 functions. On [-8, 8] the level widths are
+    8, 4, 2, 1, 0.5 and the finest centres are -7.5, -6.5, ..., 7.5.
+
+    Why this construction: the levels are nested (each cell of level l
+    splits into two cells of level l+1), it is symmetric about the centre
+    of the domain, coarse levels carry the trend of a function and fine
+    levels its local detail, and the total is the paper's 32. Because the
+    coarse levels are wide, their weights learn from data anywhere in the
+    domain; locality comes from the fine levels. The basis is *not* a
+    partition of unity, so the controller clips estimates of G into their
+    bounds where it uses them instead of projecting the weights.
+
+    Parameters
+    ----------
+    lower, upper : float
+        Domain (scalar input). Default [-8, 8], the paper's.
+    levels : int
+        Number of dyadic levels (>= 1). Default 5.
+    bias : bool
+        Append a constant feature. Default True.
+    width_factor : float
+        Width of each Gaussian as a fraction of its level's cell. Default 0.5.
+
+    Examples
+    --------
+    >>> b = MultiResolutionRBF()
+    >>> b.n_features
+    32
+    >>> b.level_sizes
+    [1, 2, 4, 8, 16]
+    """
+
+    def __init__(self, lower=-8.0, upper=8.0, levels=5, bias=True, width_factor=0.5):
+        lo = np.asarray(lower, dtype=float)
+        hi = np.asarray(upper, dtype=float)
+        if lo.ndim != 0 or hi.ndim != 0:
+            raise ValueError(
+                "MultiResolutionRBF: lower and upper must be scalars (one input); "
+                "use TensorProductBasis for several inputs; received shapes "
+                f"{lo.shape} and {hi.shape}")
+        if not (isinstance(levels, (int, np.integer)) and levels >= 1):
+            raise ValueError(f"levels: expected an integer >= 1; received {levels!r}")
+        if not (np.isfinite(width_factor) and width_factor > 0):
+            raise ValueError(
+                f"width_factor: expected a finite value > 0; received {width_factor!r}")
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            raise ValueError(
+                f"MultiResolutionRBF: domain needs finite lower < upper; received "
+                f"[{float(lo)!r}, {float(hi)!r}]")
+        centres, widths = [], []
+        for level in range(int(levels)):
+            h = (hi - lo) / 2 ** level
+            centres.append(lo + (np.arange(2 ** level) + 0.5) * h)
+            widths.append(np.full(2 ** level, width_factor * h))
+        super().__init__(np.concatenate(centres), np.concatenate(widths),
+                         lower=[float(lo)], upper=[float(hi)])
+        self.levels = int(levels)
+        self.level_sizes = [2 ** level for level in range(self.levels)]
+        self.bias = bool(bias)
+        self.width_factor = float(width_factor)
+        self.n_features = self.centres.shape[0] + int(self.bias)
+
+    def _evaluate(self, Z):
+        phi = super()._evaluate(Z)
+        if self.bias:
+            phi = np.concatenate([phi, np.ones((phi.shape[0], 1))], axis=1)
+        return phi
+
+    def _evaluate_point(self, z):
+        phi = super()._evaluate_point(z)
+        if self.bias:
+            phi = np.append(phi, 1.0)
+        return phi

@@ -1,0 +1,55 @@
+"""Networks on several states: tensor products of one-input bases."""
+
+import numpy as np
+
+from .base import Basis
+
+__all__ = ["TensorProductBasis"]
+
+
+class TensorProductBasis(Basis):
+    r"""Tensor product of bases: features ``xi_a(z_a) (x) xi_b(z_b) (x) ...``.
+
+    The inputs are the concatenation of the factors' inputs, in order. The
+    product of partitions of unity is a partition of unity.
+
+    Parameters
+    ----------
+    *factors : Basis
+        Two or more bases.
+
+    Examples
+    --------
+    >>> from adaptive_nn_control.bases import HatBasis
+    >>> b = TensorProductBasis(HatBasis(-1, 1, 3), HatBasis(0, 2, 5))
+    >>> b.n_inputs, b.n_features, b.partition_of_unity
+    (2, 15, True)
+    """
+
+    def __init__(self, *factors):
+        if len(factors) < 2 or not all(isinstance(b, Basis) for b in factors):
+            raise TypeError(
+                "TensorProductBasis: expected two or more Basis instances; "
+                f"received {[type(b).__name__ for b in factors]}")
+        super().__init__(np.concatenate([b.lower for b in factors]),
+                         np.concatenate([b.upper for b in factors]))
+        self.factors = tuple(factors)
+        self._slices = []
+        start = 0
+        for b in factors:
+            self._slices.append(slice(start, start + b.n_inputs))
+            start += b.n_inputs
+        self.n_features = int(np.prod([b.n_features for b in factors]))
+        self.partition_of_unity = all(b.partition_of_unity for b in factors)
+
+    def _evaluate(self, Z):
+        out = np.ones((Z.shape[0], 1))
+        for b, sl in zip(self.factors, self._slices):
+            out = (out[:, :, None] * b._evaluate(Z[:, sl])[:, None, :]).reshape(Z.shape[0], -1)
+        return out
+
+    def _evaluate_point(self, z):
+        out = np.ones(1)
+        for b, sl in zip(self.factors, self._slices):
+            out = np.multiply.outer(out, b._evaluate_point(z[sl])).ravel()
+        return out

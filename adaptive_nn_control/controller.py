@@ -1,0 +1,349 @@
+"""The neural sliding-mode controller as a python-control block, and its builder."""
+
+import control as ct
+import numpy as np
+
+from .law import NeuralSMCLaw
+
+__all__ = [
+    "NeuralSMCController",
+    "create_neural_smc_iosystem",
+    "closed_loop_initial_state",
+]
+
+
+class NeuralSMCController(ct.NonlinearIOSystem):
+    r"""Stable local neural sliding-mode controller for ``xdot = f(x) + G(x) u*``.
+
+    The law of "Stable Local Neural Control of Uncertain Systems", in the
+    general n x n form of ``shared/design/control-law.md``:
+
+    - integral sliding surface ``s = e + C eta``, ``eta' = e``, ``e = x - x_d`` (15);
+    - certainty-equivalent control: solve
+      ``G_hat(x) u = -s - f_hat(x) + xdot_d - C e`` (19)-(20), where every
+      unknown function is a sum of linear-in-the-parameters networks (7),
+      plus an optional nominal model ``f0``, ``G0``;
+    - tanh-smoothed sliding term ``u_s`` with M-matrix gains and an
+      input-output pairing (33)-(45), generalized; ``u* = u + u_s`` (5)-(6);
+    - adaptive laws with sigma-modification toward the priors (27), and
+      adaptive bounds psi on the reconstruction error (28);
+    - bounded estimates: ``G_hat`` is clipped into its known bounds where it
+      is used, and the weights of partition-of-unity networks on G are
+      box-projected, so ``G_hat`` is nonsingular (an H-matrix) everywhere.
+
+    Parameters
+    ----------
+    plant : NonlinearIOSystem
+        Full-state plant with n states, n inputs and outputs equal to its
+        states (e.g. from :func:`control_affine_plant`). Only its signal
+        labels and sizes are used; the law never calls its dynamics.
+    f_nets : list of length n
+        ``f_nets[j]``: None, a :class:`Network`, or a list of them, summed,
+        approximating f_j.
+    G_nets : nested list, shape (n, n)
+        ``G_nets[j][k]`` likewise for g_jk.
+    G_lower, G_upper : array_like, shape (n, n)
+        Known elementwise bounds on G over the domain. Paired (diagonal)
+        intervals must exclude 0; off-diagonal intervals may contain 0.
+    c : float or array_like (n,)
+        Integral gains C = diag(c) > 0 of the sliding surface (15).
+    eps : float
+        Boundary layer of the tanh smoothing (> 0).
+    sigma : float
+        Sigma-modification leakage (>= 0), in (27) and (28).
+    gamma_psi : float or array_like (n, n+1)
+        Adaptation rates of the bounds psi (>= 0).
+    psi0 : float or array_like (n, n+1)
+        Initial values and leakage targets of psi (>= 0).
+    pairing : 'auto' or sequence of int
+        Input that drives each row; 'auto' searches all pairings for the one
+        with the best M-matrix margin. Checked at construction.
+    sliding : {'exact', 'smooth', 'off'}
+        'exact' (default) is the paper's law, with ``sgn(s_k)`` in the
+        cross-coupling part: nearly discontinuous at s = 0. 'smooth' is *not
+        in the paper*: ``sgn(s_k)`` becomes ``tanh(s_k / delta)``; inequality
+        (23) then holds only up to a residual ``kappa * delta * sum_j M_jj
+        a_jm |q_m|``, which enters lambda in (30): the ultimate bound stays
+        uniform but widens with delta. 'off' drops the sliding term (an
+        ablation; no guarantee).
+    delta : float
+        Width of the smooth variant (> 0); unused for 'exact'.
+    f0, G0 : callable, optional
+        Nominal model ``f0(x) -> (n,)``, ``G0(x) -> (n, n)`` that the networks
+        correct (the paper's a priori information). None: zero.
+    projection : bool
+        Box-project the weights of partition-of-unity networks on G (only
+        when G0 is None). Default True.
+    diagnostics : bool
+        Add outputs ``s[j]``, ``u_ce[k]`` (certainty-equivalent part) and
+        ``u_s[k]`` (sliding part). Default True.
+    ref : str
+        Prefix of the reference inputs: ``{ref}[i]`` and ``{ref}_dot[i]``.
+    name : str
+        System name; also the prefix of the params, ``{name}_eps`` etc.
+
+    Notes
+    -----
+    Inputs: the plant's output labels, then ``xd[i]``, then ``xd_dot[i]``.
+    Outputs: the plant's input labels (so ``ct.interconnect`` wires them by
+    name), then the diagnostics. States: ``eta[j]``, ``theta_<net>[i]``,
+    ``psi[j,m]``. Tunables in ``params`` (sweepable in
+    ``ct.input_output_response(..., params=...)``): ``{name}_c``,
+    ``{name}_eps``, ``{name}_sigma``, ``{name}_gamma_psi``, ``{name}_psi0``,
+    ``{name}_delta`` and one ``{name}_rate_<net>`` per network.
+
+    The callbacks are pure: weights and bounds are states, and nothing is
+    mutated during a simulation.
+
+    See Also
+    --------
+    create_neural_smc_iosystem : build the controller and the closed loop.
+    """
+
+    def __init__(self, plant, f_nets=None, G_nets=None, G_lower=None, G_upper=None, *,
+                 c=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
+                 pairing="auto", sliding="exact", f0=None, G0=None, projection=True,
+                 diagnostics=True, ref="xd", name="nsmc"):
+        if not isinstance(plant, ct.NonlinearIOSystem):
+            raise TypeError(f"plant: expected a control.NonlinearIOSystem; received "
+                            f"{type(plant).__name__}")
+        n = plant.nstates
+        if not (plant.ninputs == n and plant.noutputs == n and n >= 1):
+            raise ValueError(
+                "plant: expected a square full-state plant (n states, n inputs, "
+                f"n outputs = states); received {plant.nstates} states, "
+                f"{plant.ninputs} inputs, {plant.noutputs} outputs")
+        if not plant.isctime():
+            raise ValueError("plant: expected a continuous-time system (dt = 0)")
+        if G_lower is None or G_upper is None:
+            raise ValueError("G_lower, G_upper: known bounds on G are required "
+                             "(the sliding gains and the bounded estimates need them)")
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ValueError(f"name: expected an identifier-like string; received {name!r}")
+        if not isinstance(ref, str) or not ref.isidentifier():
+            raise ValueError(f"ref: expected an identifier-like string; received {ref!r}")
+        prefix = name + "_"
+        law = NeuralSMCLaw(
+            n, plant.state_labels, f_nets, G_nets, G_lower, G_upper,
+            c=c, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0, delta=delta,
+            pairing=pairing, sliding=sliding, f0=f0, G0=G0, projection=projection,
+            prefix=prefix)
+        clash = sorted(set(law.defaults) & set(plant.params))
+        if clash:
+            raise ValueError(f"name: controller params {clash} collide with the plant's "
+                             f"params; choose another controller name than {name!r}")
+        self.law = law
+        self.plant_outputs = list(plant.output_labels)
+        self.ref_labels = [f"{ref}[{i}]" for i in range(n)]
+        self.ref_dot_labels = [f"{ref}_dot[{i}]" for i in range(n)]
+        self.control_labels = list(plant.input_labels)
+        self.diagnostics = bool(diagnostics)
+        outputs = list(self.control_labels)
+        if self.diagnostics:
+            outputs += ([f"s[{j}]" for j in range(n)] + [f"u_ce[{k}]" for k in range(n)]
+                        + [f"u_s[{k}]" for k in range(n)])
+        inputs = self.plant_outputs + self.ref_labels + self.ref_dot_labels
+        for lab in self.ref_labels + self.ref_dot_labels:
+            if lab in self.plant_outputs:
+                raise ValueError(f"ref: reference label {lab!r} clashes with a plant output")
+        self._n = n
+        super().__init__(self._updfcn, self._outfcn, inputs=inputs, outputs=outputs,
+                         states=law.controller_state_labels, params=dict(law.defaults),
+                         name=name, dt=0)
+
+    # -- callbacks (pure) ------------------------------------------------
+    def _split(self, u):
+        n = self._n
+        return u[:n], u[n:2 * n], u[2 * n:3 * n]
+
+    def _updfcn(self, t, xc, u, params):
+        law = self.law
+        P = law.parse_params(params)
+        ev = law.evaluate(xc, *self._split(u), P)
+        return law.derivatives(ev, P)
+
+    def _outfcn(self, t, xc, u, params):
+        law = self.law
+        P = law.parse_params(params)
+        ev = law.evaluate(xc, *self._split(u), P)
+        ustar = ev["u"] + ev["u_s"]                              # (5)-(6)
+        if not self.diagnostics:
+            return ustar
+        return np.concatenate([ustar, ev["s"], ev["u"], ev["u_s"]])
+
+    # -- conveniences ------------------------------------------------------
+    @property
+    def pairing(self):
+        """Input that drives each row (tuple)."""
+        return tuple(int(i) for i in self.law.pairing)
+
+    @property
+    def M(self):
+        """Comparison matrix of the bounds under the pairing."""
+        return self.law.M.copy()
+
+    @property
+    def network_names(self):
+        """Names of the networks, in state order."""
+        return [d["name"] for d in self.law.networks]
+
+    def network(self, name):
+        """The :class:`Network` called ``name``."""
+        return self.law.networks[self._net_index(name)]["network"]
+
+    def _net_index(self, name):
+        try:
+            return self.law.network_index[name]
+        except KeyError:
+            raise KeyError(f"no network {name!r}; networks: {self.network_names}") from None
+
+    def initial_state(self, params=None):
+        """Controller initial state: eta = 0, theta = theta_0, psi = psi_0."""
+        return self.law.initial_state(None if params is None else {**self.params, **params})
+
+    def weights(self, name, xc):
+        """Weights of network ``name`` in controller state(s) ``xc``.
+
+        ``xc`` may be one state vector (nstates,) or a trajectory
+        (nstates, T); the result is (k,) or (k, T).
+        """
+        sl = self.law.networks[self._net_index(name)]["theta"]
+        xc = np.asarray(xc, dtype=float)
+        return xc[self.law.sl_theta][sl]
+
+    def network_output(self, name, z, xc=None):
+        """Output of network ``name`` at its input point(s) z, with weights from xc.
+
+        ``xc`` None means the prior weights theta_0.
+        """
+        net = self.network(name)
+        theta = net.theta0 if xc is None else self.weights(name, xc)
+        return net.basis(z) @ theta
+
+    def estimates(self, x, xc=None, clip=True):
+        """``(f_hat, G_hat)`` at plant state x, from controller state xc (default: priors)."""
+        xc = self.initial_state() if xc is None else np.asarray(xc, float)
+        x = np.asarray(x, dtype=float)
+        f_hat, G_hat = self.law.estimates(x, xc[self.law.sl_theta])
+        return f_hat, (self.law.clip_G(G_hat) if clip else G_hat)
+
+    def psi(self, xc):
+        """The bounds psi, shape (n, n+1) (or (n, n+1, T) for a trajectory)."""
+        xc = np.asarray(xc, dtype=float)
+        v = xc[self.law.sl_psi]
+        return v.reshape((self._n, self._n + 1) + v.shape[1:])
+
+    def param(self, key):
+        """The full params key of tunable ``key`` ('eps' -> 'nsmc_eps')."""
+        full = self.law.prefix + key
+        if full not in self.params:
+            raise KeyError(f"no controller parameter {key!r}; known: "
+                           f"{sorted(k[len(self.law.prefix):] for k in self.params)}")
+        return full
+
+
+def _check_plant_for_builder(plant):
+    if not isinstance(plant, ct.NonlinearIOSystem):
+        raise TypeError(f"plant: expected a control.NonlinearIOSystem; received "
+                        f"{type(plant).__name__}")
+
+
+def create_neural_smc_iosystem(plant, f_nets=None, G_nets=None, G_lower=None,
+                               G_upper=None, *, name="nsmc", clsys_name=None, **kwargs):
+    """Build the neural sliding-mode controller and its closed loop with ``plant``.
+
+    In the manner of :func:`control.create_statefbk_iosystem`: returns the
+    controller block and a ready closed loop, connected by signal name.
+
+    Parameters
+    ----------
+    plant : NonlinearIOSystem
+        Full-state, square plant.
+    f_nets, G_nets, G_lower, G_upper, **kwargs
+        As for :class:`NeuralSMCController`.
+    name : str
+        Controller name (and params prefix).
+    clsys_name : str, optional
+        Name of the closed loop.
+
+    Returns
+    -------
+    ctrl : NeuralSMCController
+    clsys : InterconnectedSystem
+        Inputs: ``xd[i]`` then ``xd_dot[i]``. Outputs: the plant's outputs,
+        then the controller's (``u[k]`` and the diagnostics). States: the
+        plant's, then the controller's (see :func:`closed_loop_initial_state`).
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> from adaptive_nn_control import control_affine_plant, create_neural_smc_iosystem
+    >>> plant = control_affine_plant(lambda x: -x, lambda x: np.eye(1), n=1)
+    >>> ctrl, clsys = create_neural_smc_iosystem(plant, G_lower=[[0.5]], G_upper=[[2.0]])
+    >>> clsys.input_labels
+    ['xd[0]', 'xd_dot[0]']
+    """
+    _check_plant_for_builder(plant)
+    ctrl = NeuralSMCController(plant, f_nets, G_nets, G_lower, G_upper, name=name, **kwargs)
+    return ctrl, closed_loop(plant, ctrl, name=clsys_name)
+
+
+def closed_loop(plant, ctrl, name=None):
+    """Connect ``plant`` and a :class:`NeuralSMCController` by signal name.
+
+    Inputs of the result: ``xd[i]`` then ``xd_dot[i]``; outputs: the plant's
+    outputs then the controller's.
+    """
+    _check_plant_for_builder(plant)
+    if not isinstance(ctrl, NeuralSMCController):
+        raise TypeError(f"ctrl: expected a NeuralSMCController; received {type(ctrl).__name__}")
+    refs = ctrl.ref_labels + ctrl.ref_dot_labels
+    outs = list(plant.output_labels) + list(ctrl.output_labels)
+    return ct.interconnect([plant, ctrl], inplist=refs, inputs=refs,
+                           outlist=outs, outputs=outs, name=name)
+
+
+def closed_loop_initial_state(clsys, plant_x0, params=None):
+    """Initial state of a closed loop: the plant's x0 and every controller's priors.
+
+    Parameters
+    ----------
+    clsys : InterconnectedSystem
+        A closed loop containing one plant-like block (the only block with
+        states that is not a :class:`NeuralSMCController`) and any number of
+        neural controllers.
+    plant_x0 : array_like
+        Initial state of the plant.
+    params : dict, optional
+        Parameter overrides (e.g. ``{'nsmc_psi0': 0.1}``), applied to the
+        controllers' initial psi.
+
+    Returns
+    -------
+    X0 : ndarray, shape (clsys.nstates,)
+    """
+    if not hasattr(clsys, "syslist"):
+        raise TypeError("clsys: expected an interconnected system (from ct.interconnect "
+                        f"or create_neural_smc_iosystem); received {type(clsys).__name__}")
+    parts = []
+    plant_done = False
+    x0 = np.atleast_1d(np.asarray(plant_x0, dtype=float))
+    for sys in clsys.syslist:
+        if isinstance(sys, NeuralSMCController):
+            parts.append(sys.initial_state(params))
+        elif sys.nstates == 0:
+            continue
+        else:
+            if plant_done:
+                raise ValueError("clsys: more than one block with states besides the "
+                                 "neural controllers; build X0 by hand")
+            if x0.shape != (sys.nstates,):
+                raise ValueError(f"plant_x0: expected shape ({sys.nstates},) for block "
+                                 f"{sys.name!r}; received {x0.shape}")
+            if not np.all(np.isfinite(x0)):
+                raise ValueError(f"plant_x0: expected finite values; received {x0.tolist()}")
+            parts.append(x0)
+            plant_done = True
+    if not plant_done:
+        raise ValueError("clsys: found no plant block with states")
+    return np.concatenate(parts)

@@ -1,0 +1,231 @@
+"""The paper's simulation example (section 4), ready for ``ct.input_output_response``."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .bases import MultiResolutionRBF
+from .controller import NeuralSMCController, closed_loop, closed_loop_initial_state
+from .networks import Network
+from .plants import paper_plant
+from .simulation import DEFAULT_SOLVER, simulate
+
+__all__ = ["PaperExample", "paper_bounds", "paper_controller", "paper_example",
+           "paper_reference", "PAPER_DEFAULTS"]
+
+#: Entries of G in (47), as (row, column, truth function name).
+_G_ENTRIES = ((0, 0, "w2"), (0, 1, "w3"), (1, 0, "w5"), (1, 1, "w6"))
+
+#: Design values the paper does not give, chosen here (see paper_controller).
+PAPER_DEFAULTS = {
+    "c": 1.0,
+    "eps": 0.5,
+    "sigma": 0.01,
+    # psi for the f channel learns at 0.1; the multiplier channels see
+    # s_j u_k with |u| in the tens, so their rate is 1e-5
+    "gamma_psi": ((0.1, 1e-5, 1e-5), (0.1, 1e-5, 1e-5)),
+    "psi0": 0.0,
+    "rate_f": 5.0,
+    "rate_g": 1e-4,
+    "bound_margin": 0.2,
+}
+
+
+def paper_bounds(margin=PAPER_DEFAULTS["bound_margin"], domain=(-8.0, 8.0), plant=None):
+    """Bounds on G for the paper's example, from (47) over the domain.
+
+    Each entry's range over ``x in domain`` is widened by a relative margin:
+    ``lower = (1 - margin) min g``, ``upper = (1 + margin) max g``. With
+    ``margin = 0`` the constant entries w2, w6 get degenerate intervals
+    (their estimates are pinned to the truth); the default 0.2 leaves every
+    entry something to learn and keeps the M-matrix margin comfortable
+    (Jacobi spectral radius 0.47 under the pairing (u2 -> x, u1 -> z)).
+
+    Returns
+    -------
+    G_lower, G_upper : ndarray, shape (2, 2)
+    """
+    if not (np.isfinite(margin) and 0 <= margin < 1):
+        raise ValueError(f"margin: expected 0 <= margin < 1; received {margin!r}")
+    plant = paper_plant() if plant is None else plant
+    xs = np.linspace(domain[0], domain[1], 1601)
+    L, U = np.zeros((2, 2)), np.zeros((2, 2))
+    for j, k, nm in _G_ENTRIES:
+        v = plant.truth[nm](xs)
+        L[j, k] = (1 - margin) * v.min()
+        U[j, k] = (1 + margin) * v.max()
+    return L, U
+
+
+def paper_reference(t):
+    """The reference of the example and its exact derivative.
+
+    ``x_d = 3 sin(0.5 t)``, ``z_d = 2 sin(0.3 t + 0.5)``.
+
+    Returns
+    -------
+    xd, xd_dot : ndarray, shape (2,) or (2, len(t))
+    """
+    t = np.asarray(t, dtype=float)
+    xd = np.array([3.0 * np.sin(0.5 * t), 2.0 * np.sin(0.3 * t + 0.5)])
+    xd_dot = np.array([1.5 * np.cos(0.5 * t), 0.6 * np.cos(0.3 * t + 0.5)])
+    return xd, xd_dot
+
+
+def _paper_networks(G_lower, G_upper, rate_f, rate_g, basis):
+    mid = 0.5 * (G_lower + G_upper)
+
+    def net(name, inp, rate, theta0=None):
+        return Network(basis, inputs=inp, theta0=theta0, rate=rate, name=name)
+
+    # (48): w1 = w1x(x) + w1z(z), w4 = w4x(x) + w4z(z); multipliers on x.
+    # Poor priors, as in the paper: f networks at zero, each g at the
+    # midpoint of its bounds (a constant).
+    f_nets = [[net("w1x", "x", rate_f), net("w1z", "z", rate_f)],
+              [net("w4x", "x", rate_f), net("w4z", "z", rate_f)]]
+    G_nets = [[net("w2", "x", rate_g, mid[0, 0]), net("w3", "x", rate_g, mid[0, 1])],
+              [net("w5", "x", rate_g, mid[1, 0]), net("w6", "x", rate_g, mid[1, 1])]]
+    return f_nets, G_nets
+
+
+def paper_controller(plant=None, *, name="nsmc", basis=None,
+                     c=PAPER_DEFAULTS["c"], eps=PAPER_DEFAULTS["eps"],
+                     sigma=PAPER_DEFAULTS["sigma"], gamma_psi=PAPER_DEFAULTS["gamma_psi"],
+                     psi0=PAPER_DEFAULTS["psi0"], rate_f=PAPER_DEFAULTS["rate_f"],
+                     rate_g=PAPER_DEFAULTS["rate_g"],
+                     bound_margin=PAPER_DEFAULTS["bound_margin"], **kwargs):
+    """The neural sliding-mode controller of the paper's example.
+
+    Eight networks follow (48), each a :class:`MultiResolutionRBF` (32
+    functions on [-8, 8]): w1x(x), w1z(z), w4x(x), w4z(z) for f, and w2, w3,
+    w5, w6 of x for G. They start from poor approximations: the f networks
+    at zero, each g network at the constant midpoint of its bounds (so
+    ``max |w3_hat - w3|`` on [-3, 3] starts at about 0.046, twice the
+    truth's own variation there).
+
+    The paper gives no gains, rates, sigma or eps. The values chosen here:
+
+    =================  ==========================  ===============================
+    parameter          default                     params key (override per run)
+    =================  ==========================  ===============================
+    c                  1.0 (both rows)             ``nsmc_c``
+    eps                0.5                         ``nsmc_eps``
+    sigma              0.01                        ``nsmc_sigma``
+    gamma_psi          0.1 (f), 1e-5 (g channels)  ``nsmc_gamma_psi``
+    psi0               0                           ``nsmc_psi0``
+    rate_f             5.0 (w1x, w1z, w4x, w4z)    ``nsmc_rate_w1x`` ...
+    rate_g             1e-4 (w2, w3, w5, w6)       ``nsmc_rate_w3`` ...
+    bound_margin       0.2 (see paper_bounds)      (construction only)
+    =================  ==========================  ===============================
+
+    The multiplier networks see ``xi s_j u_k`` with ``|u|`` in the tens, so
+    their rate is 5e4 times smaller than the f networks'. eps = 0.5 keeps the
+    tanh boundary layer in ``s_j u_k`` wide enough that RK45 at rtol 1e-3
+    needs a few hundred steps per simulated second.
+
+    Parameters
+    ----------
+    plant : NonlinearIOSystem, optional
+        Default :func:`paper_plant`.
+    name : str
+        Controller name and params prefix.
+    basis : Basis, optional
+        Replace the MRA basis (shared by all eight networks).
+    **kwargs
+        Passed to :class:`NeuralSMCController` (e.g. ``sliding='smooth'``).
+    """
+    plant = paper_plant() if plant is None else plant
+    G_lower, G_upper = paper_bounds(bound_margin, plant=plant)
+    basis = MultiResolutionRBF(-8.0, 8.0) if basis is None else basis
+    f_nets, G_nets = _paper_networks(G_lower, G_upper, rate_f, rate_g, basis)
+    kw = dict(c=c, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0, name=name)
+    kw.update(kwargs)
+    return NeuralSMCController(plant, f_nets, G_nets, G_lower, G_upper, **kw)
+
+
+@dataclass
+class PaperExample:
+    """Everything ``ct.input_output_response`` needs for the paper's example.
+
+    Attributes
+    ----------
+    plant, ctrl, clsys
+        The truth plant (47), the controller and the closed loop.
+    timepts : ndarray
+        0 to 60 s, step 0.01 s.
+    inputs : ndarray, shape (4, len(timepts))
+        ``xd[0], xd[1], xd_dot[0], xd_dot[1]`` sampled exactly.
+    X0 : ndarray
+        x(0) = 0.5, z(0) = -0.5, then the controller's priors.
+    truth : dict
+        The truth functions w1x ... w6 of (48).
+    solver : dict
+        The solver settings used by :meth:`simulate` (method and tolerances).
+    reference : callable
+        :func:`paper_reference`.
+    """
+
+    plant: object
+    ctrl: NeuralSMCController
+    clsys: object
+    timepts: np.ndarray
+    inputs: np.ndarray
+    X0: np.ndarray
+    truth: dict
+    solver: dict = field(default_factory=lambda: dict(DEFAULT_SOLVER))
+    reference: object = paper_reference
+
+    def simulate(self, params=None, solver=None):
+        """Run the closed loop; returns ``(resp, info)`` as :func:`simulate`."""
+        return simulate(self.clsys, self.timepts, self.inputs, self.X0, params=params,
+                        solver=self.solver if solver is None else solver)
+
+    @property
+    def input_output_kwargs(self):
+        """Keyword arguments for ``ct.input_output_response`` with the documented solver."""
+        s = dict(self.solver)
+        return {"solve_ivp_method": s.pop("method"), "solve_ivp_kwargs": s}
+
+
+def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), **controller_kwargs):
+    """The paper's simulation example: plant (47), controller, reference, X0.
+
+    Parameters
+    ----------
+    T : float
+        Final time (60 s in the paper).
+    dt : float
+        Spacing of ``timepts`` (the reference is interpolated linearly
+        between them by python-control).
+    x0 : (float, float)
+        Initial plant state (x, z).
+    **controller_kwargs
+        Passed to :func:`paper_controller`.
+
+    Returns
+    -------
+    PaperExample
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> ex = paper_example(T=1.0)
+    >>> resp = ct.input_output_response(ex.clsys, ex.timepts, ex.inputs, ex.X0,
+    ...                                 **ex.input_output_kwargs)
+    >>> bool(resp.success)
+    True
+    """
+    if not (np.isfinite(T) and T > 0):
+        raise ValueError(f"T: expected a final time > 0; received {T!r}")
+    if not (np.isfinite(dt) and 0 < dt <= T):
+        raise ValueError(f"dt: expected 0 < dt <= T; received {dt!r}")
+    plant = paper_plant()
+    name = controller_kwargs.pop("name", "nsmc")
+    ctrl = paper_controller(plant, name=name, **controller_kwargs)
+    clsys = closed_loop(plant, ctrl, name="paper_loop")
+    timepts = np.linspace(0.0, T, int(round(T / dt)) + 1)
+    xd, xd_dot = paper_reference(timepts)
+    inputs = np.vstack([xd, xd_dot])
+    X0 = closed_loop_initial_state(clsys, x0)
+    return PaperExample(plant=plant, ctrl=ctrl, clsys=clsys, timepts=timepts,
+                        inputs=inputs, X0=X0, truth=dict(plant.truth))

@@ -1,0 +1,155 @@
+"""Linear-in-the-parameters networks: ``theta^T xi(inputs)`` (7).
+
+A :class:`Network` is a *specification*: a basis, which states it reads,
+its prior weights ``theta_0`` (initial value and sigma-modification target,
+(27)) and its adaptation rate. The weights themselves are controller states
+during a simulation; a Network never changes.
+"""
+
+import numbers
+
+import numpy as np
+
+from .bases import Basis
+
+__all__ = ["Network", "fit_weights"]
+
+
+def fit_weights(basis, func, num=201, points=None):
+    """Least-squares weights of ``basis`` for a function, on a grid of its domain.
+
+    This estimates the best approximation theta* of (8) (least squares on a
+    dense grid instead of the sup norm, which is what the paper's analysis
+    needs only up to the reconstruction error).
+
+    Parameters
+    ----------
+    basis : Basis
+    func : callable or float
+        ``func(Z)`` with ``Z`` of shape (N, n_inputs), returning N values; a
+        number means the constant function.
+    num : int
+        Grid points per input when ``points`` is not given.
+    points : array_like, shape (N, n_inputs), optional
+        Where to fit.
+
+    Returns
+    -------
+    theta : ndarray, shape (n_features,)
+
+    Examples
+    --------
+    >>> from adaptive_nn_control.bases import HatBasis
+    >>> fit_weights(HatBasis(0.0, 1.0, 3), lambda Z: 2 * Z[:, 0]).round(6).tolist()
+    [0.0, 1.0, 2.0]
+    """
+    Z = basis.domain_grid(num) if points is None else np.asarray(points, float).reshape(-1, basis.n_inputs)
+    Xi = basis._evaluate(Z)
+    if isinstance(func, numbers.Real):
+        y = np.full(Z.shape[0], float(func))
+    else:
+        y = np.asarray(func(Z), dtype=float).reshape(-1)
+        if y.shape[0] != Z.shape[0]:
+            raise ValueError(
+                f"func: expected {Z.shape[0]} values for {Z.shape[0]} points; "
+                f"received shape {np.shape(y)}")
+    theta, *_ = np.linalg.lstsq(Xi, y, rcond=None)
+    return theta
+
+
+class Network:
+    """One linear-in-the-parameters network on a subset of the states.
+
+    Parameters
+    ----------
+    basis : Basis
+        Its feature map xi.
+    inputs : int, str or sequence of them
+        The plant states it reads, by index or by state label, in the order
+        the basis expects. Length must equal ``basis.n_inputs``. Default 0.
+    theta0 : None, float or array_like, shape (n_features,)
+        Prior weights theta_0: the initial weights and the target of the
+        sigma-modification leakage in (27). None means zeros; a number means
+        the best fit of that constant (exact for a basis with a bias or a
+        partition of unity).
+    rate : float
+        Adaptation rate Gamma (>= 0) of this network. Override it per run
+        with the controller parameter ``<prefix>rate_<name>``.
+    name : str, optional
+        A readable name, used for the controller's state labels and params.
+        The controller assigns one when omitted.
+
+    Examples
+    --------
+    >>> from adaptive_nn_control.bases import MultiResolutionRBF
+    >>> net = Network(MultiResolutionRBF(), inputs=0, theta0=0.05, rate=1e-4, name="w3")
+    >>> round(float(net([2.0])), 12)
+    0.05
+    """
+
+    def __init__(self, basis, inputs=0, theta0=None, rate=1.0, name=None):
+        if not isinstance(basis, Basis):
+            raise TypeError(
+                f"basis: expected an adaptive_nn_control.bases.Basis; received "
+                f"{type(basis).__name__}")
+        if basis.n_features < 1:
+            raise ValueError("basis: the basis is empty (n_features == 0)")
+        if isinstance(inputs, (numbers.Integral, str)):
+            inputs = (inputs,)
+        inputs = tuple(inputs)
+        if len(inputs) != basis.n_inputs:
+            raise ValueError(
+                f"inputs: the basis takes {basis.n_inputs} input(s); received "
+                f"{len(inputs)}: {inputs!r}")
+        for i in inputs:
+            if not isinstance(i, (numbers.Integral, str)) or isinstance(i, bool):
+                raise TypeError(
+                    f"inputs: expected state indices or labels; received {i!r}")
+        if theta0 is None:
+            theta0 = np.zeros(basis.n_features)
+        elif isinstance(theta0, numbers.Real):
+            theta0 = fit_weights(basis, float(theta0))
+        else:
+            theta0 = np.array(theta0, dtype=float)
+            if theta0.shape != (basis.n_features,):
+                raise ValueError(
+                    f"theta0: expected shape ({basis.n_features},); received "
+                    f"{theta0.shape}")
+        if not np.all(np.isfinite(theta0)):
+            raise ValueError("theta0: every prior weight must be finite")
+        if not isinstance(rate, numbers.Real) or not np.isfinite(rate) or rate < 0:
+            raise ValueError(f"rate: expected a finite number >= 0; received {rate!r}")
+        if name is not None and (not isinstance(name, str) or not name.isidentifier()):
+            raise ValueError(
+                f"name: expected an identifier-like string; received {name!r}")
+        self.basis = basis
+        self.inputs = inputs
+        self.theta0 = theta0
+        self.theta0.setflags(write=False)
+        self.rate = float(rate)
+        self.name = name
+
+    @property
+    def n_weights(self):
+        """Number of weights, k."""
+        return self.basis.n_features
+
+    def __call__(self, z, theta=None):
+        """The network's output ``theta^T xi(z)`` at its input point(s) ``z``.
+
+        ``z`` holds this network's inputs only (not the whole state). The
+        default weights are the prior ``theta0``.
+        """
+        theta = self.theta0 if theta is None else np.asarray(theta, dtype=float)
+        return self.basis(z) @ theta
+
+    def with_(self, **changes):
+        """A copy with some fields changed (``basis``, ``inputs``, ``theta0``, ...)."""
+        kw = dict(basis=self.basis, inputs=self.inputs, theta0=self.theta0,
+                  rate=self.rate, name=self.name)
+        kw.update(changes)
+        return Network(**kw)
+
+    def __repr__(self):
+        return (f"Network(name={self.name!r}, inputs={self.inputs!r}, "
+                f"basis={self.basis!r}, rate={self.rate!r})")

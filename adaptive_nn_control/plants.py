@@ -1,0 +1,182 @@
+"""Control-affine plants ``xdot = f(x) + G(x) u`` as python-control blocks."""
+
+import inspect
+
+import control as ct
+import numpy as np
+
+__all__ = ["ControlAffinePlant", "control_affine_plant", "paper_plant"]
+
+
+def _normalize_callable(fun, name):
+    """Wrap f(x), f(x, params) or f(t, x, params) as g(t, x, params)."""
+    if not callable(fun):
+        raise TypeError(f"{name}: expected a callable; received {type(fun).__name__}")
+    try:
+        sig = inspect.signature(fun)
+        npos = sum(1 for p in sig.parameters.values()
+                   if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)
+                   and p.default is p.empty)
+        if any(p.kind == p.VAR_POSITIONAL for p in sig.parameters.values()):
+            npos = 1
+    except (TypeError, ValueError):       # builtins without a signature
+        npos = 1
+    if npos == 1:
+        return (lambda t, x, params: fun(x)), 1
+    if npos == 2:
+        return (lambda t, x, params: fun(x, params)), 2
+    if npos == 3:
+        return fun, 3
+    raise TypeError(f"{name}: expected a callable of (x), (x, params) or (t, x, params); "
+                    f"received one with {npos} required arguments")
+
+
+class ControlAffinePlant(ct.NonlinearIOSystem):
+    """A :class:`control.NonlinearIOSystem` for ``xdot = f(x) + G(x) u``.
+
+    Build it with :func:`control_affine_plant`. Outputs are the states
+    (``outfcn=None``). The attributes ``f(t, x, params)`` and
+    ``G(t, x, params)`` give the model, and ``truth`` an optional dict of
+    named truth functions (for figures and tests).
+    """
+
+    def __init__(self, f, G, n, states, inputs, name, params, truth=None):
+        self.f = f
+        self.G = G
+        self.truth = dict(truth or {})
+
+        def updfcn(t, x, u, params):
+            return f(t, x, params) + G(t, x, params) @ u        # (4)
+
+        super().__init__(updfcn, None, states=states, inputs=inputs, outputs=states,
+                         params=params, name=name, dt=0)
+
+
+def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant",
+                         params=None, x_probe=None, truth=None):
+    """Turn callables f and G into a plant block ``xdot = f(x) + G(x) u``.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x)``, ``f(x, params)`` or ``f(t, x, params)``, returning shape (n,).
+    G : callable
+        Same signatures, returning shape (n, n).
+    n : int, optional
+        State dimension; inferred from ``states`` or from ``f`` at ``x_probe``.
+    states, inputs : list of str, optional
+        Labels; default ``x[i]`` and ``u[i]``.
+    name : str
+        System name.
+    params : dict, optional
+        Plant parameters, passed to f and G (if they take them).
+    x_probe : array_like, optional
+        Point where f and G are evaluated once at construction to check
+        their shapes; default zeros.
+    truth : dict, optional
+        Named truth functions to keep with the plant.
+
+    Returns
+    -------
+    ControlAffinePlant
+
+    Raises
+    ------
+    TypeError, ValueError
+        On non-callables, wrong shapes or non-finite values at ``x_probe``.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> plant = control_affine_plant(lambda x: -x, lambda x: np.eye(2), n=2)
+    >>> plant.state_labels, plant.input_labels
+    (['x[0]', 'x[1]'], ['u[0]', 'u[1]'])
+    >>> plant.dynamics(0.0, [1.0, 2.0], [0.5, 0.5]).tolist()
+    [-0.5, -1.5]
+    """
+    fw, _ = _normalize_callable(f, "f")
+    Gw, _ = _normalize_callable(G, "G")
+    if n is None and states is not None:
+        n = len(states)
+    if params is not None and not isinstance(params, dict):
+        raise TypeError(f"params: expected a dict; received {type(params).__name__}")
+    params = dict(params or {})
+    if n is None:
+        if x_probe is None:
+            raise ValueError("n: give n, states or x_probe so the state size is known")
+        n = np.size(x_probe)
+    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
+        raise ValueError(f"n: expected an integer >= 1; received {n!r}")
+    n = int(n)
+    states = [f"x[{i}]" for i in range(n)] if states is None else list(states)
+    inputs = [f"u[{i}]" for i in range(n)] if inputs is None else list(inputs)
+    if len(states) != n or len(inputs) != n:
+        raise ValueError(f"states, inputs: expected {n} labels each; received "
+                         f"{len(states)} and {len(inputs)}")
+    xp = np.zeros(n) if x_probe is None else np.asarray(x_probe, dtype=float)
+    if xp.shape != (n,):
+        raise ValueError(f"x_probe: expected shape ({n},); received {xp.shape}")
+    for fun, nm, shape in ((fw, "f", (n,)), (Gw, "G", (n, n))):
+        try:
+            val = np.asarray(fun(0.0, xp, params), dtype=float)
+        except Exception as exc:
+            raise ValueError(f"{nm}: failed when called at x = {xp.tolist()}: {exc}") from exc
+        if val.shape != shape:
+            raise ValueError(f"{nm}: expected shape {shape} for n = {n}; received {val.shape}")
+        if not np.all(np.isfinite(val)):
+            raise ValueError(f"{nm}: returned non-finite values at x = {xp.tolist()}")
+    return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth)
+
+
+#: Truth model (47) of the paper: A and the entries of B(x).
+PAPER_A = np.array([[-0.839, 1.000], [-2.556, -1.696]])
+
+
+def paper_plant(name="plant"):
+    r"""The paper's truth model (47)-(48), an aircraft-derived 2 x 2 plant.
+
+    .. math::
+        \dot x = -0.839 x + z + 0.00208 u_1 + (0.02 + 0.0012 x^2) u_2 \\
+        \dot z = -2.556 x - 1.696 z + (0.13 - 0.0017 x^2) u_1 + 0.02 u_2
+
+    States ``x`` and ``z``; inputs ``u[0]``, ``u[1]`` (u1*, u2*). ``truth``
+    holds the functions of (48), each of one scalar argument (vectorized):
+    ``w1x(x) = -0.839 x``, ``w1z(z) = z``, ``w2 = 0.00208``,
+    ``w3(x) = 0.02 + 0.0012 x^2``, ``w4x(x) = -2.556 x``,
+    ``w4z(z) = -1.696 z``, ``w5(x) = 0.13 - 0.0017 x^2``, ``w6 = 0.02``.
+
+    Source: "Stable Local Neural Control of Uncertain Systems", section 4,
+    equations (47)-(48).
+
+    Examples
+    --------
+    >>> plant = paper_plant()
+    >>> plant.state_labels
+    ['x', 'z']
+    >>> round(float(plant.truth['w3'](2.0)), 6)
+    0.0248
+    """
+    def const(v):
+        return lambda s: np.full(np.shape(s), v, dtype=float)
+
+    truth = {
+        "w1x": lambda x: -0.839 * np.asarray(x, float),
+        "w1z": lambda z: 1.000 * np.asarray(z, float),
+        "w2": const(0.00208),
+        "w3": lambda x: 0.02 + 0.0012 * np.asarray(x, float) ** 2,
+        "w4x": lambda x: -2.556 * np.asarray(x, float),
+        "w4z": lambda z: -1.696 * np.asarray(z, float),
+        "w5": lambda x: 0.13 - 0.0017 * np.asarray(x, float) ** 2,
+        "w6": const(0.02),
+    }
+
+    def f(x):
+        return PAPER_A @ x
+
+    def G(x):
+        x2 = x[0] * x[0]
+        return np.array([[0.00208, 0.02 + 0.0012 * x2],
+                         [0.13 - 0.0017 * x2, 0.02]])
+
+    return control_affine_plant(f, G, 2, states=["x", "z"], inputs=["u[0]", "u[1]"],
+                                name=name, truth=truth)
