@@ -62,9 +62,10 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         'exact' (default) is the paper's law, with ``sgn(s_k)`` in the
         cross-coupling part: nearly discontinuous at s = 0. 'smooth' is *not
         in the paper*: ``sgn(s_k)`` becomes ``tanh(s_k / delta)``; inequality
-        (23) then holds only up to a residual ``kappa * delta * sum_j M_jj
-        a_jm |q_m|``, which enters lambda in (30): the ultimate bound stays
-        uniform but widens with delta. 'off' drops the sliding term (an
+        (23) then holds only up to a residual ``kappa * delta * sum_j
+        |g_{j,p(j)}| sum_m a_jm |q_m|`` (bounded with the *upper* bound of
+        the paired entry), which enters lambda in (30): the ultimate bound
+        stays uniform but widens with delta, on compact sets. 'off' drops the sliding term (an
         ablation; no guarantee).
     delta : float
         Width of the smooth variant (> 0); unused for 'exact'.
@@ -210,6 +211,27 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         sl = self.law.networks[self._net_index(name)]["theta"]
         xc = np.asarray(xc, dtype=float)
         return xc[self.law.sl_theta][sl]
+
+    def networks_with_weights(self, xc):
+        """``(f_nets, G_nets)`` like this controller's, with the weights of ``xc`` as priors.
+
+        Use it to warm-start a new controller from what this one learned (its
+        memory), or to build a controller from offline-fitted weights.
+        ``xc`` may also be a weight vector alone (length ``law.n_theta``).
+        """
+        law = self.law
+        xc = np.asarray(xc, dtype=float)
+        theta = xc if xc.shape == (law.n_theta,) else xc[law.sl_theta]
+        n = self._n
+        f_nets = [[] for _ in range(n)]
+        G_nets = [[[] for _ in range(n)] for _ in range(n)]
+        for d in law.networks:
+            net = d["network"].with_(theta0=theta[d["theta"]], name=d["name"])
+            if d["channel"] == 0:
+                f_nets[d["row"]].append(net)
+            else:
+                G_nets[d["row"]][d["channel"] - 1].append(net)
+        return f_nets, G_nets
 
     def network_output(self, name, z, xc=None):
         """Output of network ``name`` at its input point(s) z, with weights from xc.

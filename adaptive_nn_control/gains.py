@@ -60,12 +60,12 @@ def check_bounds(lower, upper, n=None, name="G"):
         if not np.all(np.isfinite(arr)):
             j, k = np.argwhere(~np.isfinite(arr))[0]
             raise ValueError(
-                f"{name}_{which}[{j},{k}]: expected a finite bound; received {arr[j, k]!r}")
+                f"{name}_{which}[{j},{k}]: expected a finite bound; received {arr[j, k]:g}")
     bad = np.argwhere(L > U)
     if bad.size:
         j, k = bad[0]
         raise ValueError(
-            f"bounds for {name}[{j},{k}]: lower {L[j, k]!r} > upper {U[j, k]!r}")
+            f"bounds for {name}[{j},{k}]: lower {L[j, k]:g} > upper {U[j, k]:g}")
     return L, U
 
 
@@ -215,8 +215,10 @@ def sliding_control(s, q, psi, eps, Minv, pairing, diag_sign, delta=None):
         ``sgn g_{k,p(k)}``, known from the bounds.
     delta : float or None
         None: the paper-exact ``sgn(s_k)``. A number > 0: the smooth variant
-        ``tanh(s_k / delta)`` (not in the paper; widens the ultimate bound by
-        ``kappa * delta * sum_j M_jj a_jm |q_m|``).
+        ``tanh(s_k / delta)`` (not in the paper). Inequality (23) then holds
+        up to a residual ``kappa * delta * |g_{j,p(j)}| * sum_m a_jm |q_m|`` in
+        row j, at most ``kappa * delta * max|g_{j,p(j)}| * sum_m a_jm |q_m|``,
+        which widens the ultimate bound.
 
     Returns
     -------

@@ -26,6 +26,10 @@ SLIDING_MODES = ("exact", "smooth", "off")
 #: plus one ``rate_<network>`` per network.
 PARAM_NAMES = ("c", "eps", "sigma", "gamma_psi", "psi0", "delta")
 
+#: Width of the smooth projection's boundary layer, as a fraction of the box.
+#: The Lyapunov argument keeps holding when theta* lies in the inner box.
+PROJECTION_LAYER = 0.1
+
 
 def _as_list(item):
     if item is None:
@@ -199,6 +203,13 @@ class NeuralSMCLaw:
         if any_proj:
             self.proj_lo = np.concatenate(proj_lo)
             self.proj_hi = np.concatenate(proj_hi)
+            # projected weights only; boundary layer PROJECTION_LAYER of the box
+            # width (a degenerate box, lower == upper, freezes its weights)
+            self._proj_idx = np.flatnonzero(np.isfinite(self.proj_hi))
+            self._proj_lo_i = self.proj_lo[self._proj_idx]
+            self._proj_hi_i = self.proj_hi[self._proj_idx]
+            width = self._proj_hi_i - self._proj_lo_i
+            self._proj_inv_layer = 1.0 / (PROJECTION_LAYER * np.maximum(width, 1e-300))
             if np.any(self.theta0 < self.proj_lo - 1e-12) or np.any(self.theta0 > self.proj_hi + 1e-12):
                 bad = [d["name"] for d in self.networks
                        if np.any(self.theta0[d["theta"]] < self.proj_lo[d["theta"]] - 1e-12)
@@ -408,9 +419,14 @@ class NeuralSMCLaw:
             dtheta[sl] = (reg[g["nets"], None] * xi[None, :]).ravel()   # xi s_j q_m
         dtheta -= sigma * (theta - self.theta0)                          # leakage (27)
         dtheta *= P["rate_theta"]                                        # Gamma
-        if self.proj_lo is not None:                                     # projection
-            stop = ((theta >= self.proj_hi) & (dtheta > 0)) | ((theta <= self.proj_lo) & (dtheta < 0))
-            dtheta[stop] = 0.0
+        if self.proj_lo is not None:
+            # smooth box projection (Lavretsky-Wise, per coordinate): the outward
+            # part of the update fades from 1 to 0 across a boundary layer inside
+            # the box, so the field stays Lipschitz and the solver cannot step out
+            i = self._proj_idx
+            th, d = theta[i], dtheta[i]
+            fade = np.where(d > 0, self._proj_hi_i - th, th - self._proj_lo_i)
+            dtheta[i] = d * np.clip(fade * self._proj_inv_layer, 0.0, 1.0)
         psi = ev["psi"]
         out[self.sl_psi] = (P["gamma_psi"] * (ev["sq"] * ev["t"] - sigma * (psi - P["psi0"]))).ravel()  # (28)
         return out

@@ -68,7 +68,7 @@ class GaussianRBF(Basis):
             raise ValueError("centres: every centre must be finite")
         if not (np.all(np.isfinite(W)) and np.all(W > 0)):
             raise ValueError(
-                f"widths: expected finite values > 0; received min {W.min()!r}")
+                f"widths: expected finite values > 0; received min {W.min():g}")
         super().__init__(C.min(axis=0) if lower is None else lower,
                          C.max(axis=0) if upper is None else upper)
         if self.lower.size != C.shape[1]:

@@ -1,0 +1,27 @@
+"""Command line: ``python -m adaptive_nn_control reproduce [--out DIR]``."""
+
+import argparse
+import sys
+
+__all__ = ["main"]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(
+        prog="python -m adaptive_nn_control",
+        description="Stable local neural control of uncertain systems (the paper's example).")
+    sub = parser.add_subparsers(dest="command")
+    rep = sub.add_parser("reproduce", help="reproduce the paper's example (default)")
+    rep.add_argument("--out", default="out", help="output folder (default ./out)")
+    rep.add_argument("--T", type=float, default=60.0, help="final time in s (default 60)")
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    from .reproduce import reproduce
+    if args.command in (None, "reproduce"):
+        reproduce(out=getattr(args, "out", "out"), T=getattr(args, "T", 60.0))
+        return 0
+    parser.error(f"unknown command {args.command!r}")
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
