@@ -128,6 +128,27 @@ class UUBBound:
         return (0.5 * np.sum(s * s, axis=0) + 0.5 * np.sum(th * th / gth, axis=0)
                 + 0.5 * np.sum(dpsi * dpsi / gps, axis=0))
 
+    def dissipation_bound(self, s, xc, params=None):
+        """Right-hand side of (29): an upper bound on V' along a trajectory.
+
+        ``-|s|^2 + kappa eps sum psibar* - sigma sum theta~^T (theta - theta0)
+        - sigma sum psi~ (psi - psi0)``, before the squares are completed, so
+        ``V(t) - V(0) <= integral of this`` is a sharp check of the law.
+        """
+        law = self.ctrl.law
+        P = law.parse_params({**self.ctrl.params, **(params or {})})
+        s = np.asarray(s, float)
+        xc = np.asarray(xc, float)
+        col = (lambda v: v) if xc.ndim == 1 else (lambda v: v[:, None])
+        theta = xc[law.sl_theta]
+        psi = xc[law.sl_psi]
+        th_err = theta - col(self.theta_star)
+        psi_err = psi - col(self.psibar_star.ravel())
+        sig = P["sigma"]
+        return (-np.sum(s * s, axis=0) + KAPPA * P["eps"] * self.psibar_star.sum()
+                - sig * np.sum(th_err * (theta - col(law.theta0)), axis=0)
+                - sig * np.sum(psi_err * (psi - col(P["psi0"].ravel())), axis=0))
+
     def envelope(self, t, V0):
         """``V(0) e^{-ct} + lambda/c (1 - e^{-ct})``: the bound on V(t)."""
         decay = np.exp(-self.c * np.asarray(t, float))

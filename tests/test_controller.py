@@ -3,6 +3,7 @@
 import control as ct
 import numpy as np
 import pytest
+from scipy.integrate import cumulative_trapezoid
 from hypothesis import given, settings, strategies as st
 
 import adaptive_nn_control as anc
@@ -129,9 +130,13 @@ def test_learning_respects_the_lyapunov_bound(n):
     x = resp.outputs[:n]
     assert np.all((x >= lo[:, None]) & (x <= hi[:, None]))   # the theorem's domain
     s = resp.outputs[[clsys.output_index[f"s[{j}]"] for j in range(n)]]
-    V = bound.V(s, resp.states[n:])
+    xc = np.asarray(resp.states)[n:]
+    V = bound.V(s, xc)
     env = bound.envelope(t, V[0])
-    assert np.all(V <= env * (1 + 1e-3) + 1e-6)
+    assert np.all(V <= env * (1 + 1e-3) + 1e-6)                    # (30)
+    # the sharper form (29), before completing squares: V(t) - V(0) <= int D
+    D = bound.dissipation_bound(s, xc)
+    assert np.all(V - V[0] <= cumulative_trapezoid(D, t, initial=0) + 1e-5 * V[0] + 1e-6)
     # the learning shows: the tracking error shrinks and ends within mu-scale bounds
     e = np.linalg.norm(x - refs[:n], axis=0)
     assert np.sqrt(np.mean(e[t > 20] ** 2)) < np.sqrt(np.mean(e[t < 5] ** 2))
