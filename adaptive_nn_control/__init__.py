@@ -40,6 +40,12 @@ from .example import (
     paper_reference,
 )
 
+# -- figures ---------------------------------------------------------------
+from .plotting import plot_approximation, plot_tracking
+
+# -- Lyapunov analysis -----------------------------------------------------
+from .analysis import UUBBound, best_weights, uub_bound
+
 # -- the controller ------------------------------------------------------
 from .controller import (
     NeuralSMCController,
@@ -65,6 +71,10 @@ __all__ = [
     # the paper's example
     "PAPER_DEFAULTS", "PaperExample", "paper_bounds", "paper_controller", "paper_example",
     "paper_reference",
+    # figures
+    "plot_approximation", "plot_tracking",
+    # analysis
+    "UUBBound", "best_weights", "uub_bound",
     # controller
     "NeuralSMCController", "closed_loop", "closed_loop_initial_state", "create_neural_smc_iosystem",
 ]

@@ -40,7 +40,7 @@ def fit_weights(basis, func, num=201, points=None):
     Examples
     --------
     >>> from adaptive_nn_control.bases import HatBasis
-    >>> fit_weights(HatBasis(0.0, 1.0, 3), lambda Z: 2 * Z[:, 0]).round(6).tolist()
+    >>> (fit_weights(HatBasis(0.0, 1.0, 3), lambda Z: 2 * Z[:, 0]).round(6) + 0.0).tolist()
     [0.0, 1.0, 2.0]
     """
     Z = basis.domain_grid(num) if points is None else np.asarray(points, float).reshape(-1, basis.n_inputs)
