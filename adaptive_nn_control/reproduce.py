@@ -80,7 +80,8 @@ def reproduce(out="out", T=60.0, quiet=False):
     fig, ax = plt.subplots(figsize=(7, 4))
     plot_approximation(zg, ex.truth["w3"](zg), ex.ctrl.network_output("w3", zg),
                        ex.ctrl.network_output("w3", zg, resp.states[2:, -1]), ax=ax)
-    ax.axvspan(-3, 3, color="0.9", zorder=0, label="tracked region")
+    ax.axvspan(-3, 3, color="0.9", zorder=0, label="region the reference sweeps")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "fig2_w3_approximation.png"), dpi=120)
     plt.close(fig)
