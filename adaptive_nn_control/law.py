@@ -11,7 +11,6 @@ Equation numbers refer to the paper; the general form is in
 ``shared/design/control-law.md``.
 """
 
-import numbers
 
 import numpy as np
 
@@ -407,7 +406,6 @@ class NeuralSMCLaw:
 
     def derivatives(self, ev, P):
         """d/dt of the controller state: eta, theta (27) and psi (28)."""
-        n = self.n
         out = np.empty(self.nstates)
         out[self.sl_eta] = ev["e"]                          # eta' = e
         sigma = P["sigma"]

@@ -130,6 +130,9 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
 
 #: Truth model (47) of the paper: A and the entries of B(x).
 PAPER_A = np.array([[-0.839, 1.000], [-2.556, -1.696]])
+PAPER_W2, PAPER_W6 = 0.00208, 0.02          # constant entries of B
+PAPER_W3 = (0.02, 0.0012)                   # w3(x) = 0.02 + 0.0012 x^2
+PAPER_W5 = (0.13, -0.0017)                  # w5(x) = 0.13 - 0.0017 x^2
 
 
 def paper_plant(name="plant"):
@@ -156,18 +159,21 @@ def paper_plant(name="plant"):
     >>> round(float(plant.truth['w3'](2.0)), 6)
     0.0248
     """
+    w2, w6 = PAPER_W2, PAPER_W6
+    (a3, b3), (a5, b5) = PAPER_W3, PAPER_W5
+
     def const(v):
         return lambda s: np.full(np.shape(s), v, dtype=float)
 
     truth = {
-        "w1x": lambda x: -0.839 * np.asarray(x, float),
-        "w1z": lambda z: 1.000 * np.asarray(z, float),
-        "w2": const(0.00208),
-        "w3": lambda x: 0.02 + 0.0012 * np.asarray(x, float) ** 2,
-        "w4x": lambda x: -2.556 * np.asarray(x, float),
-        "w4z": lambda z: -1.696 * np.asarray(z, float),
-        "w5": lambda x: 0.13 - 0.0017 * np.asarray(x, float) ** 2,
-        "w6": const(0.02),
+        "w1x": lambda x: PAPER_A[0, 0] * np.asarray(x, float),
+        "w1z": lambda z: PAPER_A[0, 1] * np.asarray(z, float),
+        "w2": const(w2),
+        "w3": lambda x: a3 + b3 * np.asarray(x, float) ** 2,
+        "w4x": lambda x: PAPER_A[1, 0] * np.asarray(x, float),
+        "w4z": lambda z: PAPER_A[1, 1] * np.asarray(z, float),
+        "w5": lambda x: a5 + b5 * np.asarray(x, float) ** 2,
+        "w6": const(w6),
     }
 
     def f(x):
@@ -175,8 +181,7 @@ def paper_plant(name="plant"):
 
     def G(x):
         x2 = x[0] * x[0]
-        return np.array([[0.00208, 0.02 + 0.0012 * x2],
-                         [0.13 - 0.0017 * x2, 0.02]])
+        return np.array([[w2, a3 + b3 * x2], [a5 + b5 * x2, w6]])
 
     return control_affine_plant(f, G, 2, states=["x", "z"], inputs=["u[0]", "u[1]"],
                                 name=name, truth=truth)

@@ -80,6 +80,16 @@ def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None)
         resp = ct.input_output_response(
             sys, timepts, inputs, X0, params=params, solve_ivp_method=method,
             solve_ivp_kwargs=solver, t_eval=timepts if t_eval is None else t_eval)
+    except RuntimeError as exc:
+        # python-control 0.10.2 detects algebraic loops by comparing signals
+        # with ==, so a NaN in any block's output also reads as a loop
+        if "algebraic loop" in str(exc):
+            raise SimulationError(
+                "python-control reported an algebraic loop: either the blocks form "
+                "one, or a signal became non-finite (NaN compares unequal to "
+                "itself) and the simulation diverged; check the bounds on G, eps "
+                "and the rates") from exc
+        raise
     finally:
         del sys._rhs
     wall = time.perf_counter() - t0
