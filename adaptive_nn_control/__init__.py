@@ -40,6 +40,44 @@ from .example import (
     paper_reference,
 )
 
+# -- demo plants ----------------------------------------------------------
+from .demo_plants import (
+    RIGID_BODY_DOMAIN,
+    SHORT_PERIOD_DOMAIN,
+    rigid_body_bounds,
+    rigid_body_plant,
+    short_period_bounds,
+    short_period_plant,
+)
+
+# -- references -------------------------------------------------------------
+from .references import command_filter, command_filter_initial_state, sample_reference, sinusoid
+
+# -- metrics ----------------------------------------------------------------
+from .metrics import (
+    TrackingMetrics,
+    chattering_index,
+    control_energy,
+    iae,
+    ise,
+    itae,
+    peak_error,
+    response_metrics,
+    rms_error,
+    settling_time,
+    tracking_metrics,
+)
+
+# -- baselines and comparisons ----------------------------------------------
+from .baselines import (
+    fixed_smc_baseline,
+    gainsched_lqr_baseline,
+    lqr_baseline,
+    model_feedforward,
+    neural_no_sliding_baseline,
+)
+from .compare import ComparisonTable, ControllerSpec, Scenario, run_comparison
+
 # -- figures ---------------------------------------------------------------
 from .plotting import plot_approximation, plot_tracking
 
@@ -71,6 +109,18 @@ __all__ = [
     # the paper's example
     "PAPER_DEFAULTS", "PaperExample", "paper_bounds", "paper_controller", "paper_example",
     "paper_reference",
+    # demo plants
+    "RIGID_BODY_DOMAIN", "SHORT_PERIOD_DOMAIN", "rigid_body_bounds", "rigid_body_plant",
+    "short_period_bounds", "short_period_plant",
+    # references
+    "command_filter", "command_filter_initial_state", "sample_reference", "sinusoid",
+    # metrics
+    "TrackingMetrics", "chattering_index", "control_energy", "iae", "ise", "itae",
+    "peak_error", "response_metrics", "rms_error", "settling_time", "tracking_metrics",
+    # baselines and comparisons
+    "fixed_smc_baseline", "gainsched_lqr_baseline", "lqr_baseline", "model_feedforward",
+    "neural_no_sliding_baseline", "ComparisonTable", "ControllerSpec", "Scenario",
+    "run_comparison",
     # figures
     "plot_approximation", "plot_tracking",
     # analysis

@@ -14,10 +14,18 @@ def main(argv=None):
     rep = sub.add_parser("reproduce", help="reproduce the paper's example (default)")
     rep.add_argument("--out", default="out", help="output folder (default ./out)")
     rep.add_argument("--T", type=float, default=60.0, help="final time in s (default 60)")
+    cmp_ = sub.add_parser("compare", help="neural controller against LQR, gain scheduling "
+                                          "and ablations, on three scenarios")
+    cmp_.add_argument("--out", default="out/compare", help="output folder (default ./out/compare)")
+    cmp_.add_argument("--T", type=float, default=60.0, help="final time in s (default 60)")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
-    from .reproduce import reproduce
     if args.command in (None, "reproduce"):
+        from .reproduce import reproduce
         reproduce(out=getattr(args, "out", "out"), T=getattr(args, "T", 60.0))
+        return 0
+    if args.command == "compare":
+        from .compare import compare_main
+        compare_main(out=args.out, T=args.T)
         return 0
     parser.error(f"unknown command {args.command!r}")
     return 2

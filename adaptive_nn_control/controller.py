@@ -134,6 +134,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
             raise ValueError(f"name: controller params {clash} collide with the plant's "
                              f"params; choose another controller name than {name!r}")
         self.law = law
+        self.plant = plant          # for its signal labels only; the law never calls it
         self.plant_outputs = list(plant.output_labels)
         self.ref_labels = [f"{ref}[{i}]" for i in range(n)]
         self.ref_dot_labels = [f"{ref}_dot[{i}]" for i in range(n)]

@@ -35,7 +35,9 @@ def paper_bounds(margin=PAPER_DEFAULTS["bound_margin"], domain=(-8.0, 8.0), plan
     """Bounds on G for the paper's example, from (47) over the domain.
 
     Each entry's range over ``x in domain`` is widened by a relative margin:
-    ``lower = (1 - margin) min g``, ``upper = (1 + margin) max g``. With
+    ``lower = (1 - margin) min g``, ``upper = (1 + margin) max g``; a pair
+    ``(lower_margin, upper_margin)`` widens the two sides differently (a
+    lower margin of 0.35 admits a 30% loss of control effectiveness). With
     ``margin = 0`` the constant entries w2, w6 get degenerate intervals
     (their estimates are pinned to the truth); the default 0.2 leaves every
     entry something to learn and keeps the M-matrix margin comfortable
@@ -45,15 +47,18 @@ def paper_bounds(margin=PAPER_DEFAULTS["bound_margin"], domain=(-8.0, 8.0), plan
     -------
     G_lower, G_upper : ndarray, shape (2, 2)
     """
-    if not (np.isfinite(margin) and 0 <= margin < 1):
-        raise ValueError(f"margin: expected 0 <= margin < 1; received {margin!r}")
+    lo_m, hi_m = (margin, margin) if np.ndim(margin) == 0 else tuple(margin)
+    for m in (lo_m, hi_m):
+        if not (np.isfinite(m) and 0 <= m < 1):
+            raise ValueError(f"margin: expected 0 <= margin < 1 (or a (lower, upper) pair "
+                             f"of them); received {margin!r}")
     plant = paper_plant() if plant is None else plant
     xs = np.linspace(domain[0], domain[1], 1601)
     L, U = np.zeros((2, 2)), np.zeros((2, 2))
     for j, k, nm in _G_ENTRIES:
         v = plant.truth[nm](xs)
-        L[j, k] = (1 - margin) * v.min()
-        U[j, k] = (1 + margin) * v.max()
+        L[j, k] = (1 - lo_m) * v.min()
+        U[j, k] = (1 + hi_m) * v.max()
     return L, U
 
 

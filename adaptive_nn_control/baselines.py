@@ -1,0 +1,267 @@
+"""Baseline controllers to put next to the neural controller.
+
+Every baseline here is a :class:`control.NonlinearIOSystem` with the same
+signals as :class:`~adaptive_nn_control.NeuralSMCController`: inputs are the
+plant's outputs, then ``xd[i]`` and ``xd_dot[i]``; outputs are the plant's
+input labels. So one closed-loop builder and one reference array serve them
+all, and a user swaps controllers in the same script.
+
+The LQR baselines are designed with python-control's own tools
+(``ct.linearize``, ``ct.lqr`` with ``integral_action``,
+``ct.create_statefbk_iosystem``, including its gain scheduling) on a
+*designer's model* passed in by the user: the baselines need a model, the
+neural controller only bounds on G.
+"""
+
+import control as ct
+import numpy as np
+
+from .controller import NeuralSMCController
+
+__all__ = [
+    "model_feedforward",
+    "lqr_baseline",
+    "gainsched_lqr_baseline",
+    "fixed_smc_baseline",
+    "neural_no_sliding_baseline",
+    "equilibrium_input",
+]
+
+
+def _check_model(model, name="model"):
+    if not (hasattr(model, "f") and hasattr(model, "G")
+            and isinstance(model, ct.NonlinearIOSystem)):
+        raise TypeError(f"{name}: expected a ControlAffinePlant (from control_affine_plant "
+                        f"or paper_plant); received {type(model).__name__}")
+    return model.nstates
+
+
+def equilibrium_input(model, x, params=None):
+    """The input that holds ``x`` at rest in the model: ``u = -G(x)^-1 f(x)``."""
+    x = np.asarray(x, dtype=float)
+    p = dict(model.params, **(params or {}))
+    return -np.linalg.solve(model.G(0.0, x, p), model.f(0.0, x, p))
+
+
+def model_feedforward(model, name="ffwd", ref="xd"):
+    """Model-inverting feedforward ``u_d = G_d(x_d)^-1 (xdot_d - f_d(x_d))``.
+
+    A static block: inputs ``{ref}[i]``, ``{ref}_dot[i]``; outputs ``ud[i]``
+    (the desired input of ``ct.create_statefbk_iosystem``'s trajectory
+    pattern). With the true model and a feasible reference it makes the
+    reference an exact trajectory of the plant.
+    """
+    n = _check_model(model)
+    refs = [f"{ref}[{i}]" for i in range(n)]
+    refs_dot = [f"{ref}_dot[{i}]" for i in range(n)]
+
+    def outfcn(t, x, u, params):
+        xd, xd_dot = u[:n], u[n:]
+        return np.linalg.solve(model.G(t, xd, params), xd_dot - model.f(t, xd, params))
+
+    return ct.nlsys(None, outfcn, inputs=refs + refs_dot,
+                    outputs=[f"ud[{i}]" for i in range(n)], name=name, dt=None,
+                    params=dict(model.params))
+
+
+def _weight(W, n, nm):
+    """A weight matrix from None (identity), n diagonal weights or an (n, n) array."""
+    if W is None:
+        return np.eye(n)
+    W = np.asarray(W, dtype=float)
+    if W.ndim <= 1 and W.size in (1, n):
+        W = np.diag(np.broadcast_to(W.ravel(), (n,)))
+    if W.shape != (n, n) or not np.all(np.isfinite(W)):
+        raise ValueError(f"{nm}: expected {n} diagonal weights or a finite ({n}, {n}) "
+                         f"matrix; received shape {W.shape}")
+    return W
+
+
+def _lqr_weights(n, Q, R, Qi):
+    Qa = np.zeros((2 * n, 2 * n))
+    Qa[:n, :n] = _weight(Q, n, "Q")
+    Qa[n:, n:] = _weight(Qi, n, "Qi")
+    return Qa, _weight(R, n, "R")
+
+
+def _with_feedforward(model, fb, name):
+    """Join the feedforward and a statefbk controller into one block."""
+    n = model.nstates
+    ff = model_feedforward(model, name=f"{name}_ffwd")
+    ins = list(model.output_labels) + [f"xd[{i}]" for i in range(n)] + \
+        [f"xd_dot[{i}]" for i in range(n)]
+    outs = list(model.input_labels)
+    return ct.interconnect([ff, fb], inplist=ins, inputs=ins, outlist=outs, outputs=outs,
+                           name=name)
+
+
+def lqr_baseline(model, Q=None, R=None, Qi=None, x_op=None, name="lqr"):
+    """LQR with integral action and model-based feedforward, at one operating point.
+
+    Design: ``ct.linearize(model, x_op, u_op)`` (u_op holds x_op at rest),
+    then ``K = ct.lqr(lin, Qa, R, integral_action=I)`` with
+    ``Qa = blkdiag(Q, Qi)``, then ``ct.create_statefbk_iosystem(model, K,
+    integral_action=I)``: ``u = u_d - K_p (x - x_d) - K_i int(x - x_d)``,
+    with ``u_d`` from :func:`model_feedforward`.
+
+    Parameters
+    ----------
+    model : ControlAffinePlant
+        The designer's model (may differ from the truth). Its signal labels
+        must match the plant's.
+    Q, R, Qi : array_like, optional
+        State, input and integral weights (default identity).
+    x_op : array_like, optional
+        Operating point (default zeros).
+    name : str
+
+    Returns
+    -------
+    ctrl : InterconnectedSystem
+        Inputs: plant outputs, ``xd[i]``, ``xd_dot[i]``; outputs the plant's
+        input labels. Its states are the integrators (start at zero). The
+        gain is in ``ctrl.K``.
+    """
+    n = _check_model(model)
+    x_op = np.zeros(n) if x_op is None else np.asarray(x_op, float)
+    u_op = equilibrium_input(model, x_op)
+    lin = ct.linearize(model, x_op, u_op)
+    Qa, R = _lqr_weights(n, Q, R, Qi)
+    K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(n))
+    fb, _ = ct.create_statefbk_iosystem(model, K, integral_action=np.eye(n),
+                                        name=f"{name}_fb", xd_labels="xd[{i}]",
+                                        ud_labels="ud[{i}]")
+    ctrl = _with_feedforward(model, fb, name)
+    ctrl.K = K
+    return ctrl
+
+
+def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=None,
+                           other_states=None, name="gainsched_lqr"):
+    """Gain-scheduled LQR with integral action and model feedforward.
+
+    At each scheduling point the model is linearized about the equilibrium
+    there (the scheduled states at the point, the others at
+    ``other_states``, default 0, with the input that holds it at rest) and
+    ``ct.lqr(lin, Qa, R, integral_action=I)`` gives ``K_j = [K_p, K_i]``, as
+    in :func:`lqr_baseline`. ``ct.create_statefbk_iosystem((gains, points),
+    gainsched_indices=...)`` interpolates them on the measured states.
+
+    Parameters
+    ----------
+    model : ControlAffinePlant
+        The designer's model.
+    points : array_like, shape (N,) or (N, len(sched_states))
+        Scheduling points.
+    sched_states : sequence of int or str
+        The scheduled states (for the paper's plant, ``('x',)``: B depends on x).
+    Q, R, Qi, other_states, name
+        As for :func:`lqr_baseline`.
+
+    Notes
+    -----
+    python-control 0.10.2 cannot combine a gain schedule with its own
+    ``integral_action``: the interpolated gain comes back with an extra
+    leading axis and the integral term fails with a shape error. So the
+    integrators live in a small block of their own here (``eta' = x - x_d``)
+    and the scheduled gain ``[K_p, K_i]`` acts on the stacked ``[x; eta]``
+    against ``[x_d; 0]``: the same law, ``u = u_d - K_p (x - x_d) - K_i eta``.
+    """
+    n = _check_model(model)
+    labels = list(model.state_labels)
+    idx = [labels.index(k) if isinstance(k, str) else int(k) for k in sched_states]
+    points = np.asarray(points, dtype=float)
+    if points.ndim == 1:
+        points = points[:, None]
+    if points.ndim != 2 or points.shape[1] != len(idx) or points.shape[0] < 2:
+        raise ValueError(f"points: expected shape (N >= 2, {len(idx)}) for the scheduled "
+                         f"states {[labels[i] for i in idx]}; received shape {points.shape}")
+    base = np.zeros(n) if other_states is None else np.asarray(other_states, float)
+    Qa, R = _lqr_weights(n, Q, R, Qi)
+    gains = []
+    for mu in points:
+        xe = base.copy()
+        xe[idx] = mu
+        lin = ct.linearize(model, xe, equilibrium_input(model, xe))
+        K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(n))
+        gains.append(K)
+    eta = [f"{name}_eta[{i}]" for i in range(n)]
+    xs = list(model.output_labels)
+    xd = [f"xd[{i}]" for i in range(n)]
+    integ = ct.nlsys(lambda t, x, u, params: u[:n] - u[n:], None, inputs=xs + xd,
+                     outputs=eta, states=eta, name=f"{name}_int", dt=0)
+    # a stand-in of the stacked state [x; eta], for create_statefbk_iosystem's labels
+    stacked = ct.nlsys(lambda t, x, u, params: np.zeros(2 * n), None, inputs=list(model.input_labels),
+                       states=xs + eta, outputs=xs + eta, name=f"{name}_stacked", dt=0)
+    fb, _ = ct.create_statefbk_iosystem(
+        stacked, (gains, points), gainsched_indices=[xs[i] for i in idx],
+        name=f"{name}_fb", xd_labels=xd + [f"{name}_etad[{i}]" for i in range(n)],
+        ud_labels="ud[{i}]")
+    ff = model_feedforward(model, name=f"{name}_ffwd")
+    ins = xs + xd + [f"xd_dot[{i}]" for i in range(n)]
+    outs = list(model.input_labels)
+    ctrl = ct.interconnect([ff, integ, fb], inplist=ins, inputs=ins, outlist=outs,
+                           outputs=outs, name=name,
+                           ignore_inputs=[f"{name}_etad[{i}]" for i in range(n)])
+    ctrl.gains, ctrl.points = gains, points
+    return ctrl
+
+
+def fixed_smc_baseline(neural, psi, name="fixed_smc", sliding=None):
+    """Ablation: the neural controller's law with no learning and fixed bounds.
+
+    The certainty-equivalent model is frozen at the networks' priors (they
+    become the nominal model ``f0``, ``G0``, with no weight states), and psi
+    is held at the given fixed bounds (``gamma_psi = 0``, ``psi0 = psi``):
+    a sliding-mode controller with fixed gains on a fixed model. Same law,
+    same bounds and pairing, no adaptation; only the eta and psi states.
+
+    Parameters
+    ----------
+    neural : NeuralSMCController
+        The controller to ablate.
+    psi : float or array_like (n, n+1)
+        Fixed reconstruction-error bounds (they should cover the error of the
+        frozen model for the sliding term to dominate it).
+    """
+    if not isinstance(neural, NeuralSMCController):
+        raise TypeError(f"neural: expected a NeuralSMCController; received "
+                        f"{type(neural).__name__}")
+    prior = neural.initial_state()
+
+    def f0(x):
+        return neural.estimates(x, prior, clip=False)[0]
+
+    def G0(x):
+        return neural.estimates(x, prior, clip=False)[1]
+
+    law = neural.law
+    pre = law.prefix
+    return NeuralSMCController(
+        neural.plant, None, None, law.G_lower, law.G_upper, c=neural.params[pre + "c"],
+        eps=neural.params[pre + "eps"], sigma=neural.params[pre + "sigma"], gamma_psi=0.0,
+        psi0=psi, delta=neural.params[pre + "delta"], pairing=neural.pairing,
+        sliding=law.sliding if sliding is None else sliding, f0=f0, G0=G0,
+        diagnostics=neural.diagnostics, name=name)
+
+
+def neural_no_sliding_baseline(neural, name="neural_no_sliding"):
+    """Ablation: the neural certainty-equivalent control without its sliding term."""
+    return _rebuild(neural, name, sliding="off")
+
+
+def _rebuild(neural, name, **changes):
+    if not isinstance(neural, NeuralSMCController):
+        raise TypeError(f"neural: expected a NeuralSMCController; received "
+                        f"{type(neural).__name__}")
+    law = neural.law
+    f_nets, G_nets = neural.networks_with_weights(law.theta0)
+    pre = law.prefix
+    kw = dict(c=neural.params[pre + "c"], eps=neural.params[pre + "eps"],
+              sigma=neural.params[pre + "sigma"], gamma_psi=neural.params[pre + "gamma_psi"],
+              psi0=neural.params[pre + "psi0"], delta=neural.params[pre + "delta"],
+              pairing=neural.pairing, sliding=law.sliding, f0=law.f0, G0=law.G0,
+              projection=law.proj_lo is not None, diagnostics=neural.diagnostics)
+    kw.update(changes)
+    return NeuralSMCController(neural.plant, f_nets, G_nets, law.G_lower, law.G_upper,
+                               name=name, **kw)

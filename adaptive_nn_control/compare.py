@@ -1,0 +1,361 @@
+"""Comparison runner: several controllers, several scenarios, one table.
+
+A *scenario* is a truth plant plus the *designer's model* that the
+model-based baselines are designed on. A *controller spec* builds its block
+from the scenario (the neural controllers ignore the model and use only
+their bounds on G). Every block has the same signals (plant outputs,
+``xd[i]``, ``xd_dot[i]`` in; plant input labels out), so one closed-loop
+builder and one reference serve them all. Each run goes through
+``ct.input_output_response`` with the solver settings its controller needs.
+"""
+
+import csv
+import io
+import json
+import os
+import time
+from dataclasses import dataclass, field
+
+import control as ct
+import numpy as np
+
+from .baselines import (fixed_smc_baseline, gainsched_lqr_baseline, lqr_baseline,
+                        neural_no_sliding_baseline)
+from .controller import NeuralSMCController
+from .example import paper_controller, paper_reference
+from .metrics import tracking_metrics
+from .plants import PAPER_A, control_affine_plant, paper_plant
+from .simulation import DEFAULT_SOLVER, SimulationError, simulate
+
+__all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison",
+           "with_effectiveness_loss", "scaled_model", "paper_scenarios",
+           "paper_controller_specs", "compare_main"]
+
+#: The labels used in tables and files.
+LABELS = ("neural", "lqr", "gainsched-lqr", "fixed-smc", "neural-no-sliding")
+
+
+@dataclass
+class Scenario:
+    """A truth plant and the designer's model of it."""
+
+    name: str
+    plant: object
+    model: object
+    description: str = ""
+
+
+@dataclass
+class ControllerSpec:
+    """How to build one controller for a scenario, and how to simulate it.
+
+    ``build(scenario) -> block``; ``solver`` is a dict of solve_ivp settings
+    (``method``, ``rtol``, ...).
+    """
+
+    label: str
+    build: object
+    solver: dict = field(default_factory=lambda: dict(DEFAULT_SOLVER))
+
+
+def with_effectiveness_loss(plant, t_loss, factor, name=None):
+    """The plant with its control effectiveness G scaled by ``factor`` from ``t_loss`` on.
+
+    Actuator damage, the classic flight-control case: ``G(t, x) = eta(t) G(x)``
+    with ``eta = 1`` before ``t_loss`` and ``factor`` after.
+    """
+    if not (np.isfinite(factor) and factor > 0):
+        raise ValueError(f"factor: expected a finite value > 0; received {factor!r}")
+
+    def G(t, x, params):
+        return (factor if t >= t_loss else 1.0) * plant.G(t, x, params)
+
+    return control_affine_plant(plant.f, G, plant.nstates, states=plant.state_labels,
+                                inputs=plant.input_labels, name=name or plant.name,
+                                params=dict(plant.params), truth=plant.truth)
+
+
+def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
+    """A designer's model: the plant with f and G scaled elementwise.
+
+    For the paper's plant, pass ``A`` (the model's own A matrix) to replace
+    f entirely; ``G_scale`` multiplies G(x) elementwise.
+    """
+    n = plant.nstates
+    Gs = np.ones((n, n)) if G_scale is None else np.asarray(G_scale, float)
+    fs = np.ones(n) if f_scale is None else np.asarray(f_scale, float)
+    if A is not None:
+        A = np.asarray(A, float)
+
+        def f(t, x, params):
+            return A @ x
+    else:
+        def f(t, x, params):
+            return fs * plant.f(t, x, params)
+
+    def G(t, x, params):
+        return Gs * plant.G(t, x, params)
+
+    return control_affine_plant(f, G, n, states=plant.state_labels, inputs=plant.input_labels,
+                                name=name or f"{plant.name}_model", params=dict(plant.params))
+
+
+#: Model mismatch of the paper's example: each entry of A and B off by 30%,
+#: alternating in sign (the designer over-estimates the diagonal of A and
+#: under-estimates its coupling, and mis-sizes every effectiveness).
+PAPER_MISMATCH = {"A": np.array([[1.3, 0.7], [0.7, 1.3]]),
+                  "B": np.array([[0.7, 1.3], [1.3, 0.7]])}
+
+
+def paper_scenarios(t_loss=30.0, loss_factor=0.7):
+    """The three scenarios of the paper's example.
+
+    - ``truth-known``: the baselines are designed on the true model (47).
+    - ``model-mismatch``: the designer's A and B have every entry off by
+      30% (``PAPER_MISMATCH``: A scaled by [[1.3, 0.7], [0.7, 1.3]], B by
+      [[0.7, 1.3], [1.3, 0.7]]). The neural controller keeps its bounds.
+    - ``effectiveness-loss``: at ``t_loss`` the plant's G drops to
+      ``loss_factor`` of its value (30% loss), within the neural
+      controller's bounds; the baselines keep their nominal design.
+    """
+    truth = paper_plant()
+    mism = scaled_model(truth, A=PAPER_A * PAPER_MISMATCH["A"], G_scale=PAPER_MISMATCH["B"])
+    return [
+        Scenario("truth-known", truth, truth, "baselines designed on the true model (47)"),
+        Scenario("model-mismatch", truth, mism,
+                 "designer's A and B off by 30% per entry (PAPER_MISMATCH)"),
+        Scenario("effectiveness-loss", with_effectiveness_loss(truth, t_loss, loss_factor),
+                 truth, f"G drops to {loss_factor:g} of nominal at t = {t_loss:g} s"),
+    ]
+
+
+def _fixed_psi(neural, model, lower, upper, num=41):
+    """Fixed bounds for the no-learning SMC: its prior model's error against the designer's model."""
+    law = neural.law
+    n = law.n
+    axes = [np.linspace(lo, hi, num) for lo, hi in zip(lower, upper)]
+    X = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
+    psi = np.zeros((n, n + 1))
+    for x in X:
+        f_hat, G_hat = neural.estimates(x)
+        psi[:, 0] = np.maximum(psi[:, 0], np.abs(model.f(0.0, x, model.params) - f_hat))
+        psi[:, 1:] = np.maximum(psi[:, 1:], np.abs(model.G(0.0, x, model.params) - G_hat))
+    return psi
+
+
+def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_points=None,
+                           domain=((-4.0, -4.0), (4.0, 4.0))):
+    """The five controllers of the comparison, for the paper's plant.
+
+    - ``neural``: :func:`paper_controller` with bounds widened to admit a
+      30% effectiveness loss (lower margin 0.35).
+    - ``lqr``: :func:`lqr_baseline` at the origin.
+    - ``gainsched-lqr``: :func:`gainsched_lqr_baseline` scheduled on x.
+    - ``fixed-smc``: the neural law with no learning, psi fixed at the prior
+      model's error against the designer's model over ``domain``. It uses the
+      smooth switching variant (delta 0.05) and BDF: with bounds that large,
+      the paper-exact switching cost about 1.1e4 right-hand-side evaluations
+      per simulated second under RK45 (measured on 10 s), against 54 here.
+    - ``neural-no-sliding``: the neural law without its sliding term.
+
+    LQR weights (Bryson's rule: 0.05 of state error, 0.05 s of integrated
+    error, 30 units of input): ``Q = diag(400, 400)``, ``Qi = diag(400, 400)``,
+    ``R = diag(1/900, 1/900)``, unless ``lqr_weights = (Q, Qi, R)``.
+    """
+    Q, Qi, R = lqr_weights or ([400.0, 400.0], [400.0, 400.0], [1 / 900, 1 / 900])
+    points = np.linspace(-6.0, 6.0, 7) if sched_points is None else sched_points
+    lqr_solver = {"method": "RK45", "rtol": 1e-6, "atol": 1e-8}
+
+    def neural(sc):
+        return paper_controller(sc.plant, name="neural", bound_margin=bound_margin)
+
+    def fixed(sc):
+        nn = paper_controller(sc.plant, name="fixed", bound_margin=bound_margin)
+        return fixed_smc_baseline(nn, _fixed_psi(nn, sc.model, *domain), name="fixed_smc",
+                                  sliding="smooth")
+
+    def nosl(sc):
+        return neural_no_sliding_baseline(
+            paper_controller(sc.plant, name="nosl", bound_margin=bound_margin),
+            name="neural_no_sliding")
+
+    return [
+        ControllerSpec("neural", neural),
+        ControllerSpec("lqr", lambda sc: lqr_baseline(sc.model, Q=Q, R=R, Qi=Qi), lqr_solver),
+        ControllerSpec("gainsched-lqr", lambda sc: gainsched_lqr_baseline(
+            sc.model, points, ("x",), Q=Q, R=R, Qi=Qi), lqr_solver),
+        # smooth switching and a stiff solver: with bounds that cover a frozen
+        # model, the paper-exact switching needs ~1e4 evaluations per second
+        ControllerSpec("fixed-smc", fixed, {"method": "BDF", "rtol": 1e-3, "atol": 1e-6}),
+        ControllerSpec("neural-no-sliding", nosl),
+    ]
+
+
+class ComparisonTable(list):
+    """A list of records (dicts), with markdown, CSV and JSON export."""
+
+    columns = ("scenario", "controller", "success", "rms_error_last_third", "rms_error",
+               "iae", "ise", "itae", "peak_error", "control_energy", "chattering_index",
+               "settling_time", "rhs_evaluations", "wall_time_s", "message")
+
+    def to_markdown(self):
+        cols = [c for c in self.columns if c != "message"]
+        out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+        for r in self:
+            out.append("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |")
+        failed = [r for r in self if not r["success"]]
+        if failed:
+            out.append("")
+            for r in failed:
+                out.append(f"- {r['controller']} / {r['scenario']} failed: {r['message']}")
+        return "\n".join(out) + "\n"
+
+    def to_csv(self):
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=list(self.columns), extrasaction="ignore")
+        w.writeheader()
+        for r in self:
+            w.writerow({c: r.get(c) for c in self.columns})
+        return buf.getvalue()
+
+    def to_json(self):
+        return json.dumps(list(self), indent=2, default=_json_default)
+
+
+def _fmt(v):
+    if isinstance(v, bool):
+        return "yes" if v else "**no**"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return "" if v is None else str(v)
+
+
+def _json_default(v):
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    return str(v)
+
+
+def _closed_loop(plant, block):
+    n = plant.nstates
+    refs = [f"xd[{i}]" for i in range(n)] + [f"xd_dot[{i}]" for i in range(n)]
+    outs = list(plant.output_labels) + list(plant.input_labels)
+    extra = [lab for lab in block.output_labels if lab not in outs]
+    return ct.interconnect([plant, block], inplist=refs, inputs=refs, outlist=outs + extra,
+                           outputs=outs + extra, name=f"{block.name}_loop")
+
+
+def _block_initial_state(block):
+    if isinstance(block, NeuralSMCController):
+        return block.initial_state()
+    return np.zeros(block.nstates)      # LQR integrators start at zero
+
+
+def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
+    """Run every controller on every scenario; return a :class:`ComparisonTable`.
+
+    Parameters
+    ----------
+    scenarios : list of Scenario
+    controllers : list of ControllerSpec
+    timepts, inputs : array_like
+        Time grid and reference ``[xd; xd_dot]`` (2n, T), shared by all.
+    x0 : array_like
+        Initial plant state.
+    progress : callable, optional
+        Called with a one-line message after each run.
+
+    Returns
+    -------
+    table : ComparisonTable
+        One record per (scenario, controller), with the metrics of
+        :func:`~adaptive_nn_control.metrics.tracking_metrics` on the
+        tracking error and the applied control, ``success`` and, for a run
+        that failed, ``message``. Each record also keeps ``time``, ``error``
+        (n, T) for the overlay figures (dropped by the exports).
+    """
+    timepts = np.asarray(timepts, float)
+    inputs = np.asarray(inputs, float)
+    table = ComparisonTable()
+    for sc in scenarios:
+        n = sc.plant.nstates
+        for spec in controllers:
+            rec = {"scenario": sc.name, "controller": spec.label, "success": False,
+                   "message": "", "solver": spec.solver}
+            t0 = time.perf_counter()
+            try:
+                block = spec.build(sc)
+                cl = _closed_loop(sc.plant, block)
+                X0 = np.concatenate([np.asarray(x0, float), _block_initial_state(block)])
+                resp, info = simulate(cl, timepts, inputs, X0, solver=spec.solver)
+                e = np.asarray(resp.outputs[:n]) - inputs[:n]
+                u = np.asarray(resp.outputs[n:2 * n])
+                m = tracking_metrics(timepts, e, u)
+                rec.update(m.as_dict())
+                rec.update(success=True, rhs_evaluations=info["rhs_evaluations"],
+                           _time=timepts, _error=e)
+            except (SimulationError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+                rec["message"] = f"{type(exc).__name__}: {exc}"
+            rec["wall_time_s"] = time.perf_counter() - t0
+            table.append(rec)
+            if progress:
+                status = (f"rms_last_third={rec['rms_error_last_third']:.4g}"
+                          if rec["success"] else "FAILED")
+                progress(f"{sc.name:>20s} {spec.label:>18s}: {status} "
+                         f"({rec['wall_time_s']:.1f} s)")
+    return table
+
+
+def _export(table):
+    return ComparisonTable({k: v for k, v in r.items() if not k.startswith("_")} for r in table)
+
+
+def plot_overlay(table, scenario, ax=None):
+    """Tracking error |e(t)| of every controller in one scenario, overlaid."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+        _, ax = plt.subplots(figsize=(8, 4))
+    for r in table:
+        if r["scenario"] == scenario and r["success"]:
+            ax.semilogy(r["_time"], np.linalg.norm(r["_error"], axis=0) + 1e-12,
+                        label=r["controller"], lw=1.2)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("|e|")
+    ax.set_title(f"Tracking error, scenario {scenario}")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return ax
+
+
+def compare_main(out="out/compare", T=60.0, quiet=False):
+    """``python -m adaptive_nn_control compare``: the paper's comparison, files into ``out``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(out, exist_ok=True)
+    t = np.linspace(0.0, T, int(round(100 * T)) + 1)
+    xd, xd_dot = paper_reference(t)
+    table = run_comparison(paper_scenarios(t_loss=T / 2), paper_controller_specs(), t,
+                           np.vstack([xd, xd_dot]), [0.5, -0.5],
+                           progress=None if quiet else print)
+    clean = _export(table)
+    with open(os.path.join(out, "comparison.md"), "w") as fh:
+        fh.write(f"# Comparison on the paper's example (T = {T:g} s)\n\n")
+        fh.write(clean.to_markdown())
+    with open(os.path.join(out, "comparison.csv"), "w") as fh:
+        fh.write(clean.to_csv())
+    with open(os.path.join(out, "comparison.json"), "w") as fh:
+        fh.write(clean.to_json())
+    for sc in dict.fromkeys(r["scenario"] for r in table):
+        fig, ax = plt.subplots(figsize=(8, 4))
+        plot_overlay(table, sc, ax=ax)
+        fig.tight_layout()
+        fig.savefig(os.path.join(out, f"overlay_{sc}.png"), dpi=110)
+        plt.close(fig)
+    if not quiet:
+        print(clean.to_markdown())
+        print(f"wrote {out}/comparison.md, comparison.csv, comparison.json, overlay_*.png")
+    return clean
