@@ -7,7 +7,7 @@ reconstruction error on a dense grid. Then
 
     V = 1/2 s^T s + sum_i |theta_i - theta*_i|^2 / (2 Gamma_i)
                   + sum_jm (psi_jm - psibar*_jm)^2 / (2 gamma_psi_jm)       (16)
-    V' <= -c V + lambda,   c = min(2, sigma * min(Gamma, gamma_psi))       (30)
+    V' <= -c V + lambda,   c = min(2 min k, sigma * min(Gamma, gamma_psi))  (30)
     lambda = sum_jm kappa eps psibar*_jm
              + sigma/2 (sum_i |theta*_i - theta0_i|^2 + sum_jm |psibar*_jm - psi0_jm|^2)
 
@@ -145,7 +145,8 @@ class UUBBound:
         th_err = theta - col(self.theta_star)
         psi_err = psi - col(self.psibar_star.ravel())
         sig = P["sigma"]
-        return (-np.sum(s * s, axis=0) + KAPPA * P["eps"] * self.psibar_star.sum()
+        k = P["k"] if s.ndim == 1 else P["k"][:, None]
+        return (-np.sum(k * s * s, axis=0) + KAPPA * P["eps"] * self.psibar_star.sum()
                 - sig * np.sum(th_err * (theta - col(law.theta0)), axis=0)
                 - sig * np.sum(psi_err * (psi - col(P["psi0"].ravel())), axis=0))
 
@@ -188,7 +189,7 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None):
     lam = (KAPPA * P["eps"] * psibar.sum()
            + 0.5 * sigma * (np.sum((theta_star - law.theta0) ** 2)
                             + np.sum((psibar - P["psi0"]) ** 2)))
-    c = min(2.0, sigma * min(rates.min(), gpsi.min()))
+    c = min(2.0 * P["k"].min(), sigma * min(rates.min(), gpsi.min()))
     return UUBBound(ctrl=ctrl, theta_star=theta_star, psi_star=psi_star, psibar_star=psibar,
                     lam=float(lam), c=float(c), mu=float(np.sqrt(2 * lam / c)),
                     rates=rates, gamma_psi=gpsi)

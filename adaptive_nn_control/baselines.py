@@ -239,6 +239,7 @@ def fixed_smc_baseline(neural, psi, name="fixed_smc", sliding=None):
     pre = law.prefix
     return NeuralSMCController(
         neural.plant, None, None, law.G_lower, law.G_upper, c=neural.params[pre + "c"],
+        k=neural.params[pre + "k"],
         eps=neural.params[pre + "eps"], sigma=neural.params[pre + "sigma"], gamma_psi=0.0,
         psi0=psi, delta=neural.params[pre + "delta"], pairing=neural.pairing,
         sliding=law.sliding if sliding is None else sliding, f0=f0, G0=G0,
@@ -257,7 +258,7 @@ def _rebuild(neural, name, **changes):
     law = neural.law
     f_nets, G_nets = neural.networks_with_weights(law.theta0)
     pre = law.prefix
-    kw = dict(c=neural.params[pre + "c"], eps=neural.params[pre + "eps"],
+    kw = dict(c=neural.params[pre + "c"], k=neural.params[pre + "k"], eps=neural.params[pre + "eps"],
               sigma=neural.params[pre + "sigma"], gamma_psi=neural.params[pre + "gamma_psi"],
               psi0=neural.params[pre + "psi0"], delta=neural.params[pre + "delta"],
               pairing=neural.pairing, sliding=law.sliding, f0=law.f0, G0=law.G0,

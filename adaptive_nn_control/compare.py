@@ -29,7 +29,7 @@ from .simulation import DEFAULT_SOLVER, SimulationError, simulate
 
 __all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison",
            "with_effectiveness_loss", "scaled_model", "paper_scenarios",
-           "paper_controller_specs", "compare_main"]
+           "paper_controller_specs", "compare_main", "verdict", "COMPARE_NEURAL"]
 
 #: The labels used in tables and files.
 LABELS = ("neural", "lqr", "gainsched-lqr", "fixed-smc", "neural-no-sliding")
@@ -143,12 +143,24 @@ def _fixed_psi(neural, model, lower, upper, num=41):
     return psi
 
 
+#: The neural controller's settings in the comparison (the rest as in
+#: :data:`~adaptive_nn_control.PAPER_DEFAULTS`): a faster integral action
+#: (c = 5) and a wider boundary layer (eps = 2) than the reproduction's.
+#: With the reproduction's c = 1, eps = 0.5 the neural controller lost to
+#: LQR under mismatch (RMS 0.0297 against 0.0213): the paper-exact
+#: switching chattered (chattering index 1276/s) and the error dynamics
+#: were slow (poles at -1, against LQR's -79 and -11.7).
+COMPARE_NEURAL = {"c": 5.0, "eps": 2.0}
+
+
 def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_points=None,
-                           domain=((-4.0, -4.0), (4.0, 4.0))):
+                           domain=((-4.0, -4.0), (4.0, 4.0)), neural_kwargs=None):
     """The five controllers of the comparison, for the paper's plant.
 
     - ``neural``: :func:`paper_controller` with bounds widened to admit a
-      30% effectiveness loss (lower margin 0.35).
+      30% effectiveness loss (lower margin 0.35) and :data:`COMPARE_NEURAL`
+      (c = 5, eps = 2; ``neural_kwargs`` replaces them). The two ablations
+      share these settings.
     - ``lqr``: :func:`lqr_baseline` at the origin.
     - ``gainsched-lqr``: :func:`gainsched_lqr_baseline` scheduled on x.
     - ``fixed-smc``: the neural law with no learning, psi fixed at the prior
@@ -163,20 +175,22 @@ def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_poi
     ``R = diag(1/900, 1/900)``, unless ``lqr_weights = (Q, Qi, R)``.
     """
     Q, Qi, R = lqr_weights or ([400.0, 400.0], [400.0, 400.0], [1 / 900, 1 / 900])
+    nkw = dict(COMPARE_NEURAL if neural_kwargs is None else neural_kwargs,
+               bound_margin=bound_margin)
     points = np.linspace(-6.0, 6.0, 7) if sched_points is None else sched_points
     lqr_solver = {"method": "RK45", "rtol": 1e-6, "atol": 1e-8}
 
     def neural(sc):
-        return paper_controller(sc.plant, name="neural", bound_margin=bound_margin)
+        return paper_controller(sc.plant, name="neural", **nkw)
 
     def fixed(sc):
-        nn = paper_controller(sc.plant, name="fixed", bound_margin=bound_margin)
+        nn = paper_controller(sc.plant, name="fixed", **nkw)
         return fixed_smc_baseline(nn, _fixed_psi(nn, sc.model, *domain), name="fixed_smc",
                                   sliding="smooth")
 
     def nosl(sc):
         return neural_no_sliding_baseline(
-            paper_controller(sc.plant, name="nosl", bound_margin=bound_margin),
+            paper_controller(sc.plant, name="nosl", **nkw),
             name="neural_no_sliding")
 
     return [
@@ -220,6 +234,33 @@ class ComparisonTable(list):
 
     def to_json(self):
         return json.dumps(list(self), indent=2, default=_json_default)
+
+
+def verdict(table, metric="rms_error_last_third", subject="neural"):
+    """Plain-words ranking per scenario: where ``subject`` wins and where it loses.
+
+    Returns a list of lines (markdown bullets), computed from the table.
+    """
+    lines = []
+    for sc in dict.fromkeys(r["scenario"] for r in table):
+        ok = sorted((r for r in table if r["scenario"] == sc and r["success"]),
+                    key=lambda r: r[metric])
+        mine = next((r for r in ok if r["controller"] == subject), None)
+        if not ok or mine is None:
+            lines.append(f"- {sc}: {subject} has no successful run")
+            continue
+        rank = ok.index(mine) + 1
+        best = ok[0]
+        if best is mine:
+            runner = ok[1] if len(ok) > 1 else None
+            tail = (f", {runner[metric] / mine[metric]:.2g}x better than the next, "
+                    f"{runner['controller']} ({runner[metric]:.3g})") if runner else ""
+            lines.append(f"- {sc}: **{subject} wins** ({metric} {mine[metric]:.3g}{tail})")
+        else:
+            lines.append(f"- {sc}: {subject} **loses**, rank {rank} of {len(ok)} "
+                         f"({mine[metric]:.3g}); best is {best['controller']} "
+                         f"({best[metric]:.3g}, {mine[metric] / best[metric]:.2g}x smaller)")
+    return lines
 
 
 def _fmt(v):
@@ -344,6 +385,8 @@ def compare_main(out="out/compare", T=60.0, quiet=False):
     clean = _export(table)
     with open(os.path.join(out, "comparison.md"), "w") as fh:
         fh.write(f"# Comparison on the paper's example (T = {T:g} s)\n\n")
+        fh.write("## Verdict (RMS of |e| over the last third)\n\n")
+        fh.write("\n".join(verdict(clean)) + "\n\n## All metrics\n\n")
         fh.write(clean.to_markdown())
     with open(os.path.join(out, "comparison.csv"), "w") as fh:
         fh.write(clean.to_csv())
@@ -357,5 +400,6 @@ def compare_main(out="out/compare", T=60.0, quiet=False):
         plt.close(fig)
     if not quiet:
         print(clean.to_markdown())
+        print("\n".join(verdict(clean)))
         print(f"wrote {out}/comparison.md, comparison.csv, comparison.json, overlay_*.png")
     return clean

@@ -47,6 +47,12 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         intervals must exclude 0; off-diagonal intervals may contain 0.
     c : float or array_like (n,)
         Integral gains C = diag(c) > 0 of the sliding surface (15).
+    k : float or array_like (n,)
+        Gain K = diag(k) > 0 on s in the certainty-equivalent control,
+        ``G_hat u = -K s - f_hat + xdot_d - C e``. The paper uses K = I
+        (the default), which fixes the ideal error dynamics at ``s' = -s``;
+        a larger k speeds them up (*not in the paper*; the Lyapunov argument
+        carries over with ``-s^T K s`` and ``c = min(2 min k, sigma gamma)``).
     eps : float
         Boundary layer of the tanh smoothing (> 0).
     sigma : float
@@ -90,7 +96,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
     name), then the diagnostics. States: ``eta[j]``, ``theta_<net>[i]``,
     ``psi[j,m]``. Tunables in ``params`` (sweepable in
     ``ct.input_output_response(..., params=...)``): ``{name}_c``,
-    ``{name}_eps``, ``{name}_sigma``, ``{name}_gamma_psi``, ``{name}_psi0``,
+    ``{name}_k``, ``{name}_eps``, ``{name}_sigma``, ``{name}_gamma_psi``, ``{name}_psi0``,
     ``{name}_delta`` and one ``{name}_rate_<net>`` per network.
 
     The callbacks are pure: weights and bounds are states, and nothing is
@@ -102,7 +108,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
     """
 
     def __init__(self, plant, f_nets=None, G_nets=None, G_lower=None, G_upper=None, *,
-                 c=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
+                 c=1.0, k=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
                  pairing="auto", sliding="exact", f0=None, G0=None, projection=True,
                  diagnostics=True, ref="xd", name="nsmc"):
         if not isinstance(plant, ct.NonlinearIOSystem):
@@ -126,7 +132,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         prefix = name + "_"
         law = NeuralSMCLaw(
             n, plant.state_labels, f_nets, G_nets, G_lower, G_upper,
-            c=c, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0, delta=delta,
+            c=c, k=k, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0, delta=delta,
             pairing=pairing, sliding=sliding, f0=f0, G0=G0, projection=projection,
             prefix=prefix)
         clash = sorted(set(law.defaults) & set(plant.params))

@@ -23,7 +23,7 @@ SLIDING_MODES = ("exact", "smooth", "off")
 
 #: Controller tunables held in ``params`` (each prefixed, e.g. ``nsmc_eps``),
 #: plus one ``rate_<network>`` per network.
-PARAM_NAMES = ("c", "eps", "sigma", "gamma_psi", "psi0", "delta")
+PARAM_NAMES = ("c", "k", "eps", "sigma", "gamma_psi", "psi0", "delta")
 
 #: Width of the smooth projection's boundary layer, as a fraction of the box.
 #: The Lyapunov argument keeps holding when theta* lies in the inner box.
@@ -70,9 +70,12 @@ class NeuralSMCLaw:
     """
 
     def __init__(self, n, state_labels, f_nets, G_nets, G_lower, G_upper, *,
-                 c=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
+                 c=1.0, k=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
                  pairing="auto", sliding="exact", f0=None, G0=None,
                  projection=True, prefix="nsmc_", x_probe=None):
+        # the tunables, captured before any loop variable can shadow them
+        tunables = dict(c=c, k=k, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0,
+                        delta=delta)
         self.n = n = int(n)
         self.prefix = prefix
         self.state_labels = list(state_labels)
@@ -244,9 +247,7 @@ class NeuralSMCLaw:
         self.controller_state_labels = labels
 
         # -- default tunables (validated through the same parser as overrides) --
-        self.defaults = {prefix + "c": c, prefix + "eps": eps, prefix + "sigma": sigma,
-                         prefix + "gamma_psi": gamma_psi, prefix + "psi0": psi0,
-                         prefix + "delta": delta}
+        self.defaults = {prefix + key: tunables[key] for key in PARAM_NAMES}
         for d in self.networks:
             self.defaults[prefix + "rate_" + d["name"]] = d["rate"]
         self._keys = set(self.defaults)
@@ -309,6 +310,7 @@ class NeuralSMCLaw:
 
         out = {
             "c": arr("c", (n,), 0.0, strict=True),
+            "k": arr("k", (n,), 0.0, strict=True),
             "eps": float(arr("eps", (), 0.0, strict=True)),
             "sigma": float(arr("sigma", (), 0.0)),
             "gamma_psi": arr("gamma_psi", (n, n + 1), 0.0),
@@ -394,7 +396,7 @@ class NeuralSMCLaw:
         xis = self.features(x)
         f_hat, G_hat = self.estimates(x, theta, xis)
         G_hat = self.clip_G(G_hat)
-        u = self._solve(G_hat, -s - f_hat + xd_dot - c * e)  # (19)-(20)
+        u = self._solve(G_hat, -P["k"] * s - f_hat + xd_dot - c * e)  # (19)-(20), k = 1 in the paper
         q = np.empty(self.n + 1)
         q[0] = 1.0
         q[1:] = u

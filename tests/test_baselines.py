@@ -129,3 +129,16 @@ def test_compare_cli_writes_every_file(tmp_path):
     assert len((tmp_path / "comparison.csv").read_text().splitlines()) == 16
     for sc in ("truth-known", "model-mismatch", "effectiveness-loss"):
         assert (tmp_path / f"overlay_{sc}.png").stat().st_size > 0
+
+
+def test_verdict_names_winner_and_loser():
+    from adaptive_nn_control.compare import verdict
+    table = [dict(scenario="a", controller="neural", success=True, rms_error_last_third=0.01),
+             dict(scenario="a", controller="lqr", success=True, rms_error_last_third=0.02),
+             dict(scenario="b", controller="neural", success=True, rms_error_last_third=0.03),
+             dict(scenario="b", controller="lqr", success=True, rms_error_last_third=0.01),
+             dict(scenario="c", controller="neural", success=False, rms_error_last_third=None)]
+    lines = verdict(table)
+    assert "a: **neural wins**" in lines[0] and "lqr" in lines[0]
+    assert "b: neural **loses**, rank 2 of 2" in lines[1] and "best is lqr" in lines[1]
+    assert "no successful run" in lines[2]

@@ -296,3 +296,15 @@ def test_two_neural_controllers_in_one_script_do_not_share_params():
     b = anc.paper_controller(name="slow", eps=0.9)
     assert a.params["fast_eps"] == 0.3 and b.params["slow_eps"] == 0.9
     assert not set(a.params) & set(b.params)
+
+
+def test_constructor_tunables_become_the_params_defaults():
+    plant = anc.paper_plant()
+    L, U = anc.paper_bounds()
+    vals = dict(c=1.5, k=2.5, eps=0.35, sigma=0.02, gamma_psi=0.3, psi0=0.04, delta=0.07)
+    basis = anc.MultiResolutionRBF()
+    ctrl = anc.NeuralSMCController(plant, [anc.Network(basis, 0, rate=3.0, name="a"), None],
+                                   None, L, U, name="t", **vals)
+    for key, v in vals.items():
+        np.testing.assert_allclose(ctrl.params[f"t_{key}"], v)
+    assert ctrl.params["t_rate_a"] == 3.0

@@ -84,3 +84,21 @@ def test_short_period_runs_through_the_builder_and_the_runner():
     assert all(r["success"] for r in table), [r["message"] for r in table]
     neural_rec = table[0]
     assert neural_rec["rms_error_last_third"] < 0.5 * np.sqrt(np.mean((xd[:, 0] - [0.05, 0.0]) ** 2))
+
+
+def test_rigid_body_runs_through_the_comparison_runner():
+    plant = anc.rigid_body_plant()
+    L, U = anc.rigid_body_bounds(margin=0.3)
+    t = np.linspace(0, 3, 301)
+    w = np.array([0.5, 0.7, 0.9])
+    refs = np.vstack([0.4 * np.sin(w[:, None] * t), 0.4 * w[:, None] * np.cos(w[:, None] * t)])
+    specs = [anc.ControllerSpec("neural", lambda sc: rigid_body_controller(sc.plant, L, U)[0]),
+             anc.ControllerSpec("lqr", lambda sc: anc.lqr_baseline(
+                 sc.model, Q=[100] * 3, Qi=[100] * 3, R=[1e-4] * 3),
+                 {"method": "RK45", "rtol": 1e-6, "atol": 1e-9})]
+    table = anc.run_comparison([anc.Scenario("truth-known", plant, plant)], specs, t, refs,
+                               [0.2, -0.1, 0.1])
+    assert [r["success"] for r in table] == [True, True], [r["message"] for r in table]
+    for r in table:       # both pull the initial error in
+        e = np.linalg.norm(r["_error"], axis=0)
+        assert e[-1] < e[0]
