@@ -236,14 +236,16 @@ class ComparisonTable(list):
         return json.dumps(list(self), indent=2, default=_json_default)
 
 
-def verdict(table, metric="rms_error_last_third", subject="neural"):
+def verdict(table, metric="rms_error_last_third", subject="neural", rivals=None):
     """Plain-words ranking per scenario: where ``subject`` wins and where it loses.
 
-    Returns a list of lines (markdown bullets), computed from the table.
+    ``rivals`` (labels) restricts the field to ``subject`` and those
+    controllers; None ranks all of them. Returns markdown bullets.
     """
     lines = []
     for sc in dict.fromkeys(r["scenario"] for r in table):
-        ok = sorted((r for r in table if r["scenario"] == sc and r["success"]),
+        ok = sorted((r for r in table if r["scenario"] == sc and r["success"]
+                     and (rivals is None or r["controller"] in (subject, *rivals))),
                     key=lambda r: r[metric])
         mine = next((r for r in ok if r["controller"] == subject), None)
         if not ok or mine is None:
@@ -386,6 +388,9 @@ def compare_main(out="out/compare", T=60.0, quiet=False):
     with open(os.path.join(out, "comparison.md"), "w") as fh:
         fh.write(f"# Comparison on the paper's example (T = {T:g} s)\n\n")
         fh.write("## Verdict (RMS of |e| over the last third)\n\n")
+        fh.write("Against the model-based baselines (lqr, gainsched-lqr):\n\n")
+        fh.write("\n".join(verdict(clean, rivals=("lqr", "gainsched-lqr"))) + "\n\n")
+        fh.write("Against every controller, ablations included:\n\n")
         fh.write("\n".join(verdict(clean)) + "\n\n## All metrics\n\n")
         fh.write(clean.to_markdown())
     with open(os.path.join(out, "comparison.csv"), "w") as fh:

@@ -142,3 +142,6 @@ def test_verdict_names_winner_and_loser():
     assert "a: **neural wins**" in lines[0] and "lqr" in lines[0]
     assert "b: neural **loses**, rank 2 of 2" in lines[1] and "best is lqr" in lines[1]
     assert "no successful run" in lines[2]
+    table.append(dict(scenario="b", controller="fixed", success=True, rms_error_last_third=0.05))
+    restricted = verdict(table, rivals=("fixed",))
+    assert "b: **neural wins**" in restricted[1] and "fixed" in restricted[1]
