@@ -27,6 +27,9 @@ from .plants import ControlAffinePlant, control_affine_plant, paper_plant
 # -- gains and the M-matrix condition ------------------------------------
 from .gains import KAPPA, comparison_matrix, find_pairing, m_matrix_margin, sliding_control
 
+# -- fused closed loop (one block, the law evaluated once per step) ---------
+from .fused import fused_closed_loop
+
 # -- simulation ----------------------------------------------------------
 from .simulation import DEFAULT_SOLVER, SimulationError, check_response, simulate
 
@@ -104,6 +107,8 @@ __all__ = [
     "ControlAffinePlant", "control_affine_plant", "paper_plant",
     # gains
     "KAPPA", "comparison_matrix", "find_pairing", "m_matrix_margin", "sliding_control",
+    # fused closed loop
+    "fused_closed_loop",
     # simulation
     "DEFAULT_SOLVER", "SimulationError", "check_response", "simulate",
     # the paper's example
