@@ -10,7 +10,6 @@ Run ``python examples/lab_sigma_modification.py [--fast]``.
 import argparse
 import os
 
-import control as ct
 import matplotlib
 
 matplotlib.use("Agg")

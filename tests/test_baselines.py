@@ -6,7 +6,6 @@ import sys
 
 import control as ct
 import numpy as np
-import pytest
 
 import adaptive_nn_control as anc
 from adaptive_nn_control.baselines import (equilibrium_input, fixed_smc_baseline,
