@@ -84,7 +84,7 @@ def fused_closed_loop(plant, ctrl, name=None):
             parts += [ev["s"], ev["u"], ev["u_s"]]
         return np.concatenate(parts)
 
-    delim = "_"
+    delim = ct.config.defaults["iosys.state_name_delim"]     # as ct.interconnect names them
     states = [f"{plant.name}{delim}{s}" for s in plant.state_labels] + \
         [f"{ctrl.name}{delim}{s}" for s in ctrl.state_labels]
     outputs = list(plant.output_labels) + list(ctrl.output_labels)
