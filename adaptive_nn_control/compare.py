@@ -16,12 +16,11 @@ import os
 import time
 from dataclasses import dataclass, field
 
-import control as ct
 import numpy as np
 
 from .baselines import (fixed_smc_baseline, gainsched_lqr_baseline, lqr_baseline,
                         neural_no_sliding_baseline)
-from .controller import NeuralSMCController
+from .controller import NeuralSMCController, closed_loop
 from .example import paper_controller, paper_reference
 from .metrics import tracking_metrics
 from .plants import PAPER_A, control_affine_plant, paper_plant
@@ -281,15 +280,6 @@ def _json_default(v):
     return str(v)
 
 
-def _closed_loop(plant, block):
-    n = plant.nstates
-    refs = [f"xd[{i}]" for i in range(n)] + [f"xd_dot[{i}]" for i in range(n)]
-    outs = list(plant.output_labels) + list(plant.input_labels)
-    extra = [lab for lab in block.output_labels if lab not in outs]
-    return ct.interconnect([plant, block], inplist=refs, inputs=refs, outlist=outs + extra,
-                           outputs=outs + extra, name=f"{block.name}_loop")
-
-
 def _block_initial_state(block):
     if isinstance(block, NeuralSMCController):
         return block.initial_state()
@@ -330,7 +320,7 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
             t0 = time.perf_counter()
             try:
                 block = spec.build(sc)
-                cl = _closed_loop(sc.plant, block)
+                cl = closed_loop(sc.plant, block)
                 X0 = np.concatenate([np.asarray(x0, float), _block_initial_state(block)])
                 resp, info = simulate(cl, timepts, inputs, X0, solver=spec.solver)
                 e = np.asarray(resp.outputs[:n]) - inputs[:n]

@@ -318,18 +318,28 @@ def create_neural_smc_iosystem(plant, f_nets=None, G_nets=None, G_lower=None,
 
 
 def closed_loop(plant, ctrl, name=None):
-    """Connect ``plant`` and a :class:`NeuralSMCController` by signal name.
+    """Connect ``plant`` and a controller block by signal name.
+
+    ``ctrl`` is a :class:`NeuralSMCController` or any block with the same
+    signals (the plant's outputs, ``xd[i]`` and ``xd_dot[i]`` in; the plant's
+    input labels first out), such as the baselines.
 
     Inputs of the result: ``xd[i]`` then ``xd_dot[i]``; outputs: the plant's
     outputs then the controller's.
     """
     _check_plant_for_builder(plant)
-    if not isinstance(ctrl, NeuralSMCController):
-        raise TypeError(f"ctrl: expected a NeuralSMCController; received {type(ctrl).__name__}")
-    refs = ctrl.ref_labels + ctrl.ref_dot_labels
+    if not isinstance(ctrl, ct.NonlinearIOSystem):
+        raise TypeError(f"ctrl: expected a NeuralSMCController or another control block; "
+                        f"received {type(ctrl).__name__}")
+    if isinstance(ctrl, NeuralSMCController):
+        refs = ctrl.ref_labels + ctrl.ref_dot_labels
+    else:
+        n = plant.nstates
+        refs = [f"xd[{i}]" for i in range(n)] + [f"xd_dot[{i}]" for i in range(n)]
     outs = list(plant.output_labels) + list(ctrl.output_labels)
     return ct.interconnect([plant, ctrl], inplist=refs, inputs=refs,
-                           outlist=outs, outputs=outs, name=name)
+                           outlist=outs, outputs=outs,
+                           name=name or f"{ctrl.name}_loop")
 
 
 def closed_loop_initial_state(clsys, plant_x0, params=None):

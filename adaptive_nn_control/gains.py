@@ -225,9 +225,19 @@ def sliding_control(s, q, psi, eps, Minv, pairing, diag_sign, delta=None):
     u_s : ndarray, shape (n,)
     """
     t = np.tanh(np.outer(s, q) / eps)              # t_jm = tanh(s_j q_m / eps)
-    a = Minv @ (psi * np.abs(t))                   # a_m = M^-1 (psi_m * |t_m|)
-    b = a @ np.abs(q)                              # sum_m a_km |q_m|
     sw = np.sign(s) if delta is None else np.tanh(s / delta)
+    return _sliding(q, t, psi, Minv, pairing, diag_sign, sw)
+
+
+def _sliding(q, t, psi, Minv, pairing, diag_sign, sw):
+    """Core of :func:`sliding_control`, given t = tanh(s q^T / eps) and the switch sw.
+
+    The controller's right-hand side calls this directly (it needs t for the
+    psi update anyway), so the property tests of ``sliding_control`` cover it.
+    """
+    # psi >= 0 in exact arithmetic; guard against solver round-off below 0
+    a = Minv @ (np.maximum(psi, 0.0) * np.abs(t))  # a_m = M^-1 (psi_m * |t_m|)
+    b = a @ np.abs(q)                              # sum_m a_km |q_m|
     u_s = np.empty_like(b)
     u_s[pairing] = -sw * diag_sign * b             # u_s[p(k)] = -sgn(s_k) ... (33)-(34)
     return u_s

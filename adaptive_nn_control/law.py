@@ -14,7 +14,7 @@ Equation numbers refer to the paper; the general form is in
 
 import numpy as np
 
-from .gains import check_bounds, find_pairing
+from .gains import _sliding, check_bounds, find_pairing
 from .networks import Network
 
 __all__ = ["NeuralSMCLaw", "SLIDING_MODES", "PARAM_NAMES"]
@@ -374,13 +374,8 @@ class NeuralSMCLaw:
         """u_s from s, channels q, t = tanh(s q^T / eps) and psi (33)-(34), general n."""
         if self.sliding == "off":
             return np.zeros(self.n)
-        # psi >= 0 in exact arithmetic; guard against solver round-off below 0
-        a = self.Minv @ (np.maximum(psi, 0.0) * np.abs(t))   # a_m = M^-1 (psi_m * |t_m|)
-        b = a @ np.abs(q)                          # sum_m a_km |q_m|
         sw = np.sign(s) if self.sliding == "exact" else np.tanh(s / P["delta"])
-        u_s = np.empty(self.n)
-        u_s[self.pairing] = -sw * self.diag_sign * b
-        return u_s
+        return _sliding(q, t, psi, self.Minv, self.pairing, self.diag_sign, sw)
 
     def evaluate(self, xc, x, xd, xd_dot, P):
         """Everything the output and the update need, at one instant.

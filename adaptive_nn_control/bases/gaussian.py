@@ -99,13 +99,19 @@ class GaussianRBF(Basis):
                 f"width_factor: expected a finite value > 0; received {width_factor!r}")
         return cls(C, width_factor * h[None, :] * np.ones_like(C), lower, upper)
 
-    def _evaluate(self, Z):
+    def _exponent(self, Z):
         D = (Z[:, None, :] - self.centres[None, :, :]) * self._inv_w[None, :, :]
-        return np.exp(-0.5 * np.einsum("nkd,nkd->nk", D, D))
+        return -0.5 * np.einsum("nkd,nkd->nk", D, D)
+
+    def _exponent_point(self, z):
+        D = (z - self.centres) * self._inv_w
+        return -0.5 * np.einsum("kd,kd->k", D, D)
+
+    def _evaluate(self, Z):
+        return np.exp(self._exponent(Z))
 
     def _evaluate_point(self, z):
-        D = (z - self.centres) * self._inv_w
-        return np.exp(-0.5 * np.einsum("kd,kd->k", D, D))
+        return np.exp(self._exponent_point(z))
 
 
 class NormalizedGaussianRBF(GaussianRBF):
@@ -137,9 +143,7 @@ class NormalizedGaussianRBF(GaussianRBF):
         return phi / phi.sum(axis=-1, keepdims=True)
 
     def _evaluate(self, Z):
-        D = (Z[:, None, :] - self.centres[None, :, :]) * self._inv_w[None, :, :]
-        return self._normalize(-0.5 * np.einsum("nkd,nkd->nk", D, D))
+        return self._normalize(self._exponent(Z))
 
     def _evaluate_point(self, z):
-        D = (z - self.centres) * self._inv_w
-        return self._normalize(-0.5 * np.einsum("kd,kd->k", D, D))
+        return self._normalize(self._exponent_point(z))
