@@ -31,7 +31,14 @@ from .gains import KAPPA, comparison_matrix, find_pairing, m_matrix_margin, slid
 from .fused import fused_closed_loop
 
 # -- simulation ----------------------------------------------------------
-from .simulation import DEFAULT_SOLVER, SimulationError, check_response, simulate
+from .simulation import (
+    DEFAULT_SOLVER,
+    DomainWarning,
+    SimulationError,
+    check_domain,
+    check_response,
+    simulate,
+)
 
 # -- the paper's example ---------------------------------------------------
 from .example import (
@@ -89,7 +96,9 @@ from .analysis import UUBBound, best_weights, uub_bound
 
 # -- the controller ------------------------------------------------------
 from .controller import (
+    ANTI_WINDUP_RULES,
     NeuralSMCController,
+    check_in_domain,
     closed_loop,
     closed_loop_initial_state,
     create_neural_smc_iosystem,
@@ -110,7 +119,8 @@ __all__ = [
     # fused closed loop
     "fused_closed_loop",
     # simulation
-    "DEFAULT_SOLVER", "SimulationError", "check_response", "simulate",
+    "DEFAULT_SOLVER", "DomainWarning", "SimulationError", "check_domain", "check_response",
+    "simulate",
     # the paper's example
     "PAPER_DEFAULTS", "PaperExample", "paper_bounds", "paper_controller", "paper_example",
     "paper_reference",
@@ -131,5 +141,6 @@ __all__ = [
     # analysis
     "UUBBound", "best_weights", "uub_bound",
     # controller
-    "NeuralSMCController", "closed_loop", "closed_loop_initial_state", "create_neural_smc_iosystem",
+    "ANTI_WINDUP_RULES", "NeuralSMCController", "check_in_domain", "closed_loop",
+    "closed_loop_initial_state", "create_neural_smc_iosystem",
 ]

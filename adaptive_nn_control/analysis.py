@@ -17,6 +17,7 @@ stays in the domain, G stays in its bounds, and the sliding term is the
 paper-exact one (the smooth variant adds its residual to lambda).
 """
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,15 +56,26 @@ def best_weights(ctrl, f, G, lower, upper, num=None):
         function (row j, channel m); for a function with no network, the
         nominal model's error.
     """
+    _check_ctrl(ctrl)
     law = ctrl.law
     n = law.n
-    lower = np.asarray(lower, dtype=float).reshape(n)
-    upper = np.asarray(upper, dtype=float).reshape(n)
+    lower = _domain_end(lower, n, "lower")
+    upper = _domain_end(upper, n, "upper")
+    if np.any(lower >= upper):
+        raise ValueError(f"lower, upper: expected lower < upper in every state; received "
+                         f"lower={lower.tolist()}, upper={upper.tolist()}")
     if num is None:
         num = {1: 401, 2: 121, 3: 31}.get(n, 11)
+    if isinstance(num, (bool, np.bool_)) or not isinstance(num, numbers.Integral) or num < 2:
+        raise ValueError(f"num: expected an integer >= 2 (grid points per state); "
+                         f"received {num!r}")
+    for fun, nm in ((f, "f"), (G, "G")):
+        if not callable(fun):
+            raise TypeError(f"{nm}: expected a callable of the full state x; received "
+                            f"{type(fun).__name__}")
     X = _state_grid(lower, upper, num)
-    F = np.array([np.asarray(f(x), float) for x in X])          # (N, n)
-    Gx = np.array([np.asarray(G(x), float) for x in X])         # (N, n, n)
+    F = _truth_values(f, X, (n,), "f")                          # (N, n)
+    Gx = _truth_values(G, X, (n, n), "G")                       # (N, n, n)
     if law.f0 is not None:
         F = F - np.array([law.f0(x) for x in X])
     if law.G0 is not None:
@@ -87,6 +99,47 @@ def best_weights(ctrl, f, G, lower, upper, num=None):
                 theta_star[d["theta"]] = w[start:start + k]
                 start += k
     return theta_star, psi_star
+
+
+def _check_ctrl(ctrl):
+    from .controller import NeuralSMCController
+    if not isinstance(ctrl, NeuralSMCController):
+        raise TypeError(f"ctrl: expected a NeuralSMCController; received {type(ctrl).__name__}")
+
+
+def _domain_end(value, n, argname):
+    try:
+        arr = np.asarray(value)
+    except Exception:
+        arr = np.asarray(None)
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{argname}: expected {n} numbers (a corner of the domain); "
+                        f"received {value!r}")
+    arr = arr.astype(float)
+    if arr.size != n or arr.ndim > 1:
+        raise ValueError(f"{argname}: expected shape ({n},) (one bound per state); received "
+                         f"shape {arr.shape}")
+    arr = arr.reshape(n)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{argname}: expected finite values; received {arr.tolist()}")
+    return arr
+
+
+def _truth_values(fun, X, shape, name):
+    """``fun`` at every grid point, stacked; clear errors on failures and bad shapes."""
+    out = np.empty((X.shape[0],) + shape)
+    for i, x in enumerate(X):
+        try:
+            val = np.asarray(fun(x), dtype=float)
+        except Exception as exc:
+            raise ValueError(f"{name}: failed when called at x = {x.tolist()}: {exc}") from exc
+        if val.shape != shape:
+            raise ValueError(f"{name}: expected shape {shape}; received {val.shape} at "
+                             f"x = {x.tolist()}")
+        if not np.all(np.isfinite(val)):
+            raise ValueError(f"{name}: returned non-finite values at x = {x.tolist()}")
+        out[i] = val
+    return out
 
 
 @dataclass
@@ -176,6 +229,10 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None):
     -------
     UUBBound
     """
+    _check_ctrl(ctrl)
+    if params is not None and not isinstance(params, dict):
+        raise TypeError(f"params: expected a dict of overrides; received "
+                        f"{type(params).__name__}")
     law = ctrl.law
     P = law.parse_params({**ctrl.params, **(params or {})})
     rates = P["rate_theta"]

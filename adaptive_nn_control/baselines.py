@@ -36,11 +36,43 @@ def _check_model(model, name="model"):
     return model.nstates
 
 
-def equilibrium_input(model, x, params=None):
+def _check_name(name, argname="name"):
+    if not isinstance(name, str) or not name:
+        raise TypeError(f"{argname}: expected a non-empty string; received {name!r}")
+    return name
+
+
+def _state_vector(x, n, argname):
+    """``x`` as a finite float array of shape (n,), or a clear error naming ``argname``."""
+    try:
+        arr = np.asarray(x)
+    except Exception:
+        arr = np.asarray(None)
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{argname}: expected {n} numbers (a state of the model); "
+                        f"received {x!r}")
+    arr = arr.astype(float)
+    if arr.shape != (n,):
+        raise ValueError(f"{argname}: expected shape ({n},) (a state of the model); "
+                         f"received shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{argname}: expected finite values; received {arr.tolist()}")
+    return arr
+
+
+def equilibrium_input(model, x, params=None, *, argname="x"):
     """The input that holds ``x`` at rest in the model: ``u = -G(x)^-1 f(x)``."""
-    x = np.asarray(x, dtype=float)
+    n = _check_model(model)
+    x = _state_vector(x, n, argname)
+    if params is not None and not isinstance(params, dict):
+        raise TypeError(f"params: expected a dict; received {type(params).__name__}")
     p = dict(model.params, **(params or {}))
-    return -np.linalg.solve(model.G(0.0, x, p), model.f(0.0, x, p))
+    Gx = np.asarray(model.G(0.0, x, p), dtype=float)
+    sv = np.linalg.svd(Gx, compute_uv=False) if np.all(np.isfinite(Gx)) else np.zeros(1)
+    if not sv[-1] > sv[0] * n * np.finfo(float).eps:
+        raise ValueError(f"{argname}: the model's G(x) is singular at x = {x.tolist()}, so "
+                         "no input holds the state at rest")
+    return -np.linalg.solve(Gx, model.f(0.0, x, p))
 
 
 def model_feedforward(model, name="ffwd", ref="xd"):
@@ -52,6 +84,8 @@ def model_feedforward(model, name="ffwd", ref="xd"):
     reference an exact trajectory of the plant.
     """
     n = _check_model(model)
+    _check_name(name)
+    _check_name(ref, "ref")
     refs = [f"{ref}[{i}]" for i in range(n)]
     refs_dot = [f"{ref}_dot[{i}]" for i in range(n)]
 
@@ -68,12 +102,29 @@ def _weight(W, n, nm):
     """A weight matrix from None (identity), n diagonal weights or an (n, n) array."""
     if W is None:
         return np.eye(n)
-    W = np.asarray(W, dtype=float)
+    what = f"{n} diagonal weights or a finite ({n}, {n}) matrix"
+    raw = W
+    try:
+        W = np.asarray(W)
+    except Exception:
+        W = np.asarray(None)
+    if W.dtype.kind not in "iuf":
+        raise TypeError(f"{nm}: expected {what}; received {raw!r}")
+    W = W.astype(float)
     if W.ndim <= 1 and W.size in (1, n):
         W = np.diag(np.broadcast_to(W.ravel(), (n,)))
-    if W.shape != (n, n) or not np.all(np.isfinite(W)):
-        raise ValueError(f"{nm}: expected {n} diagonal weights or a finite ({n}, {n}) "
-                         f"matrix; received shape {W.shape}")
+    if W.shape != (n, n):
+        raise ValueError(f"{nm}: expected {what}; received shape {W.shape}")
+    if not np.all(np.isfinite(W)):
+        raise ValueError(f"{nm}: expected {what}; received non-finite entries")
+    if not np.allclose(W, W.T, rtol=1e-10, atol=0.0):
+        raise ValueError(f"{nm}: expected a symmetric matrix; received {W.tolist()}")
+    lam = np.linalg.eigvalsh(0.5 * (W + W.T))
+    definite = nm == "R"
+    if (lam.min() <= 0) if definite else (lam.min() < -1e-12 * max(1.0, abs(lam).max())):
+        kind = "positive definite" if definite else "positive semidefinite"
+        raise ValueError(f"{nm}: expected a {kind} weight; received eigenvalues "
+                         f"{lam.tolist()}")
     return W
 
 
@@ -123,10 +174,11 @@ def lqr_baseline(model, Q=None, R=None, Qi=None, x_op=None, name="lqr"):
         gain is in ``ctrl.K``.
     """
     n = _check_model(model)
-    x_op = np.zeros(n) if x_op is None else np.asarray(x_op, float)
-    u_op = equilibrium_input(model, x_op)
-    lin = ct.linearize(model, x_op, u_op)
+    _check_name(name)
+    x_op = np.zeros(n) if x_op is None else _state_vector(x_op, n, "x_op")
     Qa, R = _lqr_weights(n, Q, R, Qi)
+    u_op = equilibrium_input(model, x_op, argname="x_op")
+    lin = ct.linearize(model, x_op, u_op)
     K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(n))
     fb, _ = ct.create_statefbk_iosystem(model, K, integral_action=np.eye(n),
                                         name=f"{name}_fb", xd_labels="xd[{i}]",
@@ -168,21 +220,58 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
     against ``[x_d; 0]``: the same law, ``u = u_d - K_p (x - x_d) - K_i eta``.
     """
     n = _check_model(model)
+    _check_name(name)
     labels = list(model.state_labels)
-    idx = [labels.index(k) if isinstance(k, str) else int(k) for k in sched_states]
-    points = np.asarray(points, dtype=float)
+    if isinstance(sched_states, (str, int, np.integer)):
+        sched_states = (sched_states,)
+    try:
+        sched_states = list(sched_states)
+    except TypeError:
+        raise TypeError(f"sched_states: expected a sequence of state indices or labels; "
+                        f"received {sched_states!r}") from None
+    if not sched_states:
+        raise ValueError("sched_states: expected at least one scheduled state; received none")
+    idx = []
+    for k in sched_states:
+        if isinstance(k, str):
+            if k not in labels:
+                raise ValueError(f"sched_states: {k!r} is not a state of the model; states "
+                                 f"are {labels}")
+            idx.append(labels.index(k))
+        elif isinstance(k, (int, np.integer)) and not isinstance(k, (bool, np.bool_)):
+            if not 0 <= k < n:
+                raise ValueError(f"sched_states: state index {k} out of range 0..{n - 1}")
+            idx.append(int(k))
+        else:
+            raise TypeError(f"sched_states: expected state indices or labels; received {k!r}")
+    if len(set(idx)) != len(idx):
+        raise ValueError(f"sched_states: expected distinct states; received {sched_states!r}")
+    try:
+        points = np.asarray(points)
+    except Exception:
+        points = np.asarray(None)
+    if points.dtype.kind not in "iuf":
+        raise TypeError(f"points: expected an array of scheduling points (numbers); "
+                        f"received dtype {points.dtype}")
+    points = points.astype(float)
     if points.ndim == 1:
         points = points[:, None]
     if points.ndim != 2 or points.shape[1] != len(idx) or points.shape[0] < 2:
         raise ValueError(f"points: expected shape (N >= 2, {len(idx)}) for the scheduled "
                          f"states {[labels[i] for i in idx]}; received shape {points.shape}")
-    base = np.zeros(n) if other_states is None else np.asarray(other_states, float)
+    if not np.all(np.isfinite(points)):
+        raise ValueError("points: expected finite scheduling points")
+    if np.unique(points, axis=0).shape[0] != points.shape[0]:
+        raise ValueError(f"points: expected distinct scheduling points; received "
+                         f"{points.tolist()}")
+    base = np.zeros(n) if other_states is None else _state_vector(other_states, n,
+                                                                   "other_states")
     Qa, R = _lqr_weights(n, Q, R, Qi)
     gains = []
     for mu in points:
         xe = base.copy()
         xe[idx] = mu
-        lin = ct.linearize(model, xe, equilibrium_input(model, xe))
+        lin = ct.linearize(model, xe, equilibrium_input(model, xe, argname="points"))
         K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(n))
         gains.append(K)
     eta = [f"{name}_eta[{i}]" for i in range(n)]
@@ -227,6 +316,24 @@ def fixed_smc_baseline(neural, psi, name="fixed_smc", sliding=None):
     if not isinstance(neural, NeuralSMCController):
         raise TypeError(f"neural: expected a NeuralSMCController; received "
                         f"{type(neural).__name__}")
+    n = neural.law.n
+    try:
+        psi_arr = np.asarray(psi)
+    except Exception:
+        psi_arr = np.asarray(None)
+    if psi_arr.dtype.kind not in "iuf":
+        raise TypeError(f"psi: expected a number or an ({n}, {n + 1}) array of bounds; "
+                        f"received {psi!r}")
+    psi_arr = psi_arr.astype(float)
+    try:
+        np.broadcast_to(psi_arr, (n, n + 1))
+    except ValueError:
+        raise ValueError(f"psi: expected a number or shape ({n}, {n + 1}) (row j, channel "
+                         f"m); received shape {psi_arr.shape}") from None
+    if not np.all(np.isfinite(psi_arr)):
+        raise ValueError("psi: expected finite bounds")
+    if np.any(psi_arr < 0):
+        raise ValueError(f"psi: expected bounds >= 0; received min {psi_arr.min():g}")
     prior = neural.initial_state()
 
     def f0(x):

@@ -1,4 +1,4 @@
-"""Command line: ``python -m adaptive_nn_control reproduce [--out DIR]``."""
+"""Command line: ``python -m adaptive_nn_control reproduce|compare|bench``."""
 
 import argparse
 import sys
@@ -18,6 +18,10 @@ def main(argv=None):
                                           "and ablations, on three scenarios")
     cmp_.add_argument("--out", default="out/compare", help="output folder (default ./out/compare)")
     cmp_.add_argument("--T", type=float, default=60.0, help="final time in s (default 60)")
+    ben = sub.add_parser("bench", help="benchmark: cost per right-hand side, solver "
+                                       "evaluations, scaling, memory, sweeps")
+    ben.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    ben.add_argument("--quick", action="store_true", help="small sizes (a smoke test)")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command in (None, "reproduce"):
         from .reproduce import reproduce
@@ -27,6 +31,10 @@ def main(argv=None):
         from .compare import compare_main
         compare_main(out=args.out, T=args.T)
         return 0
+    if args.command == "bench":
+        from .bench import main as bench_main
+        return bench_main((["--json", args.json] if args.json else [])
+                          + (["--quick"] if args.quick else []))
     parser.error(f"unknown command {args.command!r}")
     return 2
 

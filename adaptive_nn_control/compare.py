@@ -13,15 +13,17 @@ import csv
 import io
 import json
 import os
+import numbers
 import time
 from dataclasses import dataclass, field
 
+import control as ct
 import numpy as np
 
 from .baselines import (fixed_smc_baseline, gainsched_lqr_baseline, lqr_baseline,
                         neural_no_sliding_baseline)
 from .controller import NeuralSMCController, closed_loop
-from .example import paper_controller, paper_reference
+from .example import _check_margin, paper_controller, paper_reference
 from .metrics import tracking_metrics
 from .plants import PAPER_A, control_affine_plant, paper_plant
 from .simulation import DEFAULT_SOLVER, SimulationError, simulate
@@ -30,8 +32,60 @@ __all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison",
            "with_effectiveness_loss", "scaled_model", "paper_scenarios",
            "paper_controller_specs", "compare_main", "verdict", "COMPARE_NEURAL"]
 
+#: Columns of a table that are not metrics.
+LABEL_COLUMNS = ("scenario", "controller", "success", "message")
+
 #: The labels used in tables and files.
 LABELS = ("neural", "lqr", "gainsched-lqr", "fixed-smc", "neural-no-sliding")
+
+
+def _check_label(value, argname):
+    if not isinstance(value, str) or not value:
+        raise TypeError(f"{argname}: expected a non-empty string; received {value!r}")
+    return value
+
+
+def _check_plant(plant, argname="plant"):
+    """A control-affine plant (it has ``f`` and ``G``), as from control_affine_plant."""
+    if not (isinstance(plant, ct.NonlinearIOSystem) and callable(getattr(plant, "f", None))
+            and callable(getattr(plant, "G", None))):
+        raise TypeError(f"{argname}: expected a ControlAffinePlant (from control_affine_plant "
+                        f"or paper_plant); received {type(plant).__name__}")
+    return plant
+
+
+def _finite_real(value, argname, what="a finite number"):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{argname}: expected {what}; received {value!r}")
+    if not np.isfinite(value):
+        raise ValueError(f"{argname}: expected {what}; received {value!r}")
+    return float(value)
+
+
+def _time(value, argname):
+    """A real time (inf allowed: never); not NaN."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{argname}: expected a time (a number); received {value!r}")
+    if np.isnan(value):
+        raise ValueError(f"{argname}: expected a time (a number); received {value!r}")
+    return float(value)
+
+
+def _real_array(value, argname, what):
+    try:
+        arr = np.asarray(value)
+    except Exception:
+        arr = np.asarray(None)
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{argname}: expected {what}; received {value!r}")
+    arr = arr.astype(float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{argname}: expected finite values; received {arr.tolist()}")
+    return arr
+
+
+#: solve_ivp methods accepted by name in a ControllerSpec's solver.
+SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
 @dataclass
@@ -42,6 +96,20 @@ class Scenario:
     plant: object
     model: object
     description: str = ""
+
+    def __post_init__(self):
+        _check_label(self.name, "name")
+        for obj, nm in ((self.plant, "plant"), (self.model, "model")):
+            if not isinstance(obj, ct.NonlinearIOSystem) and not (nm == "model" and obj is None):
+                raise TypeError(f"{nm}: expected a plant block (a control.NonlinearIOSystem, "
+                                f"e.g. from control_affine_plant); received "
+                                f"{type(obj).__name__}")
+        if self.model is not None and self.model.nstates != self.plant.nstates:
+            raise ValueError(f"model: expected {self.plant.nstates} states like the plant; "
+                             f"received {self.model.nstates}")
+        if not isinstance(self.description, str):
+            raise TypeError(f"description: expected a string; received "
+                            f"{type(self.description).__name__}")
 
 
 @dataclass
@@ -56,6 +124,25 @@ class ControllerSpec:
     build: object
     solver: dict = field(default_factory=lambda: dict(DEFAULT_SOLVER))
 
+    def __post_init__(self):
+        _check_label(self.label, "label")
+        if not callable(self.build):
+            raise TypeError(f"build: expected a callable build(scenario) -> block; received "
+                            f"{type(self.build).__name__}")
+        if not isinstance(self.solver, dict):
+            raise TypeError(f"solver: expected a dict of solve_ivp settings (method, rtol, "
+                            f"...); received {type(self.solver).__name__}")
+        method = self.solver.get("method", "RK45")
+        if isinstance(method, str) and method not in SOLVE_IVP_METHODS:
+            raise ValueError(f"solver['method']: expected one of {list(SOLVE_IVP_METHODS)}; "
+                             f"received {method!r}")
+        for key in ("rtol", "atol"):
+            if key in self.solver:
+                tol = _real_array(self.solver[key], f"solver[{key!r}]", "a number > 0")
+                if np.any(tol <= 0):
+                    raise ValueError(f"solver[{key!r}]: expected a value > 0; received "
+                                     f"{self.solver[key]!r}")
+
 
 def with_effectiveness_loss(plant, t_loss, factor, name=None):
     """The plant with its control effectiveness G scaled by ``factor`` from ``t_loss`` on.
@@ -63,7 +150,10 @@ def with_effectiveness_loss(plant, t_loss, factor, name=None):
     Actuator damage, the classic flight-control case: ``G(t, x) = eta(t) G(x)``
     with ``eta = 1`` before ``t_loss`` and ``factor`` after.
     """
-    if not (np.isfinite(factor) and factor > 0):
+    _check_plant(plant)
+    t_loss = _time(t_loss, "t_loss")
+    factor = _finite_real(factor, "factor", "a finite value > 0")
+    if not factor > 0:
         raise ValueError(f"factor: expected a finite value > 0; received {factor!r}")
 
     def G(t, x, params):
@@ -80,11 +170,22 @@ def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
     For the paper's plant, pass ``A`` (the model's own A matrix) to replace
     f entirely; ``G_scale`` multiplies G(x) elementwise.
     """
+    _check_plant(plant)
     n = plant.nstates
-    Gs = np.ones((n, n)) if G_scale is None else np.asarray(G_scale, float)
-    fs = np.ones(n) if f_scale is None else np.asarray(f_scale, float)
+    Gs = np.ones((n, n)) if G_scale is None else _real_array(
+        G_scale, "G_scale", f"a number or an ({n}, {n}) array")
+    fs = np.ones(n) if f_scale is None else _real_array(
+        f_scale, "f_scale", f"a number or an array of {n} numbers")
+    if Gs.shape not in ((), (n, n)):
+        raise ValueError(f"G_scale: expected a number or shape ({n}, {n}); received shape "
+                         f"{Gs.shape}")
+    if fs.shape not in ((), (n,)):
+        raise ValueError(f"f_scale: expected a number or shape ({n},); received shape "
+                         f"{fs.shape}")
     if A is not None:
-        A = np.asarray(A, float)
+        A = _real_array(A, "A", f"an ({n}, {n}) matrix")
+        if A.shape != (n, n):
+            raise ValueError(f"A: expected shape ({n}, {n}); received shape {A.shape}")
 
         def f(t, x, params):
             return A @ x
@@ -117,6 +218,10 @@ def paper_scenarios(t_loss=30.0, loss_factor=0.7):
       ``loss_factor`` of its value (30% loss), within the neural
       controller's bounds; the baselines keep their nominal design.
     """
+    t_loss = _time(t_loss, "t_loss")
+    loss_factor = _finite_real(loss_factor, "loss_factor", "a finite value > 0")
+    if not loss_factor > 0:
+        raise ValueError(f"loss_factor: expected a finite value > 0; received {loss_factor!r}")
     truth = paper_plant()
     mism = scaled_model(truth, A=PAPER_A * PAPER_MISMATCH["A"], G_scale=PAPER_MISMATCH["B"])
     return [
@@ -173,10 +278,28 @@ def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_poi
     error, 30 units of input): ``Q = diag(400, 400)``, ``Qi = diag(400, 400)``,
     ``R = diag(1/900, 1/900)``, unless ``lqr_weights = (Q, Qi, R)``.
     """
+    if lqr_weights is not None:
+        if not isinstance(lqr_weights, (list, tuple)) or len(lqr_weights) != 3:
+            raise ValueError(f"lqr_weights: expected a triple (Q, Qi, R); received "
+                             f"{lqr_weights!r}")
     Q, Qi, R = lqr_weights or ([400.0, 400.0], [400.0, 400.0], [1 / 900, 1 / 900])
+    _check_margin(bound_margin, "bound_margin")
+    dom = _real_array(domain, "domain", "((x_lo, z_lo), (x_hi, z_hi))")
+    if dom.shape != (2, 2) or not np.all(dom[0] < dom[1]):
+        raise ValueError(f"domain: expected ((x_lo, z_lo), (x_hi, z_hi)) with lower < upper; "
+                         f"received {domain!r}")
+    if neural_kwargs is not None and not isinstance(neural_kwargs, dict):
+        raise TypeError(f"neural_kwargs: expected a dict of paper_controller keywords; "
+                        f"received {type(neural_kwargs).__name__}")
     nkw = dict(COMPARE_NEURAL if neural_kwargs is None else neural_kwargs,
                bound_margin=bound_margin)
-    points = np.linspace(-6.0, 6.0, 7) if sched_points is None else sched_points
+    if sched_points is None:
+        points = np.linspace(-6.0, 6.0, 7)
+    else:
+        points = _real_array(sched_points, "sched_points", "a 1-D array of values of x")
+        if points.ndim != 1 or points.size < 2 or np.unique(points).size != points.size:
+            raise ValueError(f"sched_points: expected at least 2 distinct values of x (1-D); "
+                             f"received {sched_points!r}")
     lqr_solver = {"method": "RK45", "rtol": 1e-6, "atol": 1e-8}
 
     def neural(sc):
@@ -241,6 +364,12 @@ def verdict(table, metric="rms_error_last_third", subject="neural", rivals=None)
     ``rivals`` (labels) restricts the field to ``subject`` and those
     controllers; None ranks all of them. Returns markdown bullets.
     """
+    if not isinstance(metric, str):
+        raise TypeError(f"metric: expected a column name; received {metric!r}")
+    missing = [r.get("controller") for r in table if r.get("success") and metric not in r]
+    if missing:
+        raise ValueError(f"metric: {metric!r} is not a metric of the table; expected one of "
+                         f"{[c for c in ComparisonTable.columns if c not in LABEL_COLUMNS]}")
     lines = []
     for sc in dict.fromkeys(r["scenario"] for r in table):
         ok = sorted((r for r in table if r["scenario"] == sc and r["success"]
@@ -309,8 +438,26 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
         that failed, ``message``. Each record also keeps ``time``, ``error``
         (n, T) for the overlay figures (dropped by the exports).
     """
-    timepts = np.asarray(timepts, float)
-    inputs = np.asarray(inputs, float)
+    scenarios = _check_list(scenarios, Scenario, "scenarios")
+    controllers = _check_list(controllers, ControllerSpec, "controllers")
+    timepts = _real_array(timepts, "timepts", "a 1-D array of times")
+    if timepts.ndim != 1 or timepts.size < 2 or not np.all(np.diff(timepts) > 0):
+        raise ValueError(f"timepts: expected a strictly increasing 1-D array of at least 2 "
+                         f"times; received shape {timepts.shape}")
+    inputs = _real_array(inputs, "inputs", "an array [xd; xd_dot] of shape (2n, T)")
+    x0 = _real_array(x0, "x0", "the initial plant state (numbers)")
+    for sc in scenarios:
+        n = sc.plant.nstates
+        if inputs.shape != (2 * n, timepts.size):
+            raise ValueError(f"inputs: expected shape ({2 * n}, {timepts.size}) ([xd; xd_dot] "
+                             f"of scenario {sc.name!r}, one column per time point); received "
+                             f"shape {inputs.shape}")
+        if x0.shape != (n,):
+            raise ValueError(f"x0: expected shape ({n},) for scenario {sc.name!r}; received "
+                             f"shape {x0.shape}")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress: expected None or a callable of one message; received "
+                        f"{type(progress).__name__}")
     table = ComparisonTable()
     for sc in scenarios:
         n = sc.plant.nstates
@@ -339,6 +486,22 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
                 progress(f"{sc.name:>20s} {spec.label:>18s}: {status} "
                          f"({rec['wall_time_s']:.1f} s)")
     return table
+
+
+def _check_list(items, cls, argname):
+    if isinstance(items, cls):
+        raise TypeError(f"{argname}: expected a list of {cls.__name__}; received one "
+                        f"{cls.__name__} (wrap it in a list)")
+    try:
+        items = list(items)
+    except TypeError:
+        raise TypeError(f"{argname}: expected a list of {cls.__name__}; received "
+                        f"{type(items).__name__}") from None
+    for i, it in enumerate(items):
+        if not isinstance(it, cls):
+            raise TypeError(f"{argname}[{i}]: expected a {cls.__name__}; received "
+                            f"{type(it).__name__}")
+    return items
 
 
 def _export(table):

@@ -9,7 +9,36 @@ __all__ = [
     "NeuralSMCController",
     "create_neural_smc_iosystem",
     "closed_loop_initial_state",
+    "check_in_domain",
+    "ANTI_WINDUP_RULES",
+    "ANTI_WINDUP_LAYER",
 ]
+
+
+#: Rules for the adaptation while an actuator saturates (``anti_windup``).
+ANTI_WINDUP_RULES = ("freeze", "none")
+
+#: Width of the anti-windup fade, as a fraction of ``u_max`` beyond the limit.
+ANTI_WINDUP_LAYER = 0.05
+
+
+def _check_u_max(u_max, n):
+    if u_max is None:
+        return None
+    try:
+        val = np.array(u_max, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"u_max: expected None, a number or an array of {n} numbers; "
+                        f"received {type(u_max).__name__}") from None
+    try:
+        val = np.broadcast_to(val, (n,)).copy()
+    except ValueError:
+        raise ValueError(f"u_max: expected a scalar or shape ({n},); received shape "
+                         f"{val.shape}") from None
+    if not (np.all(np.isfinite(val)) and np.all(val > 0)):
+        raise ValueError(f"u_max: expected finite limits > 0; received {val.tolist()}")
+    val.setflags(write=False)
+    return val
 
 
 class NeuralSMCController(ct.NonlinearIOSystem):
@@ -81,9 +110,27 @@ class NeuralSMCController(ct.NonlinearIOSystem):
     projection : bool
         Box-project the weights of partition-of-unity networks on G (only
         when G0 is None). Default True.
+    u_max : float or array_like (n,), optional
+        Actuator limits: the block outputs ``u*`` clipped to
+        ``[-u_max, u_max]`` (*not in the paper*). None (default): no limit.
+    anti_windup : {'freeze', 'none'}
+        What the adaptation does while an actuator saturates (only with
+        ``u_max``). 'freeze' (default): conditional integration and
+        adaptation. While the command ``|u*_k|`` exceeds ``u_max_k`` the
+        updates of eta, theta and psi are held, because the error then
+        reflects the limit, not the model, and integrating it winds eta up
+        and drags theta and psi away from anything the networks can learn.
+        The hold fades in over the first 5% beyond the limit
+        (:data:`ANTI_WINDUP_LAYER`), so the vector field stays Lipschitz.
+        'none': the paper's updates run on regardless (windup).
     diagnostics : bool
-        Add outputs ``s[j]``, ``u_ce[k]`` (certainty-equivalent part) and
-        ``u_s[k]`` (sliding part). Default True.
+        Add outputs ``s[j]``, ``u_ce[k]`` (certainty-equivalent part),
+        ``u_s[k]`` (sliding part), ``domain_excess`` (how far the plant state
+        lies outside the networks' domains, where they have learned nothing;
+        0 inside), ``G_clipped`` (how many entries of the raw estimate of G
+        lie outside their declared bounds and are clipped; persistently
+        nonzero when the bounds may be wrong) and, with ``u_max``,
+        ``aw_hold`` (0 adapting, 1 frozen by the anti-windup). Default True.
     ref : str
         Prefix of the reference inputs: ``{ref}[i]`` and ``{ref}_dot[i]``.
     name : str
@@ -110,7 +157,8 @@ class NeuralSMCController(ct.NonlinearIOSystem):
     def __init__(self, plant, f_nets=None, G_nets=None, G_lower=None, G_upper=None, *,
                  c=1.0, k=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
                  pairing="auto", sliding="exact", f0=None, G0=None, projection=True,
-                 diagnostics=True, ref="xd", name="nsmc"):
+                 u_max=None, anti_windup="freeze", diagnostics=True, ref="xd",
+                 name="nsmc"):
         if not isinstance(plant, ct.NonlinearIOSystem):
             raise TypeError(f"plant: expected a control.NonlinearIOSystem; received "
                             f"{type(plant).__name__}")
@@ -145,39 +193,95 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         self.ref_labels = [f"{ref}[{i}]" for i in range(n)]
         self.ref_dot_labels = [f"{ref}_dot[{i}]" for i in range(n)]
         self.control_labels = list(plant.input_labels)
+        self.u_max = _check_u_max(u_max, n)
+        if anti_windup not in ANTI_WINDUP_RULES:
+            raise ValueError(f"anti_windup: expected one of {ANTI_WINDUP_RULES}; "
+                             f"received {anti_windup!r}")
+        self.anti_windup = anti_windup
         self.diagnostics = bool(diagnostics)
         outputs = list(self.control_labels)
         if self.diagnostics:
             outputs += ([f"s[{j}]" for j in range(n)] + [f"u_ce[{k}]" for k in range(n)]
-                        + [f"u_s[{k}]" for k in range(n)])
+                        + [f"u_s[{k}]" for k in range(n)] + ["domain_excess", "G_clipped"])
+            if self.u_max is not None:
+                outputs.append("aw_hold")
         inputs = self.plant_outputs + self.ref_labels + self.ref_dot_labels
         for lab in self.ref_labels + self.ref_dot_labels:
             if lab in self.plant_outputs:
                 raise ValueError(f"ref: reference label {lab!r} clashes with a plant output")
         self._n = n
+        self._memo = None
         super().__init__(self._updfcn, self._outfcn, inputs=inputs, outputs=outputs,
                          states=law.controller_state_labels, params=dict(law.defaults),
                          name=name, dt=0)
 
     # -- callbacks (pure) ------------------------------------------------
-    def _split(self, u):
-        n = self._n
-        return u[:n], u[n:2 * n], u[2 * n:3 * n]
+    def step(self, t, xc, x, xd, xd_dot, params):
+        """The law at one instant: ``(P, ev, u_out, hold)``.
+
+        ``P``: parsed params; ``ev``: :meth:`NeuralSMCLaw.evaluate`;
+        ``u_out``: the plant input (``u*``, clipped to ``u_max``);
+        ``hold``: the anti-windup factor (1: adapt, 0: frozen), or None.
+
+        python-control evaluates a block's output several times per step
+        with the same arguments and then its update, so the last evaluation
+        is kept and reused when ``(t, xc, x, xd, xd_dot)`` match bit for bit
+        and ``params`` is the same dict (python-control makes a new one per
+        simulation). The result is a function of the arguments alone; the
+        cache only saves recomputing it.
+        """
+        key = (t, xc.tobytes(), x.tobytes(), xd.tobytes(), xd_dot.tobytes())
+        memo = self._memo
+        if memo is not None and memo[1] is params and memo[0] == key:
+            return memo[2]
+        out = self._step(xc, x, xd, xd_dot, params)
+        self._memo = (key, params, out)
+        return out
+
+    def _step(self, xc, x, xd, xd_dot, params):
+        """:meth:`step` without the cache (the fused loop calls each instant once)."""
+        law = self.law
+        P = law.parse_params(params)
+        # a copy: the evaluation keeps views of the state, the caller may reuse its buffer
+        ev = law.evaluate(np.array(xc, dtype=float), x, xd, xd_dot, P)
+        ustar = ev["ustar"]                                  # (5)-(6)
+        hold = None
+        if self.u_max is not None:
+            ratio = float(np.max(np.abs(ustar) / self.u_max))
+            ustar = np.minimum(np.maximum(ustar, -self.u_max), self.u_max)
+            if self.anti_windup == "freeze":
+                hold = min(1.0, max(0.0, (1.0 + ANTI_WINDUP_LAYER - ratio) / ANTI_WINDUP_LAYER))
+        return P, ev, ustar, hold
 
     def _updfcn(self, t, xc, u, params):
-        law = self.law
-        P = law.parse_params(params)
-        ev = law.evaluate(xc, *self._split(u), P)
-        return law.derivatives(ev, P)
+        n = self._n
+        P, ev, _, hold = self.step(t, xc, u[:n], u[n:2 * n], u[2 * n:], params)
+        return self.law.derivatives(ev, P, hold)
 
     def _outfcn(self, t, xc, u, params):
-        law = self.law
-        P = law.parse_params(params)
-        ev = law.evaluate(xc, *self._split(u), P)
-        ustar = ev["u"] + ev["u_s"]                              # (5)-(6)
+        n = self._n
+        x = u[:n]
+        P, ev, ustar, hold = self.step(t, xc, x, u[n:2 * n], u[2 * n:], params)
+        return self.outputs_from(x, ev, ustar, hold)
+
+    def outputs_from(self, x, ev, ustar, hold):
+        """The block's output vector from one :meth:`step`."""
         if not self.diagnostics:
             return ustar
-        return np.concatenate([ustar, ev["s"], ev["u"], ev["u_s"]])
+        law = self.law
+        G_raw = ev["G_raw"]
+        extra = [law.domain_excess(x),
+                 float(np.count_nonzero((G_raw < law.G_lower) | (G_raw > law.G_upper)))]
+        if self.u_max is not None:
+            extra.append(0.0 if hold is None else 1.0 - hold)
+        return np.concatenate([ustar, np.array(ev.raw("s") + ev.raw("u") + ev.raw("u_s")
+                                               + extra)])
+
+    def __getstate__(self):
+        # the last evaluation is a cache, not state: do not pickle it
+        state = self.__dict__.copy()
+        state["_memo"] = None
+        return state
 
     # -- conveniences ------------------------------------------------------
     @property
@@ -332,6 +436,12 @@ def closed_loop(plant, ctrl, name=None):
         raise TypeError(f"ctrl: expected a NeuralSMCController or another control block; "
                         f"received {type(ctrl).__name__}")
     if isinstance(ctrl, NeuralSMCController):
+        if (list(plant.output_labels) != ctrl.plant_outputs
+                or list(plant.input_labels) != ctrl.control_labels):
+            raise ValueError(
+                "plant: its signal labels differ from those the controller was built for "
+                f"({ctrl.plant_outputs} -> {ctrl.control_labels}); received "
+                f"{list(plant.output_labels)} -> {list(plant.input_labels)}")
         refs = ctrl.ref_labels + ctrl.ref_dot_labels
     else:
         n = plant.nstates
@@ -366,7 +476,11 @@ def closed_loop_initial_state(clsys, plant_x0, params=None):
                         f"or create_neural_smc_iosystem); received {type(clsys).__name__}")
     parts = []
     plant_done = False
-    x0 = np.atleast_1d(np.asarray(plant_x0, dtype=float))
+    try:
+        x0 = np.atleast_1d(np.asarray(plant_x0, dtype=float))
+    except (TypeError, ValueError):
+        raise TypeError(f"plant_x0: expected the plant's initial state (numbers); received "
+                        f"{plant_x0!r}") from None
     for sys in clsys.syslist:
         if isinstance(sys, NeuralSMCController):
             parts.append(sys.initial_state(params))
@@ -385,4 +499,25 @@ def closed_loop_initial_state(clsys, plant_x0, params=None):
             plant_done = True
     if not plant_done:
         raise ValueError("clsys: found no plant block with states")
+    for sys in clsys.syslist:
+        if isinstance(sys, NeuralSMCController) and sys.plant.nstates == x0.size:
+            check_in_domain(sys, x0, "plant_x0")
     return np.concatenate(parts)
+
+
+def check_in_domain(ctrl, x, argname="x0"):
+    """Raise ``ValueError`` if plant state ``x`` lies outside ``ctrl``'s networks' domains.
+
+    The networks are local: outside their bases' domain they have nothing
+    learned and no guarantee, so a run must start inside it.
+    """
+    law = ctrl.law
+    x = np.asarray(x, dtype=float)
+    bad = np.flatnonzero((x < law.domain_lower) | (x > law.domain_upper))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(
+            f"{argname}: the initial state lies outside the networks' domain in state "
+            f"{ctrl.plant_outputs[i]!r}: expected a value in [{law.domain_lower[i]:g}, "
+            f"{law.domain_upper[i]:g}], received {x[i]:g}; the local networks have "
+            "learned nothing there (widen the bases' domain or start inside it)")

@@ -1,10 +1,12 @@
 """The paper's simulation example (section 4), ready for ``ct.input_output_response``."""
 
+import numbers
 from dataclasses import dataclass, field
 
+import control as ct
 import numpy as np
 
-from .bases import MultiResolutionRBF
+from .bases import Basis, MultiResolutionRBF
 from .controller import NeuralSMCController, closed_loop, closed_loop_initial_state
 from .networks import Network
 from .plants import paper_plant
@@ -31,6 +33,56 @@ PAPER_DEFAULTS = {
 }
 
 
+def _check_margin(margin, argname):
+    """``(lower_margin, upper_margin)`` from a margin or a pair, each in [0, 1)."""
+    what = "0 <= margin < 1 (or a (lower, upper) pair of them)"
+    if isinstance(margin, (str, bytes, dict)):
+        raise TypeError(f"{argname}: expected {what}; received {margin!r}")
+    if np.ndim(margin) == 0:
+        pair = (margin, margin)
+    else:
+        try:
+            pair = tuple(margin)
+        except TypeError:
+            raise TypeError(f"{argname}: expected {what}; received {margin!r}") from None
+        if len(pair) != 2:
+            raise ValueError(f"{argname}: expected {what}; received {len(pair)} values "
+                             f"{margin!r}")
+    for m in pair:
+        if isinstance(m, (bool, np.bool_)) or not isinstance(m, numbers.Real):
+            raise TypeError(f"{argname}: expected {what}; received {margin!r}")
+        if not (np.isfinite(m) and 0 <= m < 1):
+            raise ValueError(f"{argname}: expected {what}; received {margin!r}")
+    return float(pair[0]), float(pair[1])
+
+
+def _check_domain(domain, argname="domain"):
+    """``(lower, upper)`` of the scalar state x, finite with lower < upper."""
+    try:
+        lo, hi = domain
+        lo, hi = float(lo), float(hi)
+    except (TypeError, ValueError):
+        raise TypeError(f"{argname}: expected a pair (lower, upper) of numbers; received "
+                        f"{domain!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise ValueError(f"{argname}: expected finite lower < upper; received {domain!r}")
+    return lo, hi
+
+
+def _check_paper_plant(plant):
+    """The paper's plant or one like it: 2 states and the truth functions of G (48)."""
+    truth = getattr(plant, "truth", None)
+    need = [nm for _, _, nm in _G_ENTRIES]
+    if (not isinstance(plant, ct.NonlinearIOSystem) or plant.nstates != 2
+            or not isinstance(truth, dict) or any(nm not in truth for nm in need)):
+        got = (f"{type(plant).__name__} with {getattr(plant, 'nstates', '?')} states and "
+               f"truth {sorted(truth) if isinstance(truth, dict) else None}")
+        raise TypeError(f"plant: expected the paper's plant (2 states, truth functions "
+                        f"{need}, e.g. paper_plant() or with_effectiveness_loss(paper_plant(), "
+                        f"...)); received {got}")
+    return plant
+
+
 def paper_bounds(margin=PAPER_DEFAULTS["bound_margin"], domain=(-8.0, 8.0), plant=None):
     """Bounds on G for the paper's example, from (47) over the domain.
 
@@ -47,13 +99,10 @@ def paper_bounds(margin=PAPER_DEFAULTS["bound_margin"], domain=(-8.0, 8.0), plan
     -------
     G_lower, G_upper : ndarray, shape (2, 2)
     """
-    lo_m, hi_m = (margin, margin) if np.ndim(margin) == 0 else tuple(margin)
-    for m in (lo_m, hi_m):
-        if not (np.isfinite(m) and 0 <= m < 1):
-            raise ValueError(f"margin: expected 0 <= margin < 1 (or a (lower, upper) pair "
-                             f"of them); received {margin!r}")
-    plant = paper_plant() if plant is None else plant
-    xs = np.linspace(domain[0], domain[1], 1601)
+    lo_m, hi_m = _check_margin(margin, "margin")
+    lo, hi = _check_domain(domain)
+    plant = paper_plant() if plant is None else _check_paper_plant(plant)
+    xs = np.linspace(lo, hi, 1601)
     L, U = np.zeros((2, 2)), np.zeros((2, 2))
     for j, k, nm in _G_ENTRIES:
         v = plant.truth[nm](xs)
@@ -71,10 +120,35 @@ def paper_reference(t):
     -------
     xd, xd_dot : ndarray, shape (2,) or (2, len(t))
     """
-    t = np.asarray(t, dtype=float)
+    t = _real_times(t, "t")
     xd = np.array([3.0 * np.sin(0.5 * t), 2.0 * np.sin(0.3 * t + 0.5)])
     xd_dot = np.array([1.5 * np.cos(0.5 * t), 0.6 * np.cos(0.3 * t + 0.5)])
     return xd, xd_dot
+
+
+def _real_times(t, argname):
+    try:
+        arr = np.asarray(t)
+    except Exception:
+        raise TypeError(f"{argname}: expected a time or a 1-D array of times; received "
+                        f"{t!r}") from None
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{argname}: expected a time or a 1-D array of times; received {t!r}")
+    arr = arr.astype(float)
+    if arr.ndim > 1:
+        raise ValueError(f"{argname}: expected a time or a 1-D array of times; received "
+                         f"shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{argname}: expected finite times")
+    return arr
+
+
+def _check_rate(value, argname):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{argname}: expected a finite number >= 0; received {value!r}")
+    if not (np.isfinite(value) and value >= 0):
+        raise ValueError(f"{argname}: expected a finite number >= 0; received {value!r}")
+    return float(value)
 
 
 def _paper_networks(G_lower, G_upper, rate_f, rate_g, basis):
@@ -139,7 +213,17 @@ def paper_controller(plant=None, *, name="nsmc", basis=None,
     **kwargs
         Passed to :class:`NeuralSMCController` (e.g. ``sliding='smooth'``).
     """
-    plant = paper_plant() if plant is None else plant
+    plant = paper_plant() if plant is None else _check_paper_plant(plant)
+    _check_margin(bound_margin, "bound_margin")
+    rate_f = _check_rate(rate_f, "rate_f")
+    rate_g = _check_rate(rate_g, "rate_g")
+    if basis is not None:
+        if not isinstance(basis, Basis):
+            raise TypeError(f"basis: expected an adaptive_nn_control.bases.Basis; received "
+                            f"{type(basis).__name__}")
+        if basis.n_inputs != 1:
+            raise ValueError(f"basis: expected a basis of one input (every network of (48) "
+                             f"reads one state); received one of {basis.n_inputs} inputs")
     G_lower, G_upper = paper_bounds(bound_margin, plant=plant)
     basis = MultiResolutionRBF(-8.0, 8.0) if basis is None else basis
     f_nets, G_nets = _paper_networks(G_lower, G_upper, rate_f, rate_g, basis)
@@ -220,10 +304,25 @@ def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), **controller_kwargs):
     >>> bool(resp.success)
     True
     """
+    for val, nm in ((T, "T"), (dt, "dt")):
+        if isinstance(val, (bool, np.bool_)) or not isinstance(val, numbers.Real):
+            raise TypeError(f"{nm}: expected a finite number > 0; received {val!r}")
     if not (np.isfinite(T) and T > 0):
         raise ValueError(f"T: expected a final time > 0; received {T!r}")
     if not (np.isfinite(dt) and 0 < dt <= T):
         raise ValueError(f"dt: expected 0 < dt <= T; received {dt!r}")
+    try:
+        x0_arr = np.asarray(x0)
+    except Exception:
+        x0_arr = np.asarray(None)
+    if x0_arr.dtype.kind not in "iuf":
+        raise TypeError(f"x0: expected the initial plant state (x, z), two numbers; "
+                        f"received {x0!r}")
+    if x0_arr.shape != (2,):
+        raise ValueError(f"x0: expected the initial plant state (x, z), shape (2,); "
+                         f"received shape {x0_arr.shape}")
+    if not np.all(np.isfinite(x0_arr)):
+        raise ValueError(f"x0: expected finite values; received {x0_arr.tolist()}")
     plant = paper_plant()
     name = controller_kwargs.pop("name", "nsmc")
     ctrl = paper_controller(plant, name=name, **controller_kwargs)

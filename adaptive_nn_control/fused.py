@@ -57,32 +57,24 @@ def fused_closed_loop(plant, ctrl, name=None):
         raise ValueError("plant: expected outputs equal to the states (outfcn=None)")
     n = plant.nstates
     law = ctrl.law
-    diag = ctrl.diagnostics
     plant_upd = plant.updfcn
     plant_params = dict(plant.params)
     ctrl_params = dict(ctrl.params)
 
-    def _eval(t, x, u, params):
-        xp, xc = x[:n], x[n:]
-        P = law.parse_params(params)
-        ev = law.evaluate(xc, xp, u[:n], u[n:], P)
-        return xp, xc, P, ev
+    step = ctrl._step          # each instant is evaluated once here: no cache needed
 
     def updfcn(t, x, u, params):
-        xp, xc, P, ev = _eval(t, x, u, params)
-        ustar = ev["u"] + ev["u_s"]                              # (5)-(6)
+        xp, xc = x[:n], x[n:]
+        P, ev, ustar, hold = step(xc, xp, u[:n], u[n:], params)
         out = np.empty(x.shape[0])
         out[:n] = plant_upd(t, xp, ustar, params)
-        out[n:] = law.derivatives(ev, P)
+        law.derivatives(ev, P, hold, out=out[n:])
         return out
 
     def outfcn(t, x, u, params):
-        xp, xc, P, ev = _eval(t, x, u, params)
-        ustar = ev["u"] + ev["u_s"]
-        parts = [xp, ustar]
-        if diag:
-            parts += [ev["s"], ev["u"], ev["u_s"]]
-        return np.concatenate(parts)
+        xp, xc = x[:n], x[n:]
+        P, ev, ustar, hold = step(xc, xp, u[:n], u[n:], params)
+        return np.concatenate([xp, ctrl.outputs_from(xp, ev, ustar, hold)])
 
     delim = ct.config.defaults["iosys.state_name_delim"]     # as ct.interconnect names them
     states = [f"{plant.name}{delim}{s}" for s in plant.state_labels] + \

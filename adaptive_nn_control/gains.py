@@ -19,6 +19,7 @@ For n = 2 and the identity pairing this is exactly (44)-(45), with
 
 import itertools
 import math
+import numbers
 
 import numpy as np
 from scipy.special import lambertw
@@ -48,8 +49,8 @@ def check_bounds(lower, upper, n=None, name="G"):
         On a wrong shape, a non-finite entry, or a lower bound above its
         upper bound (naming the entry).
     """
-    L = np.array(lower, dtype=float)
-    U = np.array(upper, dtype=float)
+    L = _real_matrix(lower, f"{name}_lower")
+    U = _real_matrix(upper, f"{name}_upper")
     if L.ndim == 0 and U.ndim == 0 and (n in (None, 1)):
         L, U = L.reshape(1, 1), U.reshape(1, 1)
     for arr, which in ((L, "lower"), (U, "upper")):
@@ -65,8 +66,37 @@ def check_bounds(lower, upper, n=None, name="G"):
     if bad.size:
         j, k = bad[0]
         raise ValueError(
+            f"{name}_lower, {name}_upper: expected lower <= upper in every entry; received "
             f"bounds for {name}[{j},{k}]: lower {L[j, k]:g} > upper {U[j, k]:g}")
     return L, U
+
+
+def _real_matrix(value, argname):
+    """``value`` as a float array (a copy), or TypeError naming ``argname``."""
+    try:
+        arr = np.array(value)
+    except Exception:             # ragged nested sequences, ...
+        raise TypeError(f"{argname}: expected an (n, n) array of numbers; received "
+                        f"{value!r}") from None
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{argname}: expected an (n, n) array of numbers; received "
+                        f"{value!r} (dtype {arr.dtype})")
+    return arr.astype(float)
+
+
+def _check_pairing(pairing, n):
+    """A permutation of 0..n-1 as a tuple of ints."""
+    if isinstance(pairing, str):
+        raise ValueError(f"pairing: expected a permutation of 0..{n - 1}; received {pairing!r}")
+    try:
+        p = tuple(int(i) for i in pairing)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"pairing: expected 'auto' or a sequence of ints; received {pairing!r}") from None
+    if sorted(p) != list(range(n)):
+        raise ValueError(
+            f"pairing: expected a permutation of 0..{n - 1}; received {list(p)}")
+    return p
 
 
 def comparison_matrix(lower, upper, pairing):
@@ -85,7 +115,13 @@ def comparison_matrix(lower, upper, pairing):
         None if some paired (diagonal) interval contains 0, since then no
         sign is known.
     """
-    L, U = np.asarray(lower, float), np.asarray(upper, float)
+    L, U = check_bounds(lower, upper)
+    p = _check_pairing(pairing, L.shape[0])
+    return _comparison_matrix(L, U, p)
+
+
+def _comparison_matrix(L, U, pairing):
+    """:func:`comparison_matrix` on checked bounds and a checked pairing."""
     p = np.asarray(pairing, dtype=int)
     Lp, Up = L[:, p], U[:, p]                      # column k of Lp is input p(k)
     mag_max = np.maximum(np.abs(Lp), np.abs(Up))
@@ -103,6 +139,19 @@ def m_matrix_margin(M):
     A Z-matrix with a positive diagonal is a nonsingular M-matrix exactly
     when this is < 1. Smaller is more robust (and gives smaller gains).
     """
+    M = _real_matrix(M, "M")
+    if M.ndim != 2 or M.shape[0] != M.shape[1] or M.shape[0] == 0:
+        raise ValueError(f"M: expected a square (n, n) matrix; received shape {M.shape}")
+    if not np.all(np.isfinite(M)):
+        raise ValueError("M: expected finite entries")
+    if not np.all(np.diag(M) > 0):
+        raise ValueError(f"M: expected a positive diagonal (a comparison matrix); received "
+                         f"diagonal {np.diag(M).tolist()}")
+    return _m_matrix_margin(M)
+
+
+def _m_matrix_margin(M):
+    """:func:`m_matrix_margin` on a checked matrix."""
     D = np.diag(M)
     J = -M / D[:, None]
     np.fill_diagonal(J, 0.0)
@@ -156,24 +205,16 @@ def find_pairing(lower, upper, pairing="auto"):
                 f"{MAX_AUTO_PAIRING_N}; received n = {n}; pass a permutation")
         candidates = itertools.permutations(range(n))
     else:
-        try:
-            p = tuple(int(i) for i in pairing)
-        except (TypeError, ValueError):
-            raise TypeError(
-                f"pairing: expected 'auto' or a sequence of ints; received {pairing!r}") from None
-        if sorted(p) != list(range(n)):
-            raise ValueError(
-                f"pairing: expected a permutation of 0..{n - 1}; received {list(p)}")
-        candidates = [p]
+        candidates = [_check_pairing(pairing, n)]
     best = None          # (rho, p, M) of the best pairing that passes
     closest = None       # (rho, p) of the best pairing overall
     zero_diag = []
     for p in candidates:
-        M = comparison_matrix(L, U, p)
+        M = _comparison_matrix(L, U, p)
         if M is None:
             zero_diag.append(p)
             continue
-        rho = m_matrix_margin(M)
+        rho = _m_matrix_margin(M)
         if closest is None or rho < closest[0]:
             closest = (rho, p)
         if rho < 1.0 - 1e-12 and (best is None or rho < best[0]):
@@ -181,17 +222,35 @@ def find_pairing(lower, upper, pairing="auto"):
     if best is not None:
         return best[1], best[2], best[0]
     scope = "for every pairing" if isinstance(pairing, str) else f"for pairing {list(candidates[0])}"
+
+    def zero_entries(p):
+        return ", ".join(f"G[{j},{k}] in [{L[j, k]:g}, {U[j, k]:g}]"
+                         for j, k in enumerate(p) if L[j, k] * U[j, k] <= 0)
+
     if closest is None:
+        if isinstance(pairing, str):
+            detail = ("every pairing has a paired interval that contains 0 (e.g. pairing "
+                      f"{list(zero_diag[0])}: {zero_entries(zero_diag[0])})")
+        else:
+            p0 = zero_diag[0]
+            many = sum(L[j, k] * U[j, k] <= 0 for j, k in enumerate(p0)) > 1
+            detail = (f"the paired interval{'s' if many else ''} {zero_entries(p0)} "
+                      f"contain{'' if many else 's'} 0")
         raise ValueError(
-            f"M-matrix condition fails {scope}: every paired interval of G "
-            "contains 0, so no sign of control authority is known (received "
-            f"lower={L.tolist()}, upper={U.tolist()})")
+            f"G_lower, G_upper: M-matrix condition fails {scope}: {detail}, so no sign "
+            "of the control authority is known; the paired (diagonal) intervals must "
+            f"exclude 0 (received lower={L.tolist()}, upper={U.tolist()})")
     rho, p = closest
+    extra = ""
+    if zero_diag:
+        extra = (f"; {len(zero_diag)} other pairing(s) have a paired interval that "
+                 "contains 0")
+    which = "the closest pairing" if isinstance(pairing, str) else "the pairing"
     raise ValueError(
-        f"M-matrix condition fails {scope}: the closest pairing {list(p)} "
-        f"(row j driven by input p[j]) has Jacobi spectral radius {rho:.4g}, "
-        f"needs < 1 (short by {rho - 1:.4g}); the off-diagonal bounds are too "
-        "large for the diagonal lower bounds")
+        f"G_lower, G_upper: M-matrix condition fails {scope}: {which} "
+        f"{list(p)} (row j driven by input p[j]) has Jacobi spectral radius {rho:.4g}, "
+        f"needs < 1 (too large by {rho - 1:.3g}); the off-diagonal bounds are too "
+        f"large for the diagonal lower bounds{extra}")
 
 
 def sliding_control(s, q, psi, eps, Minv, pairing, diag_sign, delta=None):
@@ -224,9 +283,45 @@ def sliding_control(s, q, psi, eps, Minv, pairing, diag_sign, delta=None):
     -------
     u_s : ndarray, shape (n,)
     """
+    s, q, psi, eps, Minv, pairing, diag_sign, delta = _check_sliding_args(
+        s, q, psi, eps, Minv, pairing, diag_sign, delta)
     t = np.tanh(np.outer(s, q) / eps)              # t_jm = tanh(s_j q_m / eps)
     sw = np.sign(s) if delta is None else np.tanh(s / delta)
     return _sliding(q, t, psi, Minv, pairing, diag_sign, sw)
+
+
+def _check_sliding_args(s, q, psi, eps, Minv, pairing, diag_sign, delta):
+    """Validate the arguments of :func:`sliding_control`."""
+    def vec(value, name, shape):
+        arr = _real_matrix(value, name)
+        if arr.shape != shape:
+            raise ValueError(f"{name}: expected shape {shape}; received {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name}: expected finite values; received {arr.tolist()}")
+        return arr
+
+    s = np.atleast_1d(_real_matrix(s, "s"))
+    if s.ndim != 1 or s.size == 0:
+        raise ValueError(f"s: expected shape (n,); received {s.shape}")
+    n = s.size
+    s = vec(s, "s", (n,))
+    q = vec(q, "q", (n + 1,))
+    psi = vec(psi, "psi", (n, n + 1))
+    if np.any(psi < 0):
+        raise ValueError(f"psi: expected values >= 0; received min {psi.min():g}")
+    Minv = vec(Minv, "Minv", (n, n))
+    for val, nm in ((eps, "eps"), (delta, "delta")):
+        if nm == "delta" and val is None:
+            continue
+        if isinstance(val, (bool, np.bool_)) or not isinstance(val, numbers.Real):
+            raise TypeError(f"{nm}: expected a finite number > 0; received {val!r}")
+        if not (np.isfinite(val) and val > 0):
+            raise ValueError(f"{nm}: expected a finite number > 0; received {val!r}")
+    p = np.asarray(_check_pairing(pairing, n), dtype=int)
+    diag_sign = vec(diag_sign, "diag_sign", (n,))
+    if not np.all(np.abs(diag_sign) == 1):
+        raise ValueError(f"diag_sign: expected entries +1 or -1; received {diag_sign.tolist()}")
+    return s, q, psi, float(eps), Minv, p, diag_sign, delta
 
 
 def _sliding(q, t, psi, Minv, pairing, diag_sign, sw):

@@ -12,6 +12,8 @@ Equation numbers refer to the paper; the general form is in
 """
 
 
+from math import tanh
+
 import numpy as np
 
 from .gains import _sliding, check_bounds, find_pairing
@@ -24,6 +26,10 @@ SLIDING_MODES = ("exact", "smooth", "off")
 #: Controller tunables held in ``params`` (each prefixed, e.g. ``nsmc_eps``),
 #: plus one ``rate_<network>`` per network.
 PARAM_NAMES = ("c", "k", "eps", "sigma", "gamma_psi", "psi0", "delta")
+
+#: Largest ``(n + n^2) * n_weights`` for which network outputs are summed by
+#: one dense matrix product (above it, a segment sum keeps the cost linear).
+DENSE_ASSIGN_MAX = 20000
 
 #: Width of the smooth projection's boundary layer, as a fraction of the box.
 #: The Lyapunov argument keeps holding when theta* lies in the inner box.
@@ -60,6 +66,38 @@ def _check_callable_vec(fun, name, n, shape, x_probe):
     if not np.all(np.isfinite(val)):
         raise ValueError(f"{name}: returned non-finite values at x = {x_probe.tolist()}")
     return fun
+
+
+class _Evaluation(dict):
+    """What :meth:`NeuralSMCLaw.evaluate` returns: ndarrays built on first access.
+
+    The n-sized quantities are computed as Python lists (see ``evaluate``);
+    ``ev[key]`` gives the ndarray (``sq``, ``t``, ``psi`` and ``G_hat`` with
+    their 2-D shapes), ``ev.raw(key)`` the list. Arrays are made only when
+    asked for, so the right-hand side pays for none it does not use.
+    """
+
+    _SHAPES = {"sq": 1, "t": 1, "psi": 1, "G_hat": 0}
+
+    def __init__(self, _n, **values):
+        super().__init__(values)
+        self._raw = {}
+        self._n = _n
+
+    def raw(self, key):
+        """The value as computed (a list for the n-sized quantities)."""
+        return self._raw[key] if key in self._raw else dict.__getitem__(self, key)
+
+    def __getitem__(self, key):
+        val = dict.__getitem__(self, key)
+        if isinstance(val, list):
+            self._raw[key] = val
+            arr = np.array(val, dtype=float)
+            if key in self._SHAPES:
+                arr = arr.reshape(self._n, self._n + self._SHAPES[key])
+            dict.__setitem__(self, key, arr)
+            return arr
+        return val
 
 
 class NeuralSMCLaw:
@@ -233,6 +271,12 @@ class NeuralSMCLaw:
             else:
                 self.Sg[d["row"] * n + d["channel"] - 1, i] = 1.0
         self.network_index = {d["name"]: i for i, d in enumerate(self.networks)}
+        self._compile_hot_path()
+        self._Minv_list = self.Minv.tolist()
+        self._G_lower_list = self.G_lower.ravel().tolist()
+        self._G_upper_list = self.G_upper.ravel().tolist()
+        self._diag_sign_list = self.diag_sign.tolist()
+        self._pairing_list = [int(i) for i in self.pairing]
 
         # -- state layout and labels --
         self.n_psi = n * (n + 1)
@@ -324,31 +368,148 @@ class NeuralSMCLaw:
         # per-weight rates (and prior) laid out like theta, for the update
         out["rate_theta"] = np.repeat(rates, [d["theta"].stop - d["theta"].start
                                               for d in self.networks])
+        # state-independent products, computed once per simulation
+        out["inv_eps"] = 1.0 / out["eps"]
+        out["rate_sigma"] = out["rate_theta"] * out["sigma"]
+        out["rate_sigma_theta0"] = out["rate_sigma"] * self.theta0
+        out["gamma_sigma"] = out["gamma_psi"] * out["sigma"]
+        out["gamma_sigma_psi0"] = out["gamma_sigma"] * out["psi0"]
+        out["c_list"] = out["c"].tolist()
+        out["k_list"] = out["k"].tolist()
+        out["gamma_list"] = out["gamma_psi"].ravel().tolist()
+        out["gamma_sigma_list"] = out["gamma_sigma"].ravel().tolist()
+        out["gamma_sigma_psi0_list"] = out["gamma_sigma_psi0"].ravel().tolist()
         self._cache = (params, out)
         return out
 
     # ------------------------------------------------------------------
     # the law
     # ------------------------------------------------------------------
+    def _compile_hot_path(self):
+        """Flat index arrays so the right-hand side loops over neither networks nor features.
+
+        All features of all groups live in one vector ``xi`` (group after
+        group). Plain Gaussian groups (``GaussianRBF``, ``MultiResolutionRBF``)
+        are evaluated together by one ``exp``; other bases by their own
+        ``_evaluate_point``, once per group. ``xi[widx]`` lines the features
+        up with the weights, so every network's output is one segment sum and
+        every weight's update one product.
+        """
+        from .bases.gaussian import GaussianRBF
+        from .bases.mra import MultiResolutionRBF
+        n = self.n
+        koff = 0
+        xi0, g_state, g_centre, g_scale, g_pos, g_nfeat, other = [], [], [], [], [], [], []
+        widx = []
+        for g in self.groups:
+            basis, inputs, k = g["basis"], g["inputs"], g["k"]
+            g["xi"] = slice(koff, koff + k)
+            block = np.zeros(k)
+            if type(basis) in (GaussianRBF, MultiResolutionRBF):
+                C, W = basis.centres, basis.widths
+                m = C.shape[0]
+                for i in range(m):
+                    g_pos.append(koff + i)
+                    g_nfeat.append(C.shape[1])
+                    for d in range(C.shape[1]):
+                        g_state.append(inputs[d])
+                        g_centre.append(C[i, d])
+                        g_scale.append(0.5 / W[i, d] ** 2)
+                block[m:] = 1.0                      # the MRA's bias
+            else:
+                other.append((basis, inputs, g["xi"]))
+            xi0.append(block)
+            for _ in range(g["count"]):
+                widx.append(koff + np.arange(k))
+            koff += k
+        self.n_features_total = koff
+        self._xi0 = np.concatenate(xi0) if xi0 else np.zeros(0)
+        self._g_state = np.asarray(g_state, dtype=int)
+        self._g_centre = np.asarray(g_centre, dtype=float)
+        self._g_scale = np.asarray(g_scale, dtype=float)
+        self._g_pos = np.asarray(g_pos, dtype=int)
+        nfeat = np.asarray(g_nfeat, dtype=int)
+        # multi-input Gaussians sum their per-input exponents; 1-D ones need no sum
+        self._g_starts = (None if np.all(nfeat == 1)
+                          else np.concatenate([[0], np.cumsum(nfeat)[:-1]]))
+        self._other = other
+        self._widx = np.concatenate(widx) if widx else np.zeros(0, dtype=int)
+        self._wnet = np.repeat(np.arange(self.n_networks),
+                               [d["theta"].stop - d["theta"].start for d in self.networks])
+        self._net_start = np.array([d["theta"].start for d in self.networks], dtype=int)
+        # where each network's output goes in [f_hat, vec(G_hat)]
+        self._dest = np.array([d["row"] if d["channel"] == 0
+                               else n + d["row"] * n + d["channel"] - 1
+                               for d in self.networks], dtype=int)
+        # all-Gaussian 1-D groups (the paper's case): evaluate the features directly
+        # in the weights' layout, exp(-a (x_i - c)^2) per weight, a bias being
+        # a = 0; that skips building xi and gathering it
+        self._direct = not other and self._g_starts is None and self.n_theta > 0
+        if self._direct:
+            pos_state = np.zeros(koff, dtype=int)
+            pos_centre = np.zeros(koff)
+            pos_nscale = np.zeros(koff)
+            pos_state[self._g_pos] = self._g_state
+            pos_centre[self._g_pos] = self._g_centre
+            pos_nscale[self._g_pos] = -self._g_scale
+            self._w_state = pos_state[self._widx]
+            self._w_centre = pos_centre[self._widx]
+            self._w_nscale = pos_nscale[self._widx]
+        # theta^T xi summed into [f_hat, vec(G_hat)]: one dense product while
+        # that matrix is small, else a segment sum and a scatter (linear cost)
+        self._H = None
+        if self.n_theta and (n + n * n) * self.n_theta <= DENSE_ASSIGN_MAX:
+            self._H = np.zeros((n + n * n, self.n_theta))
+            self._H[self._dest[self._wnet], np.arange(self.n_theta)] = 1.0
+        # s_j q_m of each weight's network, as an index into s q^T (row-major)
+        self._w_sq = (self.row_idx * (n + 1) + self.q_idx)[self._wnet]
+        # the domain every state must stay in for its networks (diagnostics)
+        lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
+        for g in self.groups:
+            b = g["basis"]
+            for d, i in enumerate(g["inputs"]):
+                lo[i] = max(lo[i], b.lower[d])
+                hi[i] = min(hi[i], b.upper[d])
+        self.domain_lower, self.domain_upper = lo, hi
+
+    def features_per_weight(self, x):
+        """``xi[widx]``: the feature each weight multiplies, at plant state ``x``."""
+        if self._direct:
+            d = x[self._w_state] - self._w_centre
+            return np.exp(d * d * self._w_nscale)
+        return self.features(x)[self._widx]
+
     def features(self, x):
-        """Feature vectors xi of every group at plant state ``x``."""
-        return [g["basis"]._evaluate_point(x[g["inputs"]]) for g in self.groups]
+        """All feature values ``xi`` at plant state ``x``, group after group."""
+        xi = self._xi0.copy()
+        if self._g_pos.size:
+            d = x[self._g_state] - self._g_centre
+            a = d * d * self._g_scale
+            if self._g_starts is not None:
+                a = np.add.reduceat(a, self._g_starts)
+            xi[self._g_pos] = np.exp(-a)
+        for basis, inputs, sl in self._other:
+            xi[sl] = basis._evaluate_point(x[inputs])
+        return xi
 
-    def network_outputs(self, theta, xis):
-        """theta^T xi for every network, in state order (7)."""
-        outs = np.empty(self.n_networks)
-        for g, xi in zip(self.groups, xis):
-            outs[g["nets"]] = theta[g["theta"]].reshape(g["count"], g["k"]) @ xi
-        return outs
+    def network_outputs(self, theta, xi_w):
+        """theta^T xi for every network, in state order (7); ``xi_w = xi[widx]``."""
+        if self.n_networks == 0:
+            return np.zeros(0)
+        return np.add.reduceat(theta * xi_w, self._net_start)
 
-    def estimates(self, x, theta, xis=None):
+    def estimates(self, x, theta, xi_w=None):
         """``(f_hat, G_hat_raw)``: nominal model plus networks, before clipping."""
         n = self.n
-        if xis is None:
-            xis = self.features(x)
-        outs = self.network_outputs(theta, xis)
-        f_hat = self.Sf @ outs
-        G_hat = (self.Sg @ outs).reshape(n, n)
+        if xi_w is None:
+            xi_w = self.features_per_weight(x)
+        if self._H is not None:
+            acc = self._H @ (theta * xi_w)
+        else:
+            acc = np.bincount(self._dest, weights=self.network_outputs(theta, xi_w),
+                              minlength=n + n * n)
+        f_hat = acc[:n]
+        G_hat = acc[n:].reshape(n, n)
         if self.f0 is not None:
             f_hat = f_hat + self.f0(x)
         if self.G0 is not None:
@@ -361,17 +522,26 @@ class NeuralSMCLaw:
 
     @staticmethod
     def _solve(G, r):
-        n = r.shape[0]
+        """``G^-1 r`` as a list; closed forms for n = 1 and 2 (G is an H-matrix).
+
+        ``G`` is a row-major list of n*n floats, ``r`` a list.
+        """
+        n = len(r)
         if n == 1:
-            return r / G[0, 0]
+            return [r[0] / G[0]]
         if n == 2:
-            det = G[0, 0] * G[1, 1] - G[0, 1] * G[1, 0]
-            return np.array([G[1, 1] * r[0] - G[0, 1] * r[1],
-                             G[0, 0] * r[1] - G[1, 0] * r[0]]) / det
-        return np.linalg.solve(G, r)
+            a, b, c, d = G
+            r0, r1 = r
+            det = a * d - b * c
+            return [(d * r0 - b * r1) / det, (a * r1 - c * r0) / det]
+        return np.linalg.solve(np.array(G).reshape(n, n), np.array(r)).tolist()
 
     def sliding_term(self, s, q, t, psi, P):
-        """u_s from s, channels q, t = tanh(s q^T / eps) and psi (33)-(34), general n."""
+        """u_s from s, channels q, t = tanh(s q^T / eps) and psi (33)-(34), general n.
+
+        The array form, as :func:`gains.sliding_control`; :meth:`evaluate`
+        computes the same numbers in scalar arithmetic (cheaper at these sizes).
+        """
         if self.sliding == "off":
             return np.zeros(self.n)
         sw = np.sign(s) if self.sliding == "exact" else np.tanh(s / P["delta"])
@@ -380,51 +550,105 @@ class NeuralSMCLaw:
     def evaluate(self, xc, x, xd, xd_dot, P):
         """Everything the output and the update need, at one instant.
 
-        Returns a dict with e, s, xis, theta, psi, u (certainty-equivalent),
-        q, t, u_s and G_hat (clipped).
-        """
-        theta = xc[self.sl_theta]
-        psi = xc[self.sl_psi].reshape(self.n, self.n + 1)
-        e = x - xd                                         # (13)-(14)
-        c = P["c"]
-        s = e + c * xc[self.sl_eta]                        # (15)
-        xis = self.features(x)
-        f_hat, G_hat = self.estimates(x, theta, xis)
-        G_hat = self.clip_G(G_hat)
-        u = self._solve(G_hat, -P["k"] * s - f_hat + xd_dot - c * e)  # (19)-(20), k = 1 in the paper
-        q = np.empty(self.n + 1)
-        q[0] = 1.0
-        q[1:] = u
-        sq = np.outer(s, q)
-        t = np.tanh(sq / P["eps"])
-        u_s = self.sliding_term(s, q, t, psi, P)
-        return dict(e=e, s=s, xis=xis, theta=theta, psi=psi, u=u, q=q, sq=sq,
-                    t=t, u_s=u_s, G_hat=G_hat, f_hat=f_hat)
+        Returns a dict of ndarrays: e, s, u (certainty-equivalent), u_s,
+        ustar = u + u_s, q = (1, u), sq = s q^T and t = tanh(sq / eps)
+        (both (n, n+1)), psi (n, n+1), G_hat (clipped), G_raw (before
+        clipping), f_hat, theta, and xi_w (the feature of every weight).
 
-    def derivatives(self, ev, P):
-        """d/dt of the controller state: eta, theta (27) and psi (28)."""
-        out = np.empty(self.nstates)
-        out[self.sl_eta] = ev["e"]                          # eta' = e
-        sigma = P["sigma"]
-        reg = ev["s"][self.row_idx] * ev["q"][self.q_idx]   # s_j q_m per network
-        theta = ev["theta"]
-        dtheta = out[self.sl_theta]
-        for g, xi in zip(self.groups, ev["xis"]):
-            sl = g["theta"]
-            dtheta[sl] = (reg[g["nets"], None] * xi[None, :]).ravel()   # xi s_j q_m
-        dtheta -= sigma * (theta - self.theta0)                          # leakage (27)
-        dtheta *= P["rate_theta"]                                        # Gamma
+        The weights and features are whole-array operations. The rest is a
+        few dozen numbers (n(n+1) of them), where one numpy call costs more
+        than the arithmetic, so it is done on Python floats; a test checks
+        it against the array form (:meth:`sliding_term`, :func:`gains.sliding_control`).
+        """
+        n = self.n
+        n1 = n + 1
+        theta = xc[self.sl_theta]
+        xi_w = self.features_per_weight(x)
+        f_hat, G_raw = self.estimates(x, theta, xi_w)
+        fl = f_hat.tolist()
+        graw = G_raw.ravel().tolist()
+        # the bounded estimate: clip every g_hat_jk into its known interval
+        gl = [lo if v < lo else (hi if v > hi else v)
+              for v, lo, hi in zip(graw, self._G_lower_list, self._G_upper_list)]
+        c, k = P["c_list"], P["k_list"]
+        eta = xc[:n].tolist()
+        xl, xdl, vl = x.tolist(), xd.tolist(), xd_dot.tolist()
+        e = [xl[j] - xdl[j] for j in range(n)]                           # (13)-(14)
+        s = [e[j] + c[j] * eta[j] for j in range(n)]                     # (15)
+        r = [vl[j] - fl[j] - c[j] * e[j] - k[j] * s[j] for j in range(n)]
+        u = self._solve(gl, r)                                           # (19)-(20)
+        q = [1.0] + u
+        sq = [s[j] * q[m] for j in range(n) for m in range(n1)]
+        inv_eps = P["inv_eps"]
+        t = [tanh(v * inv_eps) for v in sq]
+        psi = xc[self.sl_psi].tolist()
+        if self.sliding == "off":
+            u_s = [0.0] * n
+        else:
+            # (33)-(34), general n: u_s[p(k)] = -sw_k sgn(g_k,p(k)) b_k with
+            # b = M^-1 w, w_j = sum_m psi_jm |t_jm| |q_m| (psi >= 0; guard round-off)
+            aq = [abs(v) for v in q]
+            w = [0.0] * n
+            for j in range(n):
+                acc = 0.0
+                for m in range(n1):
+                    pv = psi[j * n1 + m]
+                    if pv > 0.0:
+                        acc += pv * abs(t[j * n1 + m]) * aq[m]
+                w[j] = acc
+            if self.sliding == "exact":
+                sw = [(v > 0.0) - (v < 0.0) for v in s]
+            else:
+                idelta = 1.0 / P["delta"]
+                sw = [tanh(v * idelta) for v in s]
+            u_s = [0.0] * n
+            Minv, ds, p = self._Minv_list, self._diag_sign_list, self._pairing_list
+            for kk in range(n):
+                row = Minv[kk]
+                b = 0.0
+                for j in range(n):
+                    b += row[j] * w[j]
+                u_s[p[kk]] = -sw[kk] * ds[kk] * b
+        return _Evaluation(e=e, s=s, u=u, u_s=u_s, ustar=[a + b for a, b in zip(u, u_s)],
+                           q=q, sq=sq, t=t, psi=psi, G_hat=gl, G_raw=G_raw, f_hat=f_hat,
+                           theta=theta, xi_w=xi_w, _n=n)
+
+    def derivatives(self, ev, P, hold=None, out=None):
+        """d/dt of the controller state: eta, theta (27) and psi (28).
+
+        ``hold`` in [0, 1] (anti-windup) scales the whole update: 1 adapts
+        and integrates as the paper does, 0 freezes eta, theta and psi.
+        ``out``: an array of length ``nstates`` to fill (default: a new one).
+        """
+        if out is None:
+            out = np.empty(self.nstates)
+        sq = ev.raw("sq")
+        # Gamma xi s_j q_m, per weight, minus the leakage (27)
+        dtheta = np.array(sq)[self._w_sq] * ev["xi_w"] * P["rate_theta"]
+        if P["sigma"]:
+            dtheta -= P["rate_sigma"] * ev["theta"]
+            dtheta += P["rate_sigma_theta0"]
         if self.proj_lo is not None:
             # smooth box projection (Lavretsky-Wise, per coordinate): the outward
             # part of the update fades from 1 to 0 across a boundary layer inside
             # the box, so the field stays Lipschitz and the solver cannot step out
             i = self._proj_idx
-            th, d = theta[i], dtheta[i]
+            th, d = ev["theta"][i], dtheta[i]
             fade = np.where(d > 0, self._proj_hi_i - th, th - self._proj_lo_i)
             dtheta[i] = d * np.clip(fade * self._proj_inv_layer, 0.0, 1.0)
-        psi = ev["psi"]
-        out[self.sl_psi] = (P["gamma_psi"] * (ev["sq"] * ev["t"] - sigma * (psi - P["psi0"]))).ravel()  # (28)
+        out[self.sl_eta] = ev.raw("e")                                   # eta' = e
+        out[self.sl_theta] = dtheta
+        g, gs, gs0 = P["gamma_list"], P["gamma_sigma_list"], P["gamma_sigma_psi0_list"]
+        t, psi = ev.raw("t"), ev.raw("psi")
+        out[self.sl_psi] = [g[i] * sq[i] * t[i] - gs[i] * psi[i] + gs0[i]   # (28)
+                            for i in range(self.n_psi)]
+        if hold is not None and hold != 1.0:
+            out *= hold
         return out
+
+    def domain_excess(self, x):
+        """How far ``x`` lies outside the networks' domains (0 inside)."""
+        return float(max(0.0, np.max(self.domain_lower - x), np.max(x - self.domain_upper)))
 
     # ------------------------------------------------------------------
     # helpers

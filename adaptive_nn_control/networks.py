@@ -11,6 +11,7 @@ import numbers
 import numpy as np
 
 from .bases import Basis
+from .bases.base import _real_array
 
 __all__ = ["Network", "fit_weights"]
 
@@ -43,16 +44,44 @@ def fit_weights(basis, func, num=201, points=None):
     >>> (fit_weights(HatBasis(0.0, 1.0, 3), lambda Z: 2 * Z[:, 0]).round(6) + 0.0).tolist()
     [0.0, 1.0, 2.0]
     """
-    Z = basis.domain_grid(num) if points is None else np.asarray(points, float).reshape(-1, basis.n_inputs)
+    if not isinstance(basis, Basis):
+        raise TypeError(f"basis: expected an adaptive_nn_control.bases.Basis; received "
+                        f"{type(basis).__name__}")
+    is_const = isinstance(func, numbers.Real) and not isinstance(func, (bool, np.bool_))
+    if not (is_const or callable(func)):
+        raise TypeError(f"func: expected a callable of Z (shape (N, {basis.n_inputs})) or a "
+                        f"number; received {type(func).__name__}")
+    if is_const and not np.isfinite(func):
+        raise ValueError(f"func: expected a finite constant; received {func!r}")
+    if points is None:
+        if (isinstance(num, (bool, np.bool_)) or not isinstance(num, numbers.Integral)
+                or num < 2):
+            raise ValueError(f"num: expected an integer >= 2 (grid points per input); "
+                             f"received {num!r}")
+        Z = basis.domain_grid(num)
+    else:
+        P = _real_array(points, "points", f"an array of shape (N, {basis.n_inputs})")
+        if P.size == 0 or P.size % basis.n_inputs:
+            raise ValueError(f"points: expected a non-empty array of shape (N, "
+                             f"{basis.n_inputs}); received shape {P.shape}")
+        if not np.all(np.isfinite(P)):
+            raise ValueError("points: expected finite values")
+        Z = P.reshape(-1, basis.n_inputs)
     Xi = basis._evaluate(Z)
-    if isinstance(func, numbers.Real):
+    if is_const:
         y = np.full(Z.shape[0], float(func))
     else:
-        y = np.asarray(func(Z), dtype=float).reshape(-1)
+        try:
+            y = np.asarray(func(Z), dtype=float).reshape(-1)
+        except Exception as exc:
+            raise ValueError(f"func: failed when called on points of shape {Z.shape}: "
+                             f"{exc}") from exc
         if y.shape[0] != Z.shape[0]:
             raise ValueError(
                 f"func: expected {Z.shape[0]} values for {Z.shape[0]} points; "
                 f"received shape {np.shape(y)}")
+        if not np.all(np.isfinite(y)):
+            raise ValueError("func: returned non-finite values on the points")
     theta, *_ = np.linalg.lstsq(Xi, y, rcond=None)
     return theta
 
@@ -96,7 +125,11 @@ class Network:
             raise ValueError("basis: the basis is empty (n_features == 0)")
         if isinstance(inputs, (numbers.Integral, str)):
             inputs = (inputs,)
-        inputs = tuple(inputs)
+        try:
+            inputs = tuple(inputs)
+        except TypeError:
+            raise TypeError(f"inputs: expected a state index, a state label or a sequence of "
+                            f"them; received {inputs!r}") from None
         if len(inputs) != basis.n_inputs:
             raise ValueError(
                 f"inputs: the basis takes {basis.n_inputs} input(s); received "
@@ -105,19 +138,26 @@ class Network:
             if not isinstance(i, (numbers.Integral, str)) or isinstance(i, bool):
                 raise TypeError(
                     f"inputs: expected state indices or labels; received {i!r}")
+        if isinstance(theta0, (bool, np.bool_)):
+            raise TypeError(f"theta0: expected None, a number or an array of "
+                            f"{basis.n_features} weights; received {theta0!r}")
         if theta0 is None:
             theta0 = np.zeros(basis.n_features)
         elif isinstance(theta0, numbers.Real):
+            if not np.isfinite(theta0):
+                raise ValueError(f"theta0: expected a finite number; received {theta0!r}")
             theta0 = fit_weights(basis, float(theta0))
         else:
-            theta0 = np.array(theta0, dtype=float)
+            theta0 = _real_array(theta0, "theta0", f"None, a number or an array of "
+                                 f"{basis.n_features} weights").copy()
             if theta0.shape != (basis.n_features,):
                 raise ValueError(
                     f"theta0: expected shape ({basis.n_features},); received "
                     f"{theta0.shape}")
         if not np.all(np.isfinite(theta0)):
             raise ValueError("theta0: every prior weight must be finite")
-        if not isinstance(rate, numbers.Real) or not np.isfinite(rate) or rate < 0:
+        if (isinstance(rate, (bool, np.bool_)) or not isinstance(rate, numbers.Real)
+                or not np.isfinite(rate) or rate < 0):
             raise ValueError(f"rate: expected a finite number >= 0; received {rate!r}")
         if name is not None and (not isinstance(name, str) or not name.isidentifier()):
             raise ValueError(

@@ -31,6 +31,26 @@ def _normalize_callable(fun, name):
                     f"received one with {npos} required arguments")
 
 
+def _labels(labels, name):
+    """None, or a list of unique non-empty string labels (a lone string is one label)."""
+    if labels is None:
+        return None
+    if isinstance(labels, str):
+        labels = [labels]
+    try:
+        labels = list(labels)
+    except TypeError:
+        raise TypeError(f"{name}: expected a list of string labels; received "
+                        f"{type(labels).__name__}") from None
+    for lab in labels:
+        if not isinstance(lab, str) or not lab:
+            raise TypeError(f"{name}: expected non-empty string labels; received {lab!r}")
+    dup = sorted({lab for lab in labels if labels.count(lab) > 1})
+    if dup:
+        raise ValueError(f"{name}: expected unique labels; received {dup} more than once")
+    return labels
+
+
 class ControlAffinePlant(ct.NonlinearIOSystem):
     """A :class:`control.NonlinearIOSystem` for ``xdot = f(x) + G(x) u``.
 
@@ -96,6 +116,13 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     """
     fw, _ = _normalize_callable(f, "f")
     Gw, _ = _normalize_callable(G, "G")
+    if not isinstance(name, str) or not name:
+        raise TypeError(f"name: expected a non-empty string; received {name!r}")
+    if truth is not None and not isinstance(truth, dict):
+        raise TypeError(f"truth: expected a dict of named functions; received "
+                        f"{type(truth).__name__}")
+    states = _labels(states, "states")
+    inputs = _labels(inputs, "inputs")
     if n is None and states is not None:
         n = len(states)
     if params is not None and not isinstance(params, dict):
@@ -113,9 +140,20 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     if len(states) != n or len(inputs) != n:
         raise ValueError(f"states, inputs: expected {n} labels each; received "
                          f"{len(states)} and {len(inputs)}")
-    xp = np.zeros(n) if x_probe is None else np.asarray(x_probe, dtype=float)
+    if set(states) & set(inputs):
+        raise ValueError(f"states, inputs: expected distinct labels; both contain "
+                         f"{sorted(set(states) & set(inputs))}")
+    if x_probe is None:
+        xp = np.zeros(n)
+    else:
+        try:
+            xp = np.asarray(x_probe, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"x_probe: expected {n} numbers; received {x_probe!r}") from None
     if xp.shape != (n,):
         raise ValueError(f"x_probe: expected shape ({n},); received {xp.shape}")
+    if not np.all(np.isfinite(xp)):
+        raise ValueError(f"x_probe: expected finite values; received {xp.tolist()}")
     for fun, nm, shape in ((fw, "f", (n,)), (Gw, "G", (n, n))):
         try:
             val = np.asarray(fun(0.0, xp, params), dtype=float)

@@ -1,11 +1,13 @@
 """Run ``ct.input_output_response`` with the settings the law needs, and check it."""
 
 import time
+import warnings
 
 import control as ct
 import numpy as np
 
-__all__ = ["DEFAULT_SOLVER", "SimulationError", "check_response", "simulate"]
+__all__ = ["DEFAULT_SOLVER", "SimulationError", "DomainWarning", "check_response",
+           "check_domain", "simulate", "solver_candidates"]
 
 #: Solver settings for the paper-exact law, documented and used by the
 #: paper's example. The sliding term is nearly discontinuous at s = 0, so
@@ -13,6 +15,23 @@ __all__ = ["DEFAULT_SOLVER", "SimulationError", "check_response", "simulate"]
 #: example, rtol 1e-5 / atol 1e-8 needs about 30x the evaluations of these
 #: settings, and moves the summary figures by less than their own margin.
 DEFAULT_SOLVER = {"method": "RK45", "rtol": 1e-3, "atol": 1e-6}
+
+
+def solver_candidates(quick=False):
+    """Solver settings the benchmark compares (``python -m adaptive_nn_control bench``).
+
+    Returns a list of ``(label, solve_ivp settings)``; the first is
+    :data:`DEFAULT_SOLVER`.
+    """
+    rows = [("RK45 rtol 1e-3 atol 1e-6 (default)", dict(DEFAULT_SOLVER)),
+            ("RK23 rtol 1e-3 atol 1e-6", {"method": "RK23", "rtol": 1e-3, "atol": 1e-6}),
+            ("DOP853 rtol 1e-3 atol 1e-6", {"method": "DOP853", "rtol": 1e-3, "atol": 1e-6}),
+            ("RK45 rtol 1e-4 atol 1e-7", {"method": "RK45", "rtol": 1e-4, "atol": 1e-7}),
+            ("RK45 rtol 1e-2 atol 1e-5", {"method": "RK45", "rtol": 1e-2, "atol": 1e-5})]
+    if not quick:
+        rows.append(("LSODA rtol 1e-3 atol 1e-6", {"method": "LSODA", "rtol": 1e-3,
+                                                   "atol": 1e-6}))
+    return rows
 
 
 class SimulationError(RuntimeError):
@@ -29,7 +48,7 @@ def check_response(resp):
         raise SimulationError(f"solver failed: {resp.message}")
     for what, data, labels in (("state", resp.states, resp.state_labels),
                                ("output", resp.outputs, resp.output_labels)):
-        if data is None:
+        if data is None or not labels:
             continue
         data = np.asarray(data).reshape(len(labels), -1)
         bad = ~np.isfinite(data)
@@ -41,7 +60,113 @@ def check_response(resp):
     return resp
 
 
-def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None):
+class DomainWarning(UserWarning):
+    """The plant state left the networks' domain during a simulation."""
+
+
+def check_domain(resp, tol=0.0):
+    """Warn (:class:`DomainWarning`) if a response's ``domain_excess`` output ever exceeds ``tol``.
+
+    python-control offers no hook to stop a simulation on a condition, so
+    leaving the domain is recorded in the controller's ``domain_excess``
+    diagnostic output, and this check reports the first time it happened,
+    the state and the largest excess. Returns the largest excess (0.0 if the
+    response has no such output).
+    """
+    labels = list(resp.output_labels or [])
+    hits = [i for i, lab in enumerate(labels) if lab.split(".")[-1] == "domain_excess"]
+    worst = 0.0
+    for i in hits:
+        y = np.asarray(resp.outputs).reshape(len(labels), -1)[i]
+        m = float(np.max(y)) if y.size else 0.0
+        worst = max(worst, m)
+        if m > tol:
+            k = int(np.argmax(y > tol))
+            warnings.warn(DomainWarning(
+                f"{labels[i]!r}: the plant state left the networks' domain at t = "
+                f"{resp.time[k]:.6g} s (by up to {m:.4g}); there the local networks have "
+                "learned nothing and the guarantees do not hold (widen the bases' "
+                "domain, or lower the reference)"), stacklevel=3)
+    return worst
+
+
+#: The methods of :func:`scipy.integrate.solve_ivp`, by name.
+SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+
+
+def _all_params(sys):
+    """Every params key a system and its subsystems know."""
+    keys = set(getattr(sys, "params", {}) or {})
+    for sub in getattr(sys, "syslist", []):
+        keys |= _all_params(sub)
+    return keys
+
+
+def _blocks(sys):
+    yield sys
+    for sub in getattr(sys, "syslist", []):
+        yield from _blocks(sub)
+
+
+def _as_float_array(value, argname, what):
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{argname}: expected {what}; received "
+                        f"{type(value).__name__}") from None
+
+
+def _check_signals(sys, timepts, inputs, X0, params, solver):
+    """Clear errors for arguments python-control would reject deep inside, or ignore."""
+    if not isinstance(sys, ct.InputOutputSystem) or not hasattr(sys, "_rhs"):
+        raise TypeError(f"sys: expected a control.NonlinearIOSystem; received "
+                        f"{type(sys).__name__}")
+    T = _as_float_array(timepts, "timepts", "an array of times")
+    if T.ndim != 1 or T.size < 2 or not np.all(np.isfinite(T)) or np.any(np.diff(T) <= 0):
+        raise ValueError("timepts: expected strictly increasing finite times, at least 2, "
+                         f"in a 1-D array; received shape {T.shape}"
+                         + (f" from {T[0]:g} to {T[-1]:g}" if T.ndim == 1 and T.size else ""))
+    U = _as_float_array(inputs, "inputs", "an array of input values")
+    if sys.ninputs == 0:
+        pass
+    elif U.ndim == 0:
+        U = np.full((sys.ninputs, T.size), float(U))
+    else:
+        U2 = U.reshape(1, -1) if U.ndim == 1 and sys.ninputs == 1 else U
+        if U2.shape != (sys.ninputs, T.size):
+            raise ValueError(
+                f"inputs: expected shape ({sys.ninputs}, {T.size}) (one row per input "
+                f"{list(sys.input_labels)}, one column per time point); received shape "
+                f"{U.shape}")
+    if U.size and not np.all(np.isfinite(U)):
+        raise ValueError("inputs: expected finite values (the reference has NaN or inf)")
+    X = np.atleast_1d(_as_float_array(X0, "X0", "an array of initial states"))
+    if X.shape != (sys.nstates,):
+        raise ValueError(f"X0: expected shape ({sys.nstates},) for {sys.name!r} (plant states, "
+                         "then controller states; see closed_loop_initial_state); received "
+                         f"shape {X.shape}")
+    if not np.all(np.isfinite(X)):
+        raise ValueError("X0: expected finite values")
+    if params is not None:
+        if not isinstance(params, dict):
+            raise TypeError(f"params: expected a dict; received {type(params).__name__}")
+        for block in _blocks(sys):          # a controller's own, more specific message
+            law = getattr(block, "law", None)
+            if law is not None and hasattr(law, "parse_params"):
+                law.parse_params({k: v for k, v in params.items() if k.startswith(law.prefix)})
+        known = _all_params(sys)
+        unknown = sorted(k for k in params if k not in known)
+        if unknown:
+            raise ValueError(f"params: unknown parameter(s) {unknown} for system "
+                             f"{sys.name!r}; known: {sorted(known)}")
+    method = solver.get("method", "RK45")
+    if isinstance(method, str) and method not in SOLVE_IVP_METHODS:
+        raise ValueError(f"solver['method']: expected one of {SOLVE_IVP_METHODS} (or a "
+                         f"scipy OdeSolver class); received {method!r}")
+
+
+def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None,
+             domain="warn"):
     """Simulate with ``ct.input_output_response`` and count right-hand-side calls.
 
     Parameters
@@ -55,6 +180,10 @@ def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None)
         keyword; default :data:`DEFAULT_SOLVER`.
     t_eval : array_like, optional
         Output times; default ``timepts``.
+    domain : {'warn', 'raise', 'ignore'}
+        What to do when a neural controller's ``domain_excess`` output shows
+        the state left the networks' domain: a :class:`DomainWarning`
+        (default), a :class:`SimulationError`, or nothing.
 
     Returns
     -------
@@ -63,7 +192,10 @@ def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None)
     info : dict
         ``rhs_evaluations``, ``wall_time_s`` and ``solver``.
     """
+    if domain not in ("warn", "raise", "ignore"):
+        raise ValueError(f"domain: expected 'warn', 'raise' or 'ignore'; received {domain!r}")
     solver = dict(DEFAULT_SOLVER if solver is None else solver)
+    _check_signals(sys, timepts, inputs, X0, params, solver)
     method = solver.pop("method", "RK45")
     count = [0]
     inner = sys._rhs
@@ -94,5 +226,14 @@ def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None)
         del sys._rhs
     wall = time.perf_counter() - t0
     check_response(resp)
+    if domain == "raise":
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", DomainWarning)
+            try:
+                check_domain(resp)
+            except DomainWarning as exc:
+                raise SimulationError(str(exc)) from None
+    elif domain == "warn":
+        check_domain(resp)
     return resp, {"rhs_evaluations": count[0], "wall_time_s": wall,
                   "solver": {"method": method, **solver}}

@@ -227,7 +227,7 @@ def test_user_script_matches_paper_example():
     loop = ct.interconnect(
         [plant, ctrl], inplist=["xd[0]", "xd[1]", "xd_dot[0]", "xd_dot[1]"],
         outlist=["x", "z", "u[0]", "u[1]", "s[0]", "s[1]", "u_ce[0]", "u_ce[1]",
-                 "u_s[0]", "u_s[1]"])
+                 "u_s[0]", "u_s[1]", "domain_excess", "G_clipped"])
     t = np.linspace(0, T, 401)
     xd, xd_dot = anc.paper_reference(t)
     X0 = np.concatenate([[0.5, -0.5], ctrl.initial_state()])

@@ -30,10 +30,34 @@ Optional
 """
 
 from abc import ABC, abstractmethod
+import numbers
 
 import numpy as np
 
 __all__ = ["Basis"]
+
+
+def _real_array(value, argname, what="a number or an array of numbers"):
+    """``value`` as a float array; TypeError naming ``argname`` if it is not real numbers."""
+    try:
+        arr = np.asarray(value)
+    except Exception:           # ragged nested sequences, ...
+        raise TypeError(f"{argname}: expected {what}; received {value!r}") from None
+    if arr.dtype.kind not in "iuf":
+        raise TypeError(f"{argname}: expected {what}; received {value!r} "
+                        f"(dtype {arr.dtype})")
+    return arr.astype(float)
+
+
+def _positive_real(value, argname):
+    """A finite real number > 0 (not a bool), as a float."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{argname}: expected a finite number > 0; received {value!r}")
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{argname}: expected a finite value > 0; received {value!r}")
+    return float(value)
 
 
 class Basis(ABC):
@@ -45,19 +69,24 @@ class Basis(ABC):
     partition_of_unity = False
 
     def __init__(self, lower, upper):
-        lower = np.atleast_1d(np.asarray(lower, dtype=float))
-        upper = np.atleast_1d(np.asarray(upper, dtype=float))
+        cls = type(self).__name__
+        what = "a number or a 1-D array of numbers (the domain)"
+        lower = np.atleast_1d(_real_array(lower, "lower", what))
+        upper = np.atleast_1d(_real_array(upper, "upper", what))
         if lower.ndim != 1 or lower.shape != upper.shape:
             raise ValueError(
-                f"{type(self).__name__}: lower and upper must be 1-D and of one "
-                f"shape; received shapes {lower.shape} and {upper.shape}")
+                f"{cls}: lower, upper: expected 1-D arrays of one shape; received "
+                f"shapes {lower.shape} and {upper.shape}")
+        if lower.size == 0:
+            raise ValueError(f"{cls}: lower, upper: expected at least one input; "
+                             "received empty arrays")
         if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
             raise ValueError(
-                f"{type(self).__name__}: domain bounds must be finite; received "
+                f"{cls}: lower, upper: expected finite domain bounds; received "
                 f"lower={lower.tolist()}, upper={upper.tolist()}")
         if np.any(lower >= upper):
             raise ValueError(
-                f"{type(self).__name__}: domain needs lower < upper in every "
+                f"{cls}: lower, upper: expected a domain with lower < upper in every "
                 f"input; received lower={lower.tolist()}, upper={upper.tolist()}")
         self.lower = lower
         self.upper = upper
@@ -91,7 +120,11 @@ class Basis(ABC):
         -------
         xi : ndarray, shape (n_features,) or (N, n_features)
         """
-        z = np.asarray(z, dtype=float)
+        z = _real_array(z, "z", "a point or a batch of points (numbers)")
+        if not np.all(np.isfinite(z)):
+            idx = tuple(int(i) for i in np.argwhere(~np.isfinite(z))[0])
+            where = "" if z.ndim == 0 else f" at index {idx[0] if z.ndim == 1 else idx}"
+            raise ValueError(f"z: expected finite values; received {z[idx]}{where}")
         if z.ndim == 0:
             z = z.reshape(1)
         if z.ndim == 1:
@@ -102,7 +135,7 @@ class Basis(ABC):
         elif z.ndim == 2 and z.shape[1] == self.n_inputs:
             return self._evaluate(z)
         raise ValueError(
-            f"{type(self).__name__}: expected a point of {self.n_inputs} inputs "
+            f"{type(self).__name__}: z: expected a point of {self.n_inputs} inputs "
             f"or a batch of shape (N, {self.n_inputs}); received shape {z.shape}")
 
     def contains(self, z):
@@ -112,6 +145,9 @@ class Basis(ABC):
 
     def domain_grid(self, num=201):
         """A regular grid over the domain, shape (num**n_inputs, n_inputs)."""
+        if isinstance(num, (bool, np.bool_)) or not isinstance(num, numbers.Integral) \
+                or num < 1:
+            raise ValueError(f"num: expected an integer >= 1; received {num!r}")
         axes = [np.linspace(lo, hi, num) for lo, hi in zip(self.lower, self.upper)]
         mesh = np.meshgrid(*axes, indexing="ij")
         return np.stack([m.ravel() for m in mesh], axis=1)

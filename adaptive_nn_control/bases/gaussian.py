@@ -2,15 +2,32 @@
 
 import numpy as np
 
-from .base import Basis
+from .base import Basis, _positive_real, _real_array
 
 __all__ = ["GaussianRBF", "NormalizedGaussianRBF"]
 
 
 def _grid_centres(lower, upper, num):
-    lower = np.atleast_1d(np.asarray(lower, dtype=float))
-    upper = np.atleast_1d(np.asarray(upper, dtype=float))
-    num = np.broadcast_to(np.asarray(num), lower.shape)
+    what = "a number or a 1-D array of numbers (the domain)"
+    lower = np.atleast_1d(_real_array(lower, "lower", what))
+    upper = np.atleast_1d(_real_array(upper, "upper", what))
+    if lower.ndim != 1 or lower.shape != upper.shape or lower.size == 0:
+        raise ValueError(
+            f"lower, upper: expected numbers or 1-D arrays of one shape; received "
+            f"shapes {lower.shape} and {upper.shape}")
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+        raise ValueError(f"lower, upper: expected finite domain bounds; received "
+                         f"lower={lower.tolist()}, upper={upper.tolist()}")
+    if np.any(lower >= upper):
+        raise ValueError(f"lower, upper: expected a domain with lower < upper in every "
+                         f"input; received lower={lower.tolist()}, upper={upper.tolist()}")
+    if isinstance(num, (bool, np.bool_)):
+        raise TypeError(f"num: expected an integer >= 2 per input; received {num!r}")
+    num_arr = _real_array(num, "num", "an integer >= 2 or one per input")
+    if num_arr.ndim > 1 or num_arr.size not in (1, lower.size):
+        raise ValueError(f"num: expected an integer or one per input (shape "
+                         f"({lower.size},)); received shape {num_arr.shape}")
+    num = np.broadcast_to(num_arr.reshape(-1), lower.shape)
     if np.any(num < 2) or not np.all(np.equal(np.mod(num, 1), 0)):
         raise ValueError(
             f"num: expected an integer >= 2 per input; received {num.tolist()}")
@@ -50,14 +67,14 @@ class GaussianRBF(Basis):
     """
 
     def __init__(self, centres, widths, lower=None, upper=None):
-        C = np.asarray(centres, dtype=float)
+        C = _real_array(centres, "centres", "an array of numbers of shape (k, n_inputs)")
         if C.ndim == 1:
             C = C[:, None]
         if C.ndim != 2 or C.shape[0] == 0:
             raise ValueError(
                 "centres: expected a non-empty array of shape (k, n_inputs); "
                 f"received shape {np.shape(centres)}")
-        W = np.asarray(widths, dtype=float)
+        W = _real_array(widths, "widths", "a number or an array of numbers > 0")
         try:
             W = np.broadcast_to(W if W.ndim != 1 else W[:, None], C.shape).copy()
         except ValueError:
@@ -65,10 +82,16 @@ class GaussianRBF(Basis):
                 f"widths: expected a scalar, shape ({C.shape[0]},) or {C.shape}; "
                 f"received shape {np.shape(widths)}") from None
         if not np.all(np.isfinite(C)):
-            raise ValueError("centres: every centre must be finite")
+            raise ValueError("centres: expected finite values; every centre must be finite")
         if not (np.all(np.isfinite(W)) and np.all(W > 0)):
             raise ValueError(
                 f"widths: expected finite values > 0; received min {W.min():g}")
+        if lower is None and upper is None:
+            flat = np.flatnonzero(C.min(axis=0) >= C.max(axis=0))
+            if flat.size:
+                raise ValueError(
+                    "lower, upper: the centres span no domain in input(s) "
+                    f"{flat.tolist()} (one centre, or equal centres); pass lower and upper")
         super().__init__(C.min(axis=0) if lower is None else lower,
                          C.max(axis=0) if upper is None else upper)
         if self.lower.size != C.shape[1]:
@@ -94,9 +117,7 @@ class GaussianRBF(Basis):
             Width = ``width_factor`` times the grid spacing, per input.
         """
         lower, upper, C, h = _grid_centres(lower, upper, num)
-        if not (np.isfinite(width_factor) and width_factor > 0):
-            raise ValueError(
-                f"width_factor: expected a finite value > 0; received {width_factor!r}")
+        width_factor = _positive_real(width_factor, "width_factor")
         return cls(C, width_factor * h[None, :] * np.ones_like(C), lower, upper)
 
     def _exponent(self, Z):

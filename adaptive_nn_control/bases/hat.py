@@ -36,9 +36,10 @@ class HatBasis(Basis):
         super().__init__(lower, upper)
         if self.n_inputs != 1:
             raise ValueError(
-                "HatBasis: expected scalar lower/upper (one input); use "
-                "TensorProductBasis for several inputs")
-        if not (isinstance(num, (int, np.integer)) and num >= 2):
+                "HatBasis: lower, upper: expected scalars (one input); received "
+                f"{self.n_inputs} inputs; use TensorProductBasis for several inputs")
+        if (isinstance(num, (bool, np.bool_))
+                or not (isinstance(num, (int, np.integer)) and num >= 2)):
             raise ValueError(f"num: expected an integer >= 2; received {num!r}")
         self.knots = np.linspace(self.lower[0], self.upper[0], int(num))
         self.h = self.knots[1] - self.knots[0]

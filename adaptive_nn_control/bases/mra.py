@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from .base import _positive_real, _real_array
 from .gaussian import GaussianRBF
 
 __all__ = ["MultiResolutionRBF"]
@@ -57,22 +58,21 @@ class MultiResolutionRBF(GaussianRBF):
     """
 
     def __init__(self, lower=-8.0, upper=8.0, levels=5, bias=True, width_factor=0.5):
-        lo = np.asarray(lower, dtype=float)
-        hi = np.asarray(upper, dtype=float)
+        lo = _real_array(lower, "lower", "a number (the domain's lower end)")
+        hi = _real_array(upper, "upper", "a number (the domain's upper end)")
         if lo.ndim != 0 or hi.ndim != 0:
             raise ValueError(
-                "MultiResolutionRBF: lower and upper must be scalars (one input); "
+                "MultiResolutionRBF: lower, upper: expected scalars (one input); "
                 "use TensorProductBasis for several inputs; received shapes "
                 f"{lo.shape} and {hi.shape}")
-        if not (isinstance(levels, (int, np.integer)) and levels >= 1):
+        if (isinstance(levels, (bool, np.bool_))
+                or not (isinstance(levels, (int, np.integer)) and levels >= 1)):
             raise ValueError(f"levels: expected an integer >= 1; received {levels!r}")
-        if not (np.isfinite(width_factor) and width_factor > 0):
-            raise ValueError(
-                f"width_factor: expected a finite value > 0; received {width_factor!r}")
+        width_factor = _positive_real(width_factor, "width_factor")
         if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
             raise ValueError(
-                f"MultiResolutionRBF: domain needs finite lower < upper; received "
-                f"[{float(lo)!r}, {float(hi)!r}]")
+                f"MultiResolutionRBF: lower, upper: expected a finite domain with "
+                f"lower < upper; received [{float(lo)!r}, {float(hi)!r}]")
         centres, widths = [], []
         for level in range(int(levels)):
             h = (hi - lo) / 2 ** level

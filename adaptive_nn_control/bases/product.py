@@ -29,7 +29,7 @@ class TensorProductBasis(Basis):
     def __init__(self, *factors):
         if len(factors) < 2 or not all(isinstance(b, Basis) for b in factors):
             raise TypeError(
-                "TensorProductBasis: expected two or more Basis instances; "
+                "TensorProductBasis: factors: expected two or more Basis instances; "
                 f"received {[type(b).__name__ for b in factors]}")
         super().__init__(np.concatenate([b.lower for b in factors]),
                          np.concatenate([b.upper for b in factors]))

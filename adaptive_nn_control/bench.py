@@ -1,0 +1,350 @@
+"""Benchmark: ``python -m adaptive_nn_control bench [--json FILE] [--quick]``.
+
+Prints, and writes as JSON, the figures that decide how fast the method
+runs (medians of repeats, all measured in one run on this machine):
+
+- ``rhs_us``: microseconds per closed-loop right-hand-side evaluation of
+  the paper's example, through ``ct.interconnect`` and fused
+  (:func:`fused_closed_loop`); python-control's own cost of the same
+  interconnection with trivial blocks of the same sizes; and the floor,
+  scipy's ``solve_ivp`` overhead per evaluation with a trivial right-hand
+  side of the same state size;
+- ``paper_run``: evaluations per simulated second and wall time of the
+  60 s paper run, paper-exact and smooth, with the documented solver;
+- ``solvers``: evaluations and accuracy of candidate solver settings
+  against a tight reference (how :data:`DEFAULT_SOLVER` was chosen);
+- ``scaling``: cost per evaluation for n in {1, 2, 4, 8} and k in
+  {32, 128, 512} basis functions per network, with the fitted exponent of
+  cost against the number of weights;
+- ``memory``: peak Python allocations of a run, and the process's peak RSS;
+- ``sweep``: 8 runs one after another against the default process pool.
+
+The benchmark measures; it asserts nothing. Timed tests are flaky on shared
+machines, so targets are checked by reading these figures.
+"""
+
+import argparse
+import json
+import os
+import platform
+import resource
+import sys
+import time
+import tracemalloc
+
+import control as ct
+import numpy as np
+import scipy
+from scipy.integrate import solve_ivp
+
+__all__ = ["run_benchmark", "main"]
+
+
+def _median_us(fun, number, repeat):
+    """Median over ``repeat`` batches of ``number`` calls, in microseconds per call.
+
+    ``fun(i)`` gets the call's index: callers use it to vary the time
+    argument, so that no evaluation is a repeat of the previous one (the
+    controller reuses an evaluation whose arguments match bit for bit, as
+    they do within one python-control step, and a benchmark must not
+    measure that cache).
+    """
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for i in range(number):
+            fun(i)
+        times.append((time.perf_counter() - t0) / number * 1e6)
+    return float(np.median(times))
+
+
+def _times(t, number):
+    """Distinct time arguments for ``number`` calls."""
+    return t + 1e-9 * np.arange(number)
+
+
+def _representative_point(ex, t_end=5.0):
+    """A closed-loop state after ``t_end`` s of learning, and the inputs there."""
+    from .simulation import simulate
+    k = int(np.searchsorted(ex.timepts, t_end))
+    resp, _ = simulate(ex.clsys, ex.timepts[:k + 1], ex.inputs[:, :k + 1], ex.X0,
+                       solver=ex.solver)
+    # plain ndarrays, as the solver passes them (resp.states is a NamedSignal,
+    # whose slicing alone costs more than the law)
+    return (float(ex.timepts[k]), np.array(resp.states[:, -1], dtype=float),
+            np.array(ex.inputs[:, k], dtype=float))
+
+
+def _trivial_interconnect(clsys):
+    """python-control's interconnection cost alone: same block sizes, trivial callbacks."""
+    plant, ctrl = clsys.syslist
+    p = ct.nlsys(lambda t, x, u, params: -x, None, inputs=plant.input_labels,
+                 outputs=plant.output_labels, states=plant.nstates, name="p")
+    c = ct.nlsys(lambda t, x, u, params: -x,
+                 lambda t, x, u, params: x[:ctrl.noutputs],
+                 inputs=ctrl.input_labels, outputs=ctrl.output_labels,
+                 states=ctrl.nstates, name="c")
+    return ct.interconnect([p, c], inplist=clsys.input_labels, inputs=clsys.input_labels,
+                           outlist=list(plant.output_labels), outputs=list(plant.output_labels),
+                           check_unused=False)
+
+
+def _floor_us(nstates, solver, repeat):
+    """solve_ivp's own cost per evaluation with a trivial right-hand side."""
+    count = [0]
+
+    def rhs(t, y):
+        count[0] += 1
+        return -y
+
+    kw = {k: v for k, v in solver.items() if k != "method"}
+    if np.ndim(kw.get("atol", 0)) and np.size(kw["atol"]) != nstates:
+        kw["atol"] = float(np.min(kw["atol"]))
+    out = []
+    for _ in range(repeat):
+        count[0] = 0
+        t0 = time.perf_counter()
+        solve_ivp(rhs, (0.0, 400.0), np.ones(nstates), method=solver.get("method", "RK45"),
+                  **kw)
+        out.append((time.perf_counter() - t0) / count[0] * 1e6)
+    return float(np.median(out)), count[0]
+
+
+def _floor_iosys_us(nstates, ninputs, solver, T, repeat):
+    """The same through ``ct.input_output_response`` (adds input interpolation)."""
+    from .simulation import simulate
+    sys_ = ct.nlsys(lambda t, x, u, params: -x, None, inputs=ninputs, states=nstates,
+                    outputs=0, name="trivial")
+    timepts = np.linspace(0.0, T, int(T / 0.01) + 1)
+    U = np.zeros((ninputs, timepts.size))
+    out = []
+    for _ in range(repeat):
+        resp, info = simulate(sys_, timepts, U, np.ones(nstates), solver=solver)
+        out.append(info["wall_time_s"] / info["rhs_evaluations"] * 1e6)
+    return float(np.median(out))
+
+
+def _scaling(ns, ks, number, repeat):
+    """Fused right-hand-side cost for n states and k basis functions per network."""
+    from .bases import GaussianRBF
+    from .controller import NeuralSMCController
+    from .fused import fused_closed_loop
+    from .networks import Network
+    from .plants import control_affine_plant
+    rows = []
+    for n in ns:
+        A = -np.eye(n)
+        B = np.eye(n) + 0.1 / n * (np.ones((n, n)) - np.eye(n))
+        plant = control_affine_plant(lambda x, A=A: A @ x, lambda x, B=B: B, n, name="p")
+        lower = np.where(np.eye(n) > 0, 0.5, -0.2 / n)
+        upper = np.where(np.eye(n) > 0, 1.5, 0.2 / n)
+        for k in ks:
+            basis = GaussianRBF(np.linspace(-4, 4, k)[:, None], 8.0 / k, lower=[-4], upper=[4])
+            f_nets = [Network(basis, [j], rate=1.0) for j in range(n)]
+            G_nets = [[Network(basis, [j], theta0=np.full(k, B[j, m] / k), rate=1e-3)
+                       for m in range(n)] for j in range(n)]
+            ctrl = NeuralSMCController(plant, f_nets, G_nets, lower, upper, eps=0.5,
+                                       pairing=list(range(n)), name="nsmc")
+            fused = fused_closed_loop(plant, ctrl)
+            rng = np.random.default_rng(n * 1000 + k)
+            x = np.concatenate([rng.uniform(-1, 1, n), ctrl.initial_state()])
+            u = rng.uniform(-1, 1, 2 * n)
+            fused._update_params({})
+            ts = _times(0.0, number)
+            us = _median_us(lambda i: fused._rhs(ts[i], x, u), number, repeat)
+            rows.append({"n": n, "k": k, "weights": ctrl.law.n_theta,
+                         "states": fused.nstates, "rhs_us": us})
+    w = np.log([r["weights"] for r in rows])
+    c = np.log([r["rhs_us"] for r in rows])
+    slope = float(np.polyfit(w, c, 1)[0])
+    # the marginal exponent, over the largest sizes, where fixed costs no longer dominate
+    big = [r for r in rows if r["weights"] >= np.median([q["weights"] for q in rows])]
+    slope_big = float(np.polyfit(np.log([r["weights"] for r in big]),
+                                 np.log([r["rhs_us"] for r in big]), 1)[0])
+    return {"rows": rows, "exponent_all": slope, "exponent_large": slope_big}
+
+
+def _paper_run(ex, sliding, fused):
+    from .fused import fused_closed_loop
+    from .simulation import simulate
+    sys_ = ex.clsys
+    X0 = ex.X0
+    if fused:
+        sys_ = fused_closed_loop(ex.plant, ex.ctrl)
+    resp, info = simulate(sys_, ex.timepts, ex.inputs, X0, solver=ex.solver)
+    T = float(ex.timepts[-1])
+    e = resp.states[:2] - ex.inputs[:2]
+    third = ex.timepts >= 2 * T / 3
+    return {"sliding": sliding, "fused": fused, "T": T,
+            "rhs_evaluations": info["rhs_evaluations"],
+            "evals_per_sim_second": info["rhs_evaluations"] / T,
+            "wall_time_s": info["wall_time_s"],
+            "rms_error_last_third": float(np.sqrt(np.mean(np.sum(e[:, third] ** 2, 0))))}
+
+
+def _solver_study(T, candidates, reference):
+    """Evaluations and error against a tight reference, for each candidate setting."""
+    from .example import paper_example
+    from .fused import fused_closed_loop
+    from .simulation import simulate
+    ex = paper_example(T=T)
+    fused = fused_closed_loop(ex.plant, ex.ctrl)
+    ref, ref_info = simulate(fused, ex.timepts, ex.inputs, ex.X0, solver=reference)
+    n = 2
+    rows = []
+    for name, solver in candidates:
+        try:
+            resp, info = simulate(fused, ex.timepts, ex.inputs, ex.X0, solver=solver)
+        except Exception as exc:       # a setting that fails is a result too
+            rows.append({"setting": name, "error": str(exc)})
+            continue
+        dx = np.abs(resp.states[:n] - ref.states[:n]).max()
+        dth = np.abs(resp.states[n:] - ref.states[n:]).max()
+        rows.append({"setting": name, "rhs_evaluations": info["rhs_evaluations"],
+                     "evals_per_sim_second": info["rhs_evaluations"] / T,
+                     "wall_time_s": info["wall_time_s"],
+                     "max_state_error": float(dx), "max_controller_state_error": float(dth)})
+    return {"T": T, "reference": {k: (v if np.ndim(v) == 0 else "per-state")
+                                  for k, v in reference.items()},
+            "reference_evaluations": ref_info["rhs_evaluations"], "rows": rows}
+
+
+def _memory(T):
+    from .example import paper_example
+    from .fused import fused_closed_loop
+    from .simulation import simulate
+    ex = paper_example(T=T)
+    fused = fused_closed_loop(ex.plant, ex.ctrl)
+    tracemalloc.start()
+    simulate(fused, ex.timepts, ex.inputs, ex.X0, solver=ex.solver)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {"T": T, "tracemalloc_peak_MiB": peak / 2 ** 20,
+            "max_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2 ** 10}
+
+
+def _sweep(n_runs, T):
+    try:
+        from .sweep import grid, paper_scenario, run_sweep
+    except ImportError:                       # pragma: no cover - older trees
+        return {"skipped": "no sweep module"}
+    sets = grid(seed=list(range(n_runs)), T=[T])
+    t0 = time.perf_counter()
+    serial = run_sweep(paper_scenario, sets, executor="serial", progress=False)
+    t_serial = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    pool = run_sweep(paper_scenario, sets, progress=False)
+    t_pool = time.perf_counter() - t0
+    same = serial.to_json() == pool.to_json()
+    return {"runs": n_runs, "T": T, "serial_s": t_serial, "process_pool_s": t_pool,
+            "ratio": t_pool / t_serial, "workers": os.cpu_count(), "identical": same}
+
+
+def run_benchmark(quick=False, echo=print):
+    """Run every measurement; returns a JSON-ready dict. ``quick`` shrinks it (tests)."""
+    from .example import paper_example
+    from .fused import fused_closed_loop
+    number, repeat = (200, 3) if quick else (2000, 7)
+    T = 2.0 if quick else 60.0
+    res = {"machine": {"python": platform.python_version(), "numpy": np.__version__,
+                       "scipy": scipy.__version__, "control": ct.__version__,
+                       "cpus": os.cpu_count(), "platform": platform.platform()},
+           "quick": bool(quick)}
+
+    ex = paper_example(T=T)
+    t, x, u = _representative_point(ex, t_end=min(5.0, T / 2))
+    fused = fused_closed_loop(ex.plant, ex.ctrl)
+    ex.clsys._update_params({})
+    fused._update_params({})
+    trivial = _trivial_interconnect(ex.clsys)
+    trivial._update_params({})
+    floor, _ = _floor_us(ex.clsys.nstates, ex.solver, repeat)
+    ts = _times(t, number)
+    rhs = {"interconnect_us": _median_us(lambda i: ex.clsys._rhs(ts[i], x, u), number, repeat),
+           "fused_us": _median_us(lambda i: fused._rhs(ts[i], x, u), number, repeat),
+           "interconnect_trivial_blocks_us":
+               _median_us(lambda i: trivial._rhs(ts[i], x, u), number, repeat),
+           "solve_ivp_floor_us": floor,
+           "input_output_response_floor_us":
+               _floor_iosys_us(ex.clsys.nstates, ex.clsys.ninputs, ex.solver,
+                               20.0 if not quick else 2.0, repeat),
+           "nstates": ex.clsys.nstates}
+    rhs["fused_over_floor"] = rhs["fused_us"] / floor
+    res["rhs_us"] = rhs
+    echo(f"right-hand side (paper example, {rhs['nstates']} states), median us/eval:")
+    echo(f"  through ct.interconnect        {rhs['interconnect_us']:9.1f}")
+    echo(f"  fused_closed_loop              {rhs['fused_us']:9.1f}   "
+         f"({rhs['fused_over_floor']:.2f}x the solve_ivp floor)")
+    echo(f"  ct.interconnect, trivial blocks{rhs['interconnect_trivial_blocks_us']:9.1f}   "
+         "(python-control's own cost)")
+    echo(f"  solve_ivp floor (trivial rhs)  {floor:9.1f}")
+    echo(f"  input_output_response floor    {rhs['input_output_response_floor_us']:9.1f}")
+
+    runs = []
+    for sliding in ("exact", "smooth"):
+        exs = ex if sliding == "exact" else paper_example(T=T, sliding="smooth")
+        runs.append(_paper_run(exs, sliding, fused=False))
+    runs.append(_paper_run(ex, "exact", fused=True))
+    res["paper_run"] = runs
+    echo(f"\npaper run, T = {T:g} s, solver {ex.solver}:")
+    echo("  sliding  block         evals  evals/sim-s  wall s  rms(last third)")
+    for r in runs:
+        echo(f"  {r['sliding']:7s}  {'fused' if r['fused'] else 'interconnect':12s}"
+             f"{r['rhs_evaluations']:7d}  {r['evals_per_sim_second']:11.0f}"
+             f"  {r['wall_time_s']:6.2f}  {r['rms_error_last_third']:.4g}")
+
+    from .simulation import DEFAULT_SOLVER, solver_candidates
+    Ts = 2.0 if quick else 20.0
+    study = _solver_study(Ts, solver_candidates(quick), {"method": "DOP853", "rtol": 1e-8,
+                                                         "atol": 1e-10})
+    res["solvers"] = study
+    echo(f"\nsolver settings, paper example T = {Ts:g} s, against DOP853 rtol 1e-8 "
+         f"({study['reference_evaluations']} evals):")
+    echo("  setting                          evals/sim-s   wall s  max|dx|    max|dxc|")
+    for r in study["rows"]:
+        if "error" in r:
+            echo(f"  {r['setting']:32s} failed: {r['error'][:60]}")
+            continue
+        echo(f"  {r['setting']:32s} {r['evals_per_sim_second']:10.0f}  {r['wall_time_s']:7.2f}"
+             f"  {r['max_state_error']:.2e}  {r['max_controller_state_error']:.2e}")
+    echo(f"  default: {DEFAULT_SOLVER}")
+
+    ns, ks = ((1, 2), (32, 128)) if quick else ((1, 2, 4, 8), (32, 128, 512))
+    sc = _scaling(ns, ks, max(20, number // 10), repeat)
+    res["scaling"] = sc
+    echo("\nscaling, fused right-hand side, us/eval:")
+    echo("  n    k   weights   us/eval")
+    for r in sc["rows"]:
+        echo(f"  {r['n']:<3d}{r['k']:4d}  {r['weights']:8d}  {r['rhs_us']:8.1f}")
+    echo(f"  fitted exponent of cost in weights: {sc['exponent_all']:.2f} over all sizes, "
+         f"{sc['exponent_large']:.2f} over the larger half")
+
+    res["memory"] = _memory(T)
+    echo(f"\nmemory: peak Python allocations of a {T:g} s fused run "
+         f"{res['memory']['tracemalloc_peak_MiB']:.1f} MiB; process peak RSS "
+         f"{res['memory']['max_rss_MiB']:.0f} MiB")
+
+    res["sweep"] = _sweep(2 if quick else 8, 1.0 if quick else 10.0)
+    if "ratio" in res["sweep"]:
+        s = res["sweep"]
+        echo(f"\nsweep of {s['runs']} paper runs (T = {s['T']:g} s): serial {s['serial_s']:.1f} s, "
+             f"process pool ({s['workers']} workers) {s['process_pool_s']:.1f} s, "
+             f"ratio {s['ratio']:.2f}; identical results: {s['identical']}")
+    return res
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m adaptive_nn_control bench")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument("--quick", action="store_true", help="small sizes (smoke test)")
+    args = parser.parse_args(argv)
+    res = run_benchmark(quick=args.quick)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(res, fh, indent=2, default=float)
+        print(f"\nwrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":                       # pragma: no cover
+    sys.exit(main())
