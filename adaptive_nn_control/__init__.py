@@ -88,6 +88,10 @@ from .baselines import (
 )
 from .compare import ComparisonTable, ControllerSpec, Scenario, run_comparison
 
+# -- parameter sweeps and Monte Carlo (any concurrent.futures executor, Dask too) --
+from . import sweep
+from .sweep import SweepError, SweepTable, run_sweep
+
 # -- figures ---------------------------------------------------------------
 from .plotting import plot_approximation, plot_tracking
 
@@ -136,6 +140,8 @@ __all__ = [
     "fixed_smc_baseline", "gainsched_lqr_baseline", "lqr_baseline", "model_feedforward",
     "neural_no_sliding_baseline", "ComparisonTable", "ControllerSpec", "Scenario",
     "run_comparison",
+    # sweeps
+    "sweep", "SweepError", "SweepTable", "run_sweep",
     # figures
     "plot_approximation", "plot_tracking",
     # analysis

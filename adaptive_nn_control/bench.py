@@ -110,20 +110,6 @@ def _floor_us(nstates, solver, repeat):
     return float(np.median(out)), count[0]
 
 
-def _floor_iosys_us(nstates, ninputs, solver, T, repeat):
-    """The same through ``ct.input_output_response`` (adds input interpolation)."""
-    from .simulation import simulate
-    sys_ = ct.nlsys(lambda t, x, u, params: -x, None, inputs=ninputs, states=nstates,
-                    outputs=0, name="trivial")
-    timepts = np.linspace(0.0, T, int(T / 0.01) + 1)
-    U = np.zeros((ninputs, timepts.size))
-    out = []
-    for _ in range(repeat):
-        resp, info = simulate(sys_, timepts, U, np.ones(nstates), solver=solver)
-        out.append(info["wall_time_s"] / info["rhs_evaluations"] * 1e6)
-    return float(np.median(out))
-
-
 def _scaling(ns, ks, number, repeat):
     """Fused right-hand-side cost for n states and k basis functions per network."""
     from .bases import GaussianRBF
@@ -182,31 +168,63 @@ def _paper_run(ex, sliding, fused):
             "rms_error_last_third": float(np.sqrt(np.mean(np.sum(e[:, third] ** 2, 0))))}
 
 
+def solver_candidates(quick=False):
+    """Solver settings the benchmark compares: a list of ``(label, settings)``.
+
+    Stiff methods (BDF, Radau, LSODA) are left out: the loop is not stiff
+    but switching, and without a Jacobian they estimate one by finite
+    differences, one evaluation per state (266 here) per estimate.
+    """
+    rows = [("RK23 rtol 1e-3 atol 1e-6", {"method": "RK23", "rtol": 1e-3, "atol": 1e-6}),
+            ("RK45 rtol 1e-3 atol 1e-6", {"method": "RK45", "rtol": 1e-3, "atol": 1e-6}),
+            ("RK23 rtol 1e-2 atol 1e-5", {"method": "RK23", "rtol": 1e-2, "atol": 1e-5}),
+            ("RK45 rtol 1e-4 atol 1e-7", {"method": "RK45", "rtol": 1e-4, "atol": 1e-7})]
+    if not quick:
+        rows += [("RK23 rtol 1e-4 atol 1e-7", {"method": "RK23", "rtol": 1e-4, "atol": 1e-7}),
+                 ("DOP853 rtol 1e-3 atol 1e-6", {"method": "DOP853", "rtol": 1e-3,
+                                                 "atol": 1e-6})]
+    return rows
+
+
 def _solver_study(T, candidates, reference):
-    """Evaluations and error against a tight reference, for each candidate setting."""
+    """Evaluations and accuracy of each candidate setting on the paper's example.
+
+    Accuracy: the largest deviation of the plant state from a tight
+    reference run, the RMS tracking error over the last third against the
+    reference's, and the smallest psi, which the exact solution keeps >= 0
+    (a solver that drives it negative has misintegrated the small states).
+    """
     from .example import paper_example
     from .fused import fused_closed_loop
     from .simulation import simulate
     ex = paper_example(T=T)
     fused = fused_closed_loop(ex.plant, ex.ctrl)
-    ref, ref_info = simulate(fused, ex.timepts, ex.inputs, ex.X0, solver=reference)
     n = 2
+    third = ex.timepts >= 2 * T / 3
+
+    def run(solver):
+        resp, info = simulate(fused, ex.timepts, ex.inputs, ex.X0, solver=solver)
+        e = resp.states[:n] - ex.inputs[:n]
+        return resp, info, float(np.sqrt(np.mean(np.sum(e[:, third] ** 2, 0))))
+
+    ref, ref_info, ref_rms = run(reference)
     rows = []
     for name, solver in candidates:
         try:
-            resp, info = simulate(fused, ex.timepts, ex.inputs, ex.X0, solver=solver)
+            resp, info, rms = run(solver)
         except Exception as exc:       # a setting that fails is a result too
             rows.append({"setting": name, "error": str(exc)})
             continue
-        dx = np.abs(resp.states[:n] - ref.states[:n]).max()
-        dth = np.abs(resp.states[n:] - ref.states[n:]).max()
         rows.append({"setting": name, "rhs_evaluations": info["rhs_evaluations"],
                      "evals_per_sim_second": info["rhs_evaluations"] / T,
                      "wall_time_s": info["wall_time_s"],
-                     "max_state_error": float(dx), "max_controller_state_error": float(dth)})
-    return {"T": T, "reference": {k: (v if np.ndim(v) == 0 else "per-state")
-                                  for k, v in reference.items()},
-            "reference_evaluations": ref_info["rhs_evaluations"], "rows": rows}
+                     "max_state_error": float(np.abs(resp.states[:n] - ref.states[:n]).max()),
+                     "rms_last_third": rms,
+                     "min_psi": float(ex.ctrl.psi(resp.states[n:]).min())})
+    return {"T": T, "reference": dict(reference),
+            "reference_evaluations": ref_info["rhs_evaluations"],
+            "reference_rms_last_third": ref_rms,
+            "reference_min_psi": float(ex.ctrl.psi(ref.states[n:]).min()), "rows": rows}
 
 
 def _memory(T):
@@ -265,9 +283,6 @@ def run_benchmark(quick=False, echo=print):
            "interconnect_trivial_blocks_us":
                _median_us(lambda i: trivial._rhs(ts[i], x, u), number, repeat),
            "solve_ivp_floor_us": floor,
-           "input_output_response_floor_us":
-               _floor_iosys_us(ex.clsys.nstates, ex.clsys.ninputs, ex.solver,
-                               20.0 if not quick else 2.0, repeat),
            "nstates": ex.clsys.nstates}
     rhs["fused_over_floor"] = rhs["fused_us"] / floor
     res["rhs_us"] = rhs
@@ -278,7 +293,6 @@ def run_benchmark(quick=False, echo=print):
     echo(f"  ct.interconnect, trivial blocks{rhs['interconnect_trivial_blocks_us']:9.1f}   "
          "(python-control's own cost)")
     echo(f"  solve_ivp floor (trivial rhs)  {floor:9.1f}")
-    echo(f"  input_output_response floor    {rhs['input_output_response_floor_us']:9.1f}")
 
     runs = []
     for sliding in ("exact", "smooth"):
@@ -293,20 +307,27 @@ def run_benchmark(quick=False, echo=print):
              f"{r['rhs_evaluations']:7d}  {r['evals_per_sim_second']:11.0f}"
              f"  {r['wall_time_s']:6.2f}  {r['rms_error_last_third']:.4g}")
 
-    from .simulation import DEFAULT_SOLVER, solver_candidates
-    Ts = 2.0 if quick else 20.0
-    study = _solver_study(Ts, solver_candidates(quick), {"method": "DOP853", "rtol": 1e-8,
-                                                         "atol": 1e-10})
+    from .simulation import DEFAULT_SOLVER
+    # the paper-exact sliding term switches with sgn(s): a high-order method at
+    # tight tolerances crawls through every switch (DOP853 at rtol 1e-8 needs
+    # about 500,000 evaluations per simulated second), so the reference is RK45
+    # at rtol 1e-5. psi drifts below 0 under RK45 at rtol 1e-3 only after about
+    # 100 s, so the study runs 150 s.
+    reference = {"method": "RK45", "rtol": 1e-5, "atol": 1e-8}
+    Ts = 2.0 if quick else 150.0
+    study = _solver_study(Ts, solver_candidates(quick), reference)
     res["solvers"] = study
-    echo(f"\nsolver settings, paper example T = {Ts:g} s, against DOP853 rtol 1e-8 "
-         f"({study['reference_evaluations']} evals):")
-    echo("  setting                          evals/sim-s   wall s  max|dx|    max|dxc|")
+    echo(f"\nsolver settings, paper example T = {Ts:g} s, against RK45 rtol 1e-5 atol 1e-8 "
+         f"({study['reference_evaluations']} evals, rms(last third) "
+         f"{study['reference_rms_last_third']:.4g}, min psi {study['reference_min_psi']:.3g}):")
+    echo("  setting                      evals/sim-s  wall s  max|dx|   rms(last third)  min psi")
     for r in study["rows"]:
         if "error" in r:
-            echo(f"  {r['setting']:32s} failed: {r['error'][:60]}")
+            echo(f"  {r['setting']:28s} failed: {r['error'][:60]}")
             continue
-        echo(f"  {r['setting']:32s} {r['evals_per_sim_second']:10.0f}  {r['wall_time_s']:7.2f}"
-             f"  {r['max_state_error']:.2e}  {r['max_controller_state_error']:.2e}")
+        echo(f"  {r['setting']:28s} {r['evals_per_sim_second']:10.0f}  {r['wall_time_s']:6.1f}"
+             f"  {r['max_state_error']:.2e}  {r['rms_last_third']:.4g}           "
+             f"{r['min_psi']:.3g}")
     echo(f"  default: {DEFAULT_SOLVER}")
 
     ns, ks = ((1, 2), (32, 128)) if quick else ((1, 2, 4, 8), (32, 128, 512))

@@ -234,7 +234,9 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         memo = self._memo
         if memo is not None and memo[1] is params and memo[0] == key:
             return memo[2]
-        out = self._step(xc, x, xd, xd_dot, params)
+        # a copy: the kept evaluation holds views of the state, and the caller
+        # may reuse its buffer
+        out = self._step(np.array(xc, dtype=float), x, xd, xd_dot, params)
         self._memo = (key, params, out)
         return out
 
@@ -242,8 +244,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         """:meth:`step` without the cache (the fused loop calls each instant once)."""
         law = self.law
         P = law.parse_params(params)
-        # a copy: the evaluation keeps views of the state, the caller may reuse its buffer
-        ev = law.evaluate(np.array(xc, dtype=float), x, xd, xd_dot, P)
+        ev = law.evaluate(xc, x, xd, xd_dot, P)
         ustar = ev["ustar"]                                  # (5)-(6)
         hold = None
         if self.u_max is not None:

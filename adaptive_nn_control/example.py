@@ -7,7 +7,8 @@ import control as ct
 import numpy as np
 
 from .bases import Basis, MultiResolutionRBF
-from .controller import NeuralSMCController, closed_loop, closed_loop_initial_state
+from .controller import (NeuralSMCController, check_in_domain, closed_loop,
+                         closed_loop_initial_state)
 from .networks import Network
 from .plants import paper_plant
 from .simulation import DEFAULT_SOLVER, simulate
@@ -199,8 +200,8 @@ def paper_controller(plant=None, *, name="nsmc", basis=None,
 
     The multiplier networks see ``xi s_j u_k`` with ``|u|`` in the tens, so
     their rate is 5e4 times smaller than the f networks'. eps = 0.5 keeps the
-    tanh boundary layer in ``s_j u_k`` wide enough that RK45 at rtol 1e-3
-    needs a few hundred steps per simulated second.
+    tanh boundary layer in ``s_j u_k`` wide enough that the default solver
+    (RK23 at rtol 1e-3) needs a few hundred evaluations per simulated second.
 
     Parameters
     ----------
@@ -330,6 +331,7 @@ def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), **controller_kwargs):
     timepts = np.linspace(0.0, T, int(round(T / dt)) + 1)
     xd, xd_dot = paper_reference(timepts)
     inputs = np.vstack([xd, xd_dot])
+    check_in_domain(ctrl, x0, "x0")
     X0 = closed_loop_initial_state(clsys, x0)
     return PaperExample(plant=plant, ctrl=ctrl, clsys=clsys, timepts=timepts,
                         inputs=inputs, X0=X0, truth=dict(plant.truth))

@@ -498,23 +498,27 @@ class NeuralSMCLaw:
             return np.zeros(0)
         return np.add.reduceat(theta * xi_w, self._net_start)
 
+    def _estimates_flat(self, x, theta, xi_w):
+        """``[f_hat, vec(G_hat_raw)]`` in one vector (row-major G)."""
+        n = self.n
+        if self._H is not None:
+            acc = np.dot(self._H, theta * xi_w)
+        else:
+            acc = np.bincount(self._dest, weights=self.network_outputs(theta, xi_w),
+                              minlength=n + n * n)
+        if self.f0 is not None:
+            acc[:n] += self.f0(x)
+        if self.G0 is not None:
+            acc[n:] += np.ravel(self.G0(x))
+        return acc
+
     def estimates(self, x, theta, xi_w=None):
         """``(f_hat, G_hat_raw)``: nominal model plus networks, before clipping."""
         n = self.n
         if xi_w is None:
             xi_w = self.features_per_weight(x)
-        if self._H is not None:
-            acc = self._H @ (theta * xi_w)
-        else:
-            acc = np.bincount(self._dest, weights=self.network_outputs(theta, xi_w),
-                              minlength=n + n * n)
-        f_hat = acc[:n]
-        G_hat = acc[n:].reshape(n, n)
-        if self.f0 is not None:
-            f_hat = f_hat + self.f0(x)
-        if self.G0 is not None:
-            G_hat = G_hat + self.G0(x)
-        return f_hat, G_hat
+        acc = self._estimates_flat(x, theta, xi_w)
+        return acc[:n], acc[n:].reshape(n, n)
 
     def clip_G(self, G_hat):
         """Bounded estimate: clip every g_hat_jk into its known interval."""
@@ -564,9 +568,9 @@ class NeuralSMCLaw:
         n1 = n + 1
         theta = xc[self.sl_theta]
         xi_w = self.features_per_weight(x)
-        f_hat, G_raw = self.estimates(x, theta, xi_w)
-        fl = f_hat.tolist()
-        graw = G_raw.ravel().tolist()
+        acc = self._estimates_flat(x, theta, xi_w)
+        accl = acc.tolist()
+        fl, graw = accl[:n], accl[n:]
         # the bounded estimate: clip every g_hat_jk into its known interval
         gl = [lo if v < lo else (hi if v > hi else v)
               for v, lo, hi in zip(graw, self._G_lower_list, self._G_upper_list)]
@@ -590,12 +594,12 @@ class NeuralSMCLaw:
             aq = [abs(v) for v in q]
             w = [0.0] * n
             for j in range(n):
-                acc = 0.0
+                wj = 0.0
                 for m in range(n1):
                     pv = psi[j * n1 + m]
                     if pv > 0.0:
-                        acc += pv * abs(t[j * n1 + m]) * aq[m]
-                w[j] = acc
+                        wj += pv * abs(t[j * n1 + m]) * aq[m]
+                w[j] = wj
             if self.sliding == "exact":
                 sw = [(v > 0.0) - (v < 0.0) for v in s]
             else:
@@ -610,7 +614,8 @@ class NeuralSMCLaw:
                     b += row[j] * w[j]
                 u_s[p[kk]] = -sw[kk] * ds[kk] * b
         return _Evaluation(e=e, s=s, u=u, u_s=u_s, ustar=[a + b for a, b in zip(u, u_s)],
-                           q=q, sq=sq, t=t, psi=psi, G_hat=gl, G_raw=G_raw, f_hat=f_hat,
+                           q=q, sq=sq, t=t, psi=psi, G_hat=gl, G_raw=acc[n:].reshape(n, n),
+                           f_hat=acc[:n],
                            theta=theta, xi_w=xi_w, _n=n)
 
     def derivatives(self, ev, P, hold=None, out=None):
@@ -623,8 +628,10 @@ class NeuralSMCLaw:
         if out is None:
             out = np.empty(self.nstates)
         sq = ev.raw("sq")
-        # Gamma xi s_j q_m, per weight, minus the leakage (27)
-        dtheta = np.array(sq)[self._w_sq] * ev["xi_w"] * P["rate_theta"]
+        # Gamma xi s_j q_m, per weight, minus the leakage (27), written in place
+        dtheta = out[self.sl_theta]
+        np.multiply(np.array(sq)[self._w_sq], ev["xi_w"], out=dtheta)
+        dtheta *= P["rate_theta"]
         if P["sigma"]:
             dtheta -= P["rate_sigma"] * ev["theta"]
             dtheta += P["rate_sigma_theta0"]
@@ -637,7 +644,6 @@ class NeuralSMCLaw:
             fade = np.where(d > 0, self._proj_hi_i - th, th - self._proj_lo_i)
             dtheta[i] = d * np.clip(fade * self._proj_inv_layer, 0.0, 1.0)
         out[self.sl_eta] = ev.raw("e")                                   # eta' = e
-        out[self.sl_theta] = dtheta
         g, gs, gs0 = P["gamma_list"], P["gamma_sigma_list"], P["gamma_sigma_psi0_list"]
         t, psi = ev.raw("t"), ev.raw("psi")
         out[self.sl_psi] = [g[i] * sq[i] * t[i] - gs[i] * psi[i] + gs0[i]   # (28)

@@ -7,31 +7,25 @@ import control as ct
 import numpy as np
 
 __all__ = ["DEFAULT_SOLVER", "SimulationError", "DomainWarning", "check_response",
-           "check_domain", "simulate", "solver_candidates"]
+           "check_domain", "simulate"]
 
 #: Solver settings for the paper-exact law, documented and used by the
-#: paper's example. The sliding term is nearly discontinuous at s = 0, so
-#: tight tolerances cost many steps for little change: on the paper's
-#: example, rtol 1e-5 / atol 1e-8 needs about 30x the evaluations of these
-#: settings, and moves the summary figures by less than their own margin.
-DEFAULT_SOLVER = {"method": "RK45", "rtol": 1e-3, "atol": 1e-6}
-
-
-def solver_candidates(quick=False):
-    """Solver settings the benchmark compares (``python -m adaptive_nn_control bench``).
-
-    Returns a list of ``(label, solve_ivp settings)``; the first is
-    :data:`DEFAULT_SOLVER`.
-    """
-    rows = [("RK45 rtol 1e-3 atol 1e-6 (default)", dict(DEFAULT_SOLVER)),
-            ("RK23 rtol 1e-3 atol 1e-6", {"method": "RK23", "rtol": 1e-3, "atol": 1e-6}),
-            ("DOP853 rtol 1e-3 atol 1e-6", {"method": "DOP853", "rtol": 1e-3, "atol": 1e-6}),
-            ("RK45 rtol 1e-4 atol 1e-7", {"method": "RK45", "rtol": 1e-4, "atol": 1e-7}),
-            ("RK45 rtol 1e-2 atol 1e-5", {"method": "RK45", "rtol": 1e-2, "atol": 1e-5})]
-    if not quick:
-        rows.append(("LSODA rtol 1e-3 atol 1e-6", {"method": "LSODA", "rtol": 1e-3,
-                                                   "atol": 1e-6}))
-    return rows
+#: paper's example: RK23 (Bogacki-Shampine) at rtol 1e-3, atol 1e-6.
+#:
+#: The sliding term switches with sgn(s), so the right-hand side jumps near
+#: s = 0 and high-order methods gain nothing from their order.
+#: ``python -m adaptive_nn_control bench`` compares settings on 150 s of the
+#: paper's example against RK45 at rtol 1e-5 (1.6 million evaluations). This
+#: setting needs about 440 evaluations per simulated second, and its RMS
+#: tracking error over the last third lies within 15% of the reference's.
+#: psi >= 0 holds throughout, as (28) guarantees: every weight of RK23 is
+#: nonnegative. RK45 at the same tolerance is no cheaper (about 400 per
+#: second), but it drives psi below 0 after about 100 s (Dormand-Prince has
+#: a negative weight, and the error norm over about 270 states hides one
+#: small state's error), and it doubles that RMS error. Tighter settings
+#: (RK45 or RK23 at rtol 1e-4) buy at most 15% accuracy for 3 to 6 times the
+#: evaluations.
+DEFAULT_SOLVER = {"method": "RK23", "rtol": 1e-3, "atol": 1e-6}
 
 
 class SimulationError(RuntimeError):
@@ -212,6 +206,8 @@ def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None,
         resp = ct.input_output_response(
             sys, timepts, inputs, X0, params=params, solve_ivp_method=method,
             solve_ivp_kwargs=solver, t_eval=timepts if t_eval is None else t_eval)
+    except SimulationError:
+        raise
     except RuntimeError as exc:
         # python-control 0.10.2 detects algebraic loops by comparing signals
         # with ==, so a NaN in any block's output also reads as a loop
@@ -221,7 +217,9 @@ def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None,
                 "one, or a signal became non-finite (NaN compares unequal to "
                 "itself) and the simulation diverged; check the bounds on G, eps "
                 "and the rates") from exc
-        raise
+        # python-control raises a plain RuntimeError when solve_ivp gives up
+        raise SimulationError(f"the solver failed: {exc} (the closed loop may have "
+                              "diverged; check the bounds on G, eps and the rates)") from exc
     finally:
         del sys._rhs
     wall = time.perf_counter() - t0

@@ -36,7 +36,7 @@ def main(fast=False, out="out/examples"):
     X0 = np.concatenate([[0.5, -0.5], ctrl.initial_state()])
     resp = ct.input_output_response(
         loop, t, np.vstack([xd, xd_dot]), X0,
-        solve_ivp_method="RK45", solve_ivp_kwargs={"rtol": 1e-3, "atol": 1e-6})
+        solve_ivp_method="RK23", solve_ivp_kwargs={"rtol": 1e-3, "atol": 1e-6})
     anc.check_response(resp)                  # raises on failure or non-finite values
 
     e = np.linalg.norm(resp.outputs[:2] - xd, axis=0)

@@ -231,7 +231,7 @@ def test_user_script_matches_paper_example():
     t = np.linspace(0, T, 401)
     xd, xd_dot = anc.paper_reference(t)
     X0 = np.concatenate([[0.5, -0.5], ctrl.initial_state()])
-    kw = dict(solve_ivp_method="RK45", solve_ivp_kwargs={"rtol": 1e-3, "atol": 1e-6})
+    kw = dict(solve_ivp_method="RK23", solve_ivp_kwargs={"rtol": 1e-3, "atol": 1e-6})
     mine = ct.input_output_response(loop, t, np.vstack([xd, xd_dot]), X0, **kw)
     ref = ct.input_output_response(ex.clsys, ex.timepts, ex.inputs, ex.X0,
                                    t_eval=t, **ex.input_output_kwargs)
