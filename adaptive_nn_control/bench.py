@@ -258,8 +258,12 @@ def _sweep(n_runs, T):
             "ratio": t_pool / t_serial, "workers": os.cpu_count(), "identical": same}
 
 
-def run_benchmark(quick=False, echo=print):
-    """Run every measurement; returns a JSON-ready dict. ``quick`` shrinks it (tests)."""
+def run_benchmark(quick=False, echo=print, solvers=True, sweep=True):
+    """Run every measurement; returns a JSON-ready dict.
+
+    ``quick`` shrinks every size (a smoke test); ``solvers=False`` and
+    ``sweep=False`` skip the solver study and the sweep timing.
+    """
     from .example import paper_example
     from .fused import fused_closed_loop
     number, repeat = (200, 3) if quick else (2000, 7)
@@ -277,12 +281,16 @@ def run_benchmark(quick=False, echo=print):
     trivial = _trivial_interconnect(ex.clsys)
     trivial._update_params({})
     floor, _ = _floor_us(ex.clsys.nstates, ex.solver, repeat)
+    floor45, _ = _floor_us(ex.clsys.nstates, {"method": "RK45", "rtol": 1e-3, "atol": 1e-6},
+                           repeat)
     ts = _times(t, number)
     rhs = {"interconnect_us": _median_us(lambda i: ex.clsys._rhs(ts[i], x, u), number, repeat),
            "fused_us": _median_us(lambda i: fused._rhs(ts[i], x, u), number, repeat),
            "interconnect_trivial_blocks_us":
                _median_us(lambda i: trivial._rhs(ts[i], x, u), number, repeat),
            "solve_ivp_floor_us": floor,
+           "solve_ivp_floor_method": ex.solver["method"],
+           "solve_ivp_floor_rk45_us": floor45,
            "nstates": ex.clsys.nstates}
     rhs["fused_over_floor"] = rhs["fused_us"] / floor
     res["rhs_us"] = rhs
@@ -292,7 +300,8 @@ def run_benchmark(quick=False, echo=print):
          f"({rhs['fused_over_floor']:.2f}x the solve_ivp floor)")
     echo(f"  ct.interconnect, trivial blocks{rhs['interconnect_trivial_blocks_us']:9.1f}   "
          "(python-control's own cost)")
-    echo(f"  solve_ivp floor (trivial rhs)  {floor:9.1f}")
+    echo(f"  solve_ivp floor (trivial rhs)  {floor:9.1f}   ({ex.solver['method']}, the default; "
+         f"RK45: {floor45:.1f})")
 
     runs = []
     for sliding in ("exact", "smooth"):
@@ -307,6 +316,16 @@ def run_benchmark(quick=False, echo=print):
              f"{r['rhs_evaluations']:7d}  {r['evals_per_sim_second']:11.0f}"
              f"  {r['wall_time_s']:6.2f}  {r['rms_error_last_third']:.4g}")
 
+    if solvers:
+        _solver_section(res, quick, echo)
+    _scaling_section(res, quick, number, repeat, echo)
+    _memory_section(res, T, echo)
+    if sweep:
+        _sweep_section(res, quick, echo)
+    return res
+
+
+def _solver_section(res, quick, echo):
     from .simulation import DEFAULT_SOLVER
     # the paper-exact sliding term switches with sgn(s): a high-order method at
     # tight tolerances crawls through every switch (DOP853 at rtol 1e-8 needs
@@ -330,6 +349,9 @@ def run_benchmark(quick=False, echo=print):
              f"{r['min_psi']:.3g}")
     echo(f"  default: {DEFAULT_SOLVER}")
 
+
+
+def _scaling_section(res, quick, number, repeat, echo):
     ns, ks = ((1, 2), (32, 128)) if quick else ((1, 2, 4, 8), (32, 128, 512))
     sc = _scaling(ns, ks, max(20, number // 10), repeat)
     res["scaling"] = sc
@@ -340,26 +362,34 @@ def run_benchmark(quick=False, echo=print):
     echo(f"  fitted exponent of cost in weights: {sc['exponent_all']:.2f} over all sizes, "
          f"{sc['exponent_large']:.2f} over the larger half")
 
+
+
+def _memory_section(res, T, echo):
     res["memory"] = _memory(T)
     echo(f"\nmemory: peak Python allocations of a {T:g} s fused run "
          f"{res['memory']['tracemalloc_peak_MiB']:.1f} MiB; process peak RSS "
          f"{res['memory']['max_rss_MiB']:.0f} MiB")
 
+
+
+def _sweep_section(res, quick, echo):
     res["sweep"] = _sweep(2 if quick else 8, 1.0 if quick else 10.0)
     if "ratio" in res["sweep"]:
         s = res["sweep"]
         echo(f"\nsweep of {s['runs']} paper runs (T = {s['T']:g} s): serial {s['serial_s']:.1f} s, "
              f"process pool ({s['workers']} workers) {s['process_pool_s']:.1f} s, "
              f"ratio {s['ratio']:.2f}; identical results: {s['identical']}")
-    return res
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m adaptive_nn_control bench")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     parser.add_argument("--quick", action="store_true", help="small sizes (smoke test)")
+    parser.add_argument("--no-solvers", action="store_true", help="skip the solver study")
+    parser.add_argument("--no-sweep", action="store_true", help="skip the sweep timing")
     args = parser.parse_args(argv)
-    res = run_benchmark(quick=args.quick)
+    res = run_benchmark(quick=args.quick, solvers=not args.no_solvers,
+                        sweep=not args.no_sweep)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(res, fh, indent=2, default=float)

@@ -22,6 +22,8 @@ def main(argv=None):
                                        "evaluations, scaling, memory, sweeps")
     ben.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     ben.add_argument("--quick", action="store_true", help="small sizes (a smoke test)")
+    ben.add_argument("--no-solvers", action="store_true", help="skip the solver study")
+    ben.add_argument("--no-sweep", action="store_true", help="skip the sweep timing")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command in (None, "reproduce"):
         from .reproduce import reproduce
@@ -34,7 +36,9 @@ def main(argv=None):
     if args.command == "bench":
         from .bench import main as bench_main
         return bench_main((["--json", args.json] if args.json else [])
-                          + (["--quick"] if args.quick else []))
+                          + (["--quick"] if args.quick else [])
+                          + (["--no-solvers"] if args.no_solvers else [])
+                          + (["--no-sweep"] if args.no_sweep else []))
     parser.error(f"unknown command {args.command!r}")
     return 2
 

@@ -73,28 +73,39 @@ class _Evaluation(dict):
 
     The n-sized quantities are computed as Python lists (see ``evaluate``);
     ``ev[key]`` gives the ndarray (``sq``, ``t``, ``psi`` and ``G_hat`` with
-    their 2-D shapes), ``ev.raw(key)`` the list. Arrays are made only when
-    asked for, so the right-hand side pays for none it does not use.
+    their 2-D shapes), ``ev.raw(key)`` the list. ``f_hat`` and ``G_raw`` are
+    views of the networks' summed outputs, made when asked for. So the
+    right-hand side pays for no array it does not use.
     """
 
     _SHAPES = {"sq": 1, "t": 1, "psi": 1, "G_hat": 0}
 
-    def __init__(self, _n, **values):
-        super().__init__(values)
-        self._raw = {}
-        self._n = _n
-
     def raw(self, key):
         """The value as computed (a list for the n-sized quantities)."""
-        return self._raw[key] if key in self._raw else dict.__getitem__(self, key)
+        val = dict.__getitem__(self, key)
+        if val.__class__ is np.ndarray:
+            return self.__dict__.get("_lists", {}).get(key, val)
+        return val
 
     def __getitem__(self, key):
-        val = dict.__getitem__(self, key)
-        if isinstance(val, list):
-            self._raw[key] = val
+        try:
+            val = dict.__getitem__(self, key)
+        except KeyError:
+            if key not in ("f_hat", "G_raw"):
+                raise
+            n = dict.__getitem__(self, "_n")
+            acc = dict.__getitem__(self, "_acc")
+            val = acc[:n] if key == "f_hat" else acc[n:].reshape(n, n)
+            dict.__setitem__(self, key, val)
+            return val
+        if val.__class__ is list:
+            n = dict.__getitem__(self, "_n")
             arr = np.array(val, dtype=float)
             if key in self._SHAPES:
-                arr = arr.reshape(self._n, self._n + self._SHAPES[key])
+                arr = arr.reshape(n, n + self._SHAPES[key])
+            if "_lists" not in self.__dict__:
+                self._lists = {}
+            self._lists[key] = val
             dict.__setitem__(self, key, arr)
             return arr
         return val
@@ -503,6 +514,8 @@ class NeuralSMCLaw:
         n = self.n
         if self._H is not None:
             acc = np.dot(self._H, theta * xi_w)
+        elif self.n_networks == 0:              # a nominal model alone (no learning)
+            acc = np.zeros(n + n * n)
         else:
             acc = np.bincount(self._dest, weights=self.network_outputs(theta, xi_w),
                               minlength=n + n * n)
@@ -614,9 +627,8 @@ class NeuralSMCLaw:
                     b += row[j] * w[j]
                 u_s[p[kk]] = -sw[kk] * ds[kk] * b
         return _Evaluation(e=e, s=s, u=u, u_s=u_s, ustar=[a + b for a, b in zip(u, u_s)],
-                           q=q, sq=sq, t=t, psi=psi, G_hat=gl, G_raw=acc[n:].reshape(n, n),
-                           f_hat=acc[:n],
-                           theta=theta, xi_w=xi_w, _n=n)
+                           q=q, sq=sq, t=t, psi=psi, G_hat=gl, theta=theta, xi_w=xi_w,
+                           _acc=acc, _n=n)
 
     def derivatives(self, ev, P, hold=None, out=None):
         """d/dt of the controller state: eta, theta (27) and psi (28).

@@ -164,3 +164,34 @@ def test_cache_key_is_the_arguments(rng):
     xc2[0] += 1e-300                                  # one ulp-level change of eta
     assert ctrl.step(0.0, xc2, x, xd, v, params) is not first
     assert ctrl.step(1e-12, xc, x, xd, v, params) is not first
+
+
+def test_evaluation_gives_arrays_and_lists(rng):
+    ctrl = _controller(2, "mra", rng)
+    law = ctrl.law
+    P = law.parse_params(ctrl.params)
+    ev = law.evaluate(ctrl.initial_state(), np.array([0.2, 0.1]), np.zeros(2), np.zeros(2), P)
+    assert isinstance(ev.raw("s"), list)
+    s = ev["s"]
+    assert isinstance(s, np.ndarray) and s.tolist() == ev.raw("s")
+    assert ev["sq"].shape == (2, 3) and ev["G_hat"].shape == (2, 2)
+    assert ev["G_raw"].shape == (2, 2) and ev["f_hat"].shape == (2,)
+    assert ev.raw("xi_w") is ev["xi_w"]
+    with pytest.raises(KeyError):
+        ev["nothing"]
+
+
+def test_nominal_model_without_networks(rng):
+    """No networks at all (a fixed controller on f0, G0): still the array form."""
+    plant, B = _plant(2)
+    L = np.where(np.eye(2) > 0, 0.5, -0.1)
+    U = np.where(np.eye(2) > 0, 1.6, 0.1)
+    ctrl = anc.NeuralSMCController(plant, None, None, L, U, f0=lambda x: -x,
+                                   G0=lambda x: B)
+    law = ctrl.law
+    P = law.parse_params(ctrl.params)
+    x = np.array([0.4, -0.3])
+    ev = law.evaluate(ctrl.initial_state(), x, np.zeros(2), np.zeros(2), P)
+    np.testing.assert_allclose(ev["f_hat"], -x)
+    np.testing.assert_allclose(ev["G_raw"], B)
+    assert law.derivatives(ev, P).shape == (law.nstates,)
