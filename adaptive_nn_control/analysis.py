@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._checks import checked_value, real_vector
+
 from .gains import KAPPA
 
 __all__ = ["best_weights", "UUBBound", "uub_bound"]
@@ -108,37 +110,14 @@ def _check_ctrl(ctrl):
 
 
 def _domain_end(value, n, argname):
-    try:
-        arr = np.asarray(value)
-    except Exception:
-        arr = np.asarray(None)
-    if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{argname}: expected {n} numbers (a corner of the domain); "
-                        f"received {value!r}")
-    arr = arr.astype(float)
-    if arr.size != n or arr.ndim > 1:
-        raise ValueError(f"{argname}: expected shape ({n},) (one bound per state); received "
-                         f"shape {arr.shape}")
-    arr = arr.reshape(n)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{argname}: expected finite values; received {arr.tolist()}")
-    return arr
+    return real_vector(value, n, argname, "a corner of the domain", "one bound per state")
 
 
 def _truth_values(fun, X, shape, name):
     """``fun`` at every grid point, stacked; clear errors on failures and bad shapes."""
     out = np.empty((X.shape[0],) + shape)
     for i, x in enumerate(X):
-        try:
-            val = np.asarray(fun(x), dtype=float)
-        except Exception as exc:
-            raise ValueError(f"{name}: failed when called at x = {x.tolist()}: {exc}") from exc
-        if val.shape != shape:
-            raise ValueError(f"{name}: expected shape {shape}; received {val.shape} at "
-                             f"x = {x.tolist()}")
-        if not np.all(np.isfinite(val)):
-            raise ValueError(f"{name}: returned non-finite values at x = {x.tolist()}")
-        out[i] = val
+        out[i] = checked_value(fun, (x,), x, shape, name)
     return out
 
 

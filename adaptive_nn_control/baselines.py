@@ -16,6 +16,8 @@ neural controller only bounds on G.
 import control as ct
 import numpy as np
 
+from ._checks import real_array, real_vector
+
 from .controller import NeuralSMCController
 
 __all__ = [
@@ -44,20 +46,7 @@ def _check_name(name, argname="name"):
 
 def _state_vector(x, n, argname):
     """``x`` as a finite float array of shape (n,), or a clear error naming ``argname``."""
-    try:
-        arr = np.asarray(x)
-    except Exception:
-        arr = np.asarray(None)
-    if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{argname}: expected {n} numbers (a state of the model); "
-                        f"received {x!r}")
-    arr = arr.astype(float)
-    if arr.shape != (n,):
-        raise ValueError(f"{argname}: expected shape ({n},) (a state of the model); "
-                         f"received shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{argname}: expected finite values; received {arr.tolist()}")
-    return arr
+    return real_vector(x, n, argname, "a state of the model", "a state of the model")
 
 
 def equilibrium_input(model, x, params=None, *, argname="x"):
@@ -246,14 +235,7 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
             raise TypeError(f"sched_states: expected state indices or labels; received {k!r}")
     if len(set(idx)) != len(idx):
         raise ValueError(f"sched_states: expected distinct states; received {sched_states!r}")
-    try:
-        points = np.asarray(points)
-    except Exception:
-        points = np.asarray(None)
-    if points.dtype.kind not in "iuf":
-        raise TypeError(f"points: expected an array of scheduling points (numbers); "
-                        f"received dtype {points.dtype}")
-    points = points.astype(float)
+    points = real_array(points, "points", "an array of scheduling points (numbers)")
     if points.ndim == 1:
         points = points[:, None]
     if points.ndim != 2 or points.shape[1] != len(idx) or points.shape[0] < 2:
@@ -317,14 +299,7 @@ def fixed_smc_baseline(neural, psi, name="fixed_smc", sliding=None):
         raise TypeError(f"neural: expected a NeuralSMCController; received "
                         f"{type(neural).__name__}")
     n = neural.law.n
-    try:
-        psi_arr = np.asarray(psi)
-    except Exception:
-        psi_arr = np.asarray(None)
-    if psi_arr.dtype.kind not in "iuf":
-        raise TypeError(f"psi: expected a number or an ({n}, {n + 1}) array of bounds; "
-                        f"received {psi!r}")
-    psi_arr = psi_arr.astype(float)
+    psi_arr = real_array(psi, "psi", f"a number or an ({n}, {n + 1}) array of bounds")
     try:
         np.broadcast_to(psi_arr, (n, n + 1))
     except ValueError:

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
+from ._checks import real_array
+
 from .baselines import (fixed_smc_baseline, gainsched_lqr_baseline, lqr_baseline,
                         neural_no_sliding_baseline)
 from .controller import NeuralSMCController, closed_loop
@@ -72,16 +74,7 @@ def _time(value, argname):
 
 
 def _real_array(value, argname, what):
-    try:
-        arr = np.asarray(value)
-    except Exception:
-        arr = np.asarray(None)
-    if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{argname}: expected {what}; received {value!r}")
-    arr = arr.astype(float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{argname}: expected finite values; received {arr.tolist()}")
-    return arr
+    return real_array(value, argname, what, finite=True)
 
 
 #: solve_ivp methods accepted by name in a ControllerSpec's solver.

@@ -245,7 +245,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         law = self.law
         P = law.parse_params(params)
         ev = law.evaluate(xc, x, xd, xd_dot, P)
-        ustar = ev["ustar"]                                  # (5)-(6)
+        ustar = dict.__getitem__(ev, "ustar")                # (5)-(6), an ndarray
         hold = None
         if self.u_max is not None:
             ratio = float(np.max(np.abs(ustar) / self.u_max))

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
+from ._checks import real_array
 from .bases import Basis, MultiResolutionRBF
 from .controller import (NeuralSMCController, check_in_domain, closed_loop,
                          closed_loop_initial_state)
@@ -312,13 +313,7 @@ def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), **controller_kwargs):
         raise ValueError(f"T: expected a final time > 0; received {T!r}")
     if not (np.isfinite(dt) and 0 < dt <= T):
         raise ValueError(f"dt: expected 0 < dt <= T; received {dt!r}")
-    try:
-        x0_arr = np.asarray(x0)
-    except Exception:
-        x0_arr = np.asarray(None)
-    if x0_arr.dtype.kind not in "iuf":
-        raise TypeError(f"x0: expected the initial plant state (x, z), two numbers; "
-                        f"received {x0!r}")
+    x0_arr = real_array(x0, "x0", "the initial plant state (x, z), two numbers")
     if x0_arr.shape != (2,):
         raise ValueError(f"x0: expected the initial plant state (x, z), shape (2,); "
                          f"received shape {x0_arr.shape}")

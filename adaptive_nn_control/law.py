@@ -16,6 +16,7 @@ from math import tanh
 
 import numpy as np
 
+from ._checks import checked_value
 from .gains import _sliding, check_bounds, find_pairing
 from .networks import Network
 
@@ -30,6 +31,10 @@ PARAM_NAMES = ("c", "k", "eps", "sigma", "gamma_psi", "psi0", "delta")
 #: Largest ``(n + n^2) * n_weights`` for which network outputs are summed by
 #: one dense matrix product (above it, a segment sum keeps the cost linear).
 DENSE_ASSIGN_MAX = 20000
+
+#: Largest number of weights for which features are evaluated directly in the
+#: weights' layout (one exp per weight) rather than once per feature and gathered.
+DIRECT_FEATURES_MAX = 2048
 
 #: Width of the smooth projection's boundary layer, as a fraction of the box.
 #: The Lyapunov argument keeps holding when theta* lies in the inner box.
@@ -56,15 +61,7 @@ def _check_callable_vec(fun, name, n, shape, x_probe):
         return None
     if not callable(fun):
         raise TypeError(f"{name}: expected a callable of x; received {type(fun).__name__}")
-    try:
-        val = np.asarray(fun(x_probe), dtype=float)
-    except Exception as exc:
-        raise ValueError(f"{name}: failed when called at x = {x_probe.tolist()}: {exc}") from exc
-    if val.shape != shape:
-        raise ValueError(f"{name}: expected a value of shape {shape} for n = {n}; "
-                         f"received shape {val.shape}")
-    if not np.all(np.isfinite(val)):
-        raise ValueError(f"{name}: returned non-finite values at x = {x_probe.tolist()}")
+    checked_value(fun, (x_probe,), x_probe, shape, name, f" for n = {n}")
     return fun
 
 
@@ -455,7 +452,11 @@ class NeuralSMCLaw:
         # all-Gaussian 1-D groups (the paper's case): evaluate the features directly
         # in the weights' layout, exp(-a (x_i - c)^2) per weight, a bias being
         # a = 0; that skips building xi and gathering it
-        self._direct = not other and self._g_starts is None and self.n_theta > 0
+        # (only while the controller is small: the direct layout evaluates one
+        # exp per weight, not per feature, and pays when numpy's per-call cost
+        # dominates; a large controller evaluates each feature once and gathers)
+        self._direct = (not other and self._g_starts is None
+                        and 0 < self.n_theta <= DIRECT_FEATURES_MAX)
         if self._direct:
             pos_state = np.zeros(koff, dtype=int)
             pos_centre = np.zeros(koff)
@@ -590,29 +591,42 @@ class NeuralSMCLaw:
         c, k = P["c_list"], P["k_list"]
         eta = xc[:n].tolist()
         xl, xdl, vl = x.tolist(), xd.tolist(), xd_dot.tolist()
-        e = [xl[j] - xdl[j] for j in range(n)]                           # (13)-(14)
-        s = [e[j] + c[j] * eta[j] for j in range(n)]                     # (15)
-        r = [vl[j] - fl[j] - c[j] * e[j] - k[j] * s[j] for j in range(n)]
+        e, s, r = [], [], []
+        for j in range(n):
+            ej = xl[j] - xdl[j]                                          # (13)-(14)
+            sj = ej + c[j] * eta[j]                                      # (15)
+            e.append(ej)
+            s.append(sj)
+            r.append(vl[j] - fl[j] - c[j] * ej - k[j] * sj)
         u = self._solve(gl, r)                                           # (19)-(20)
         q = [1.0] + u
-        sq = [s[j] * q[m] for j in range(n) for m in range(n1)]
+        aq = [abs(v) for v in q]
         inv_eps = P["inv_eps"]
-        t = [tanh(v * inv_eps) for v in sq]
         psi = xc[self.sl_psi].tolist()
+        g, gs, gs0 = P["gamma_list"], P["gamma_sigma_list"], P["gamma_sigma_psi0_list"]
+        # one pass over the n(n+1) pairs (j, m): s_j q_m, its tanh, psi's update
+        # (28), and w_j = sum_m psi_jm |t_jm| |q_m| for the sliding term (psi >= 0
+        # in exact arithmetic; the guard drops solver round-off below 0)
+        sq, t, dpsi, w = [], [], [], []
+        i = 0
+        for j in range(n):
+            sj = s[j]
+            wj = 0.0
+            for m in range(n1):
+                v = sj * q[m]
+                tv = tanh(v * inv_eps)
+                pv = psi[i]
+                sq.append(v)
+                t.append(tv)
+                dpsi.append(g[i] * v * tv - gs[i] * pv + gs0[i])
+                if pv > 0.0:
+                    wj += pv * abs(tv) * aq[m]
+                i += 1
+            w.append(wj)
         if self.sliding == "off":
             u_s = [0.0] * n
         else:
-            # (33)-(34), general n: u_s[p(k)] = -sw_k sgn(g_k,p(k)) b_k with
-            # b = M^-1 w, w_j = sum_m psi_jm |t_jm| |q_m| (psi >= 0; guard round-off)
-            aq = [abs(v) for v in q]
-            w = [0.0] * n
-            for j in range(n):
-                wj = 0.0
-                for m in range(n1):
-                    pv = psi[j * n1 + m]
-                    if pv > 0.0:
-                        wj += pv * abs(t[j * n1 + m]) * aq[m]
-                w[j] = wj
+            # (33)-(34), general n: u_s[p(k)] = -sw_k sgn(g_k,p(k)) (M^-1 w)_k
             if self.sliding == "exact":
                 sw = [(v > 0.0) - (v < 0.0) for v in s]
             else:
@@ -626,9 +640,10 @@ class NeuralSMCLaw:
                 for j in range(n):
                     b += row[j] * w[j]
                 u_s[p[kk]] = -sw[kk] * ds[kk] * b
-        return _Evaluation(e=e, s=s, u=u, u_s=u_s, ustar=[a + b for a, b in zip(u, u_s)],
+        return _Evaluation(e=e, s=s, u=u, u_s=u_s,
+                           ustar=np.array([a + b for a, b in zip(u, u_s)]),
                            q=q, sq=sq, t=t, psi=psi, G_hat=gl, theta=theta, xi_w=xi_w,
-                           _acc=acc, _n=n)
+                           _dpsi=dpsi, _acc=acc, _n=n)
 
     def derivatives(self, ev, P, hold=None, out=None):
         """d/dt of the controller state: eta, theta (27) and psi (28).
@@ -642,10 +657,10 @@ class NeuralSMCLaw:
         sq = ev.raw("sq")
         # Gamma xi s_j q_m, per weight, minus the leakage (27), written in place
         dtheta = out[self.sl_theta]
-        np.multiply(np.array(sq)[self._w_sq], ev["xi_w"], out=dtheta)
+        np.multiply(np.array(sq)[self._w_sq], dict.__getitem__(ev, "xi_w"), out=dtheta)
         dtheta *= P["rate_theta"]
         if P["sigma"]:
-            dtheta -= P["rate_sigma"] * ev["theta"]
+            dtheta -= P["rate_sigma"] * dict.__getitem__(ev, "theta")
             dtheta += P["rate_sigma_theta0"]
         if self.proj_lo is not None:
             # smooth box projection (Lavretsky-Wise, per coordinate): the outward
@@ -656,10 +671,7 @@ class NeuralSMCLaw:
             fade = np.where(d > 0, self._proj_hi_i - th, th - self._proj_lo_i)
             dtheta[i] = d * np.clip(fade * self._proj_inv_layer, 0.0, 1.0)
         out[self.sl_eta] = ev.raw("e")                                   # eta' = e
-        g, gs, gs0 = P["gamma_list"], P["gamma_sigma_list"], P["gamma_sigma_psi0_list"]
-        t, psi = ev.raw("t"), ev.raw("psi")
-        out[self.sl_psi] = [g[i] * sq[i] * t[i] - gs[i] * psi[i] + gs0[i]   # (28)
-                            for i in range(self.n_psi)]
+        out[self.sl_psi] = ev.raw("_dpsi")                               # (28), from evaluate
         if hold is not None and hold != 1.0:
             out *= hold
         return out

@@ -5,6 +5,8 @@ import inspect
 import control as ct
 import numpy as np
 
+from ._checks import checked_value
+
 __all__ = ["ControlAffinePlant", "control_affine_plant", "paper_plant"]
 
 
@@ -155,14 +157,7 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     if not np.all(np.isfinite(xp)):
         raise ValueError(f"x_probe: expected finite values; received {xp.tolist()}")
     for fun, nm, shape in ((fw, "f", (n,)), (Gw, "G", (n, n))):
-        try:
-            val = np.asarray(fun(0.0, xp, params), dtype=float)
-        except Exception as exc:
-            raise ValueError(f"{nm}: failed when called at x = {xp.tolist()}: {exc}") from exc
-        if val.shape != shape:
-            raise ValueError(f"{nm}: expected shape {shape} for n = {n}; received {val.shape}")
-        if not np.all(np.isfinite(val)):
-            raise ValueError(f"{nm}: returned non-finite values at x = {xp.tolist()}")
+        checked_value(fun, (0.0, xp, params), xp, shape, nm, f" for n = {n}")
     return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth)
 
 

@@ -24,6 +24,8 @@ import numbers
 import control as ct
 import numpy as np
 
+from ._checks import real_array
+
 __all__ = [
     "NUMERIC_STEP",
     "command_filter",
@@ -52,14 +54,7 @@ def _check_label(value, argname):
 
 def _real_array(value, argname, what):
     """``value`` as a float array, or TypeError if it is not real numbers."""
-    try:
-        arr = np.asarray(value)
-    except Exception as exc:    # ragged nested sequences, ...
-        raise TypeError(f"{argname}: expected {what}; received {value!r}") from exc
-    if arr.dtype.kind not in "iuf" or arr.dtype == bool:
-        raise TypeError(f"{argname}: expected {what}; received {value!r} "
-                        f"(dtype {arr.dtype})")
-    return arr.astype(float)
+    return real_array(value, argname, what, allow_bool=False)
 
 
 def _positive_channels(value, n, argname):

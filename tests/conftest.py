@@ -30,6 +30,28 @@ def one_state_plant():
     return anc.control_affine_plant(f, G, 1, name="plant1"), f, G
 
 
+def diagonally_dominant_bounds(n, rng):
+    """Bounds on G that pass the M-matrix condition under a random pairing ``p``.
+
+    Paired entries lie in an interval away from 0 with a random sign; the
+    others (which may contain 0) are small enough that every row of M is
+    strictly diagonally dominant. Returns ``(L, U, p)``.
+    """
+    p = rng.permutation(n)
+    sign = rng.choice([-1.0, 1.0], size=n)
+    dmin = rng.uniform(0.5, 2.0, size=n)
+    L, U = np.empty((n, n)), np.empty((n, n))
+    for j in range(n):
+        for k in range(n):
+            if k == p[j]:
+                lo, hi = dmin[j], dmin[j] * rng.uniform(1.0, 3.0)
+                L[j, k], U[j, k] = (lo, hi) if sign[j] > 0 else (-hi, -lo)
+            else:
+                m = rng.uniform(0.0, 0.9 * dmin[j] / max(n - 1, 1))
+                L[j, k], U[j, k] = np.sort(rng.uniform(-m, m, size=2))
+    return L, U, p
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)

@@ -9,27 +9,15 @@ from hypothesis import given, settings, strategies as st
 import adaptive_nn_control as anc
 from adaptive_nn_control.gains import comparison_matrix, find_pairing, sliding_control
 
+from conftest import diagonally_dominant_bounds
+
 HYP = settings(derandomize=True, max_examples=150, deadline=None)
 
 
 def random_admissible(n, seed):
     """Bounds that pass the M-matrix condition under a random pairing, and a G inside."""
     rng = np.random.default_rng(seed)
-    p = rng.permutation(n)
-    L = np.empty((n, n))
-    U = np.empty((n, n))
-    sign = rng.choice([-1.0, 1.0], size=n)
-    dmin = rng.uniform(0.5, 2.0, size=n)
-    for j in range(n):
-        for k in range(n):
-            if k == p[j]:
-                lo, hi = dmin[j], dmin[j] * rng.uniform(1.0, 3.0)
-                L[j, k], U[j, k] = (lo, hi) if sign[j] > 0 else (-hi, -lo)
-            else:
-                # off-diagonal magnitude small enough: row sums < diagonal
-                m = rng.uniform(0.0, 0.9 * dmin[j] / max(n - 1, 1))
-                a, b = sorted(rng.uniform(-m, m, size=2))
-                L[j, k], U[j, k] = a, b
+    L, U, p = diagonally_dominant_bounds(n, rng)
     Gx = L + rng.uniform(size=(n, n)) * (U - L)
     return L, U, p, Gx, rng
 

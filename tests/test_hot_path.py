@@ -100,16 +100,18 @@ def _reference(law, xc, x, xd, xd_dot, P):
                 deriv=np.concatenate([e, dtheta, dpsi.ravel()]))
 
 
-@pytest.mark.parametrize("dense", [True, False], ids=["dense-sum", "segment-sum"])
+@pytest.mark.parametrize("dense", [True, False], ids=["small-layout", "large-layout"])
 @pytest.mark.parametrize("sliding", ["exact", "smooth", "off"])
 @pytest.mark.parametrize("kind", ["mra", "gauss", "mixed"])
 @pytest.mark.parametrize("n", [1, 2, 3, 4])
 def test_fast_law_equals_the_array_form(n, kind, sliding, dense, monkeypatch, rng):
-    if not dense:
+    if not dense:        # the code paths of a large controller, at a small size
         monkeypatch.setattr(law_mod, "DENSE_ASSIGN_MAX", 0)
+        monkeypatch.setattr(law_mod, "DIRECT_FEATURES_MAX", 0)
     ctrl = _controller(n, kind, rng, sliding)
     law = ctrl.law
     assert (law._H is not None) == dense
+    assert law._direct == (dense and kind != "mixed")
     P = law.parse_params(ctrl.params)
     for _ in range(5):
         x = rng.uniform(-3, 3, n)

@@ -42,6 +42,8 @@ from hypothesis import strategies as st
 import adaptive_nn_control as anc
 from adaptive_nn_control.compare import with_effectiveness_loss
 
+from conftest import diagonally_dominant_bounds
+
 #: The package's default, a positivity-preserving explicit integrator (see the
 #: module docstring).
 SOLVER = dict(anc.DEFAULT_SOLVER)
@@ -282,18 +284,7 @@ def random_bounds(n, rng):
     is still an M-matrix) spread the magnitudes the way the paper's example does
     (0.002 next to 0.13).
     """
-    p = rng.permutation(n)
-    sign = rng.choice([-1.0, 1.0], size=n)
-    dmin = rng.uniform(0.5, 2.0, size=n)
-    L, U = np.empty((n, n)), np.empty((n, n))
-    for j in range(n):
-        for k in range(n):
-            if k == p[j]:
-                lo, hi = dmin[j], dmin[j] * rng.uniform(1.0, 3.0)
-                L[j, k], U[j, k] = (lo, hi) if sign[j] > 0 else (-hi, -lo)
-            else:
-                m = rng.uniform(0.0, 0.9 * dmin[j] / max(n - 1, 1))
-                L[j, k], U[j, k] = np.sort(rng.uniform(-m, m, size=2))
+    L, U, _ = diagonally_dominant_bounds(n, rng)
     r = 10.0 ** rng.uniform(-2.5, 1.0, size=n)
     c = 10.0 ** rng.uniform(-1.0, 1.0, size=n)
     return r[:, None] * L * c[None, :], r[:, None] * U * c[None, :]

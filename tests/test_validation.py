@@ -455,7 +455,7 @@ CASES = [
     case("controller-name", lambda: ctrl1(name="1a"), VE,
          r"^name: expected an identifier-like string; received '1a'", "name"),
     case("controller-f0-shape", lambda: ctrl1(f0=lambda x: np.zeros(3)), VE,
-         r"^f0: expected a value of shape \(1,\) for n = 1; received shape \(3,\)", "f0"),
+         r"^f0: expected shape \(1,\) for n = 1; received \(3,\) at x = \[0\.0\]", "f0"),
     case("controller-G0-not-callable", lambda: ctrl1(G0=3), TE,
          r"^G0: expected a callable of x; received int", "G0"),
     case("controller-duplicate-network-names", lambda: anc.NeuralSMCController(

@@ -34,19 +34,14 @@ import numbers
 
 import numpy as np
 
+from .._checks import real_array
+
 __all__ = ["Basis"]
 
 
 def _real_array(value, argname, what="a number or an array of numbers"):
     """``value`` as a float array; TypeError naming ``argname`` if it is not real numbers."""
-    try:
-        arr = np.asarray(value)
-    except Exception:           # ragged nested sequences, ...
-        raise TypeError(f"{argname}: expected {what}; received {value!r}") from None
-    if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{argname}: expected {what}; received {value!r} "
-                        f"(dtype {arr.dtype})")
-    return arr.astype(float)
+    return real_array(value, argname, what)
 
 
 def _positive_real(value, argname):
