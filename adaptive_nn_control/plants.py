@@ -62,13 +62,16 @@ class ControlAffinePlant(ct.NonlinearIOSystem):
     named truth functions (for figures and tests).
     """
 
-    def __init__(self, f, G, n, states, inputs, name, params, truth=None):
+    def __init__(self, f, G, n, states, inputs, name, params, truth=None, _updfcn=None):
         self.f = f
         self.G = G
         self.truth = dict(truth or {})
 
         def updfcn(t, x, u, params):
             return f(t, x, params) + G(t, x, params) @ u        # (4)
+
+        if _updfcn is not None:     # the same, calling the user's f(x), G(x) directly
+            updfcn = _updfcn
 
         super().__init__(updfcn, None, states=states, inputs=inputs, outputs=states,
                          params=params, name=name, dt=0)
@@ -116,8 +119,8 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     >>> plant.dynamics(0.0, [1.0, 2.0], [0.5, 0.5]).tolist()
     [-0.5, -1.5]
     """
-    fw, _ = _normalize_callable(f, "f")
-    Gw, _ = _normalize_callable(G, "G")
+    fw, f_arity = _normalize_callable(f, "f")
+    Gw, G_arity = _normalize_callable(G, "G")
     if not isinstance(name, str) or not name:
         raise TypeError(f"name: expected a non-empty string; received {name!r}")
     if truth is not None and not isinstance(truth, dict):
@@ -158,7 +161,11 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
         raise ValueError(f"x_probe: expected finite values; received {xp.tolist()}")
     for fun, nm, shape in ((fw, "f", (n,)), (Gw, "G", (n, n))):
         checked_value(fun, (0.0, xp, params), xp, shape, nm, f" for n = {n}")
-    return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth)
+    direct = None
+    if f_arity == 1 and G_arity == 1:     # f(x), G(x): skip the wrappers in the hot path
+        def direct(t, x, u, params):
+            return f(x) + G(x) @ u                              # (4)
+    return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth, _updfcn=direct)
 
 
 #: Truth model (47) of the paper: A and the entries of B(x).
@@ -213,7 +220,7 @@ def paper_plant(name="plant"):
         return PAPER_A @ x
 
     def G(x):
-        x2 = x[0] * x[0]
+        x2 = float(x[0]) ** 2
         return np.array([[w2, a3 + b3 * x2], [a5 + b5 * x2, w6]])
 
     return control_affine_plant(f, G, 2, states=["x", "z"], inputs=["u[0]", "u[1]"],

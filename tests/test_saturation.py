@@ -115,3 +115,30 @@ def test_bad_rule_is_refused():
     with pytest.raises(ValueError, match=r"anti_windup: expected one of"):
         anc.NeuralSMCController(plant, G_lower=[[0.5]], G_upper=[[2.0]], u_max=1.0,
                                 anti_windup="clamp")
+
+
+def test_fused_loop_saturates_and_holds_like_the_interconnected_one(rng):
+    plant, f, G = one_state_plant()
+    basis = anc.GaussianRBF.grid(-5.0, 5.0, 9)
+    ctrl = anc.NeuralSMCController(
+        plant, [anc.Network(basis, [0], rate=2.0)],
+        [[anc.Network(basis, [0], theta0=np.full(9, 0.1), rate=0.1)]],
+        G_lower=[[0.6]], G_upper=[[1.4]], eps=0.2, u_max=0.5)
+    clsys = anc.closed_loop(plant, ctrl)
+    fused = anc.fused_closed_loop(plant, ctrl)
+    clsys._update_params({})
+    fused._update_params({})
+    X0 = anc.closed_loop_initial_state(clsys, [0.0])
+    held = 0
+    for _ in range(20):
+        x = X0 + rng.normal(0, 0.3, X0.size)
+        x[-2:] = np.abs(x[-2:])                      # psi >= 0
+        u = rng.uniform(-3, 3, 2)
+        np.testing.assert_allclose(fused._rhs(0.0, x, u), clsys._rhs(0.0, x, u),
+                                   rtol=1e-12, atol=1e-12)
+        y_f, y_c = fused._out(0.0, x, u), clsys._out(0.0, x, u)
+        np.testing.assert_allclose(y_f, y_c, rtol=1e-12, atol=1e-12)
+        labels = list(fused.output_labels)
+        assert abs(y_f[labels.index("u[0]")]) <= 0.5
+        held += y_f[labels.index("aw_hold")] > 0
+    assert held > 0                                  # some samples saturate
