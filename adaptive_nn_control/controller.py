@@ -128,8 +128,10 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         ``u_s[k]`` (sliding part), ``domain_excess`` (how far the plant state
         lies outside the networks' domains, where they have learned nothing;
         0 inside), ``G_clipped`` (how many entries of the raw estimate of G
-        lie outside their declared bounds and are clipped; persistently
-        nonzero when the bounds may be wrong) and, with ``u_max``,
+        lie outside their declared bounds and are clipped; an estimate held
+        at its bound is common, e.g. 2 of 4 in the paper's example, so read
+        it against a run whose bounds are known to hold: more clipping, with
+        growing psi and |u_s|, points to bounds that are wrong) and, with ``u_max``,
         ``aw_hold`` (0 adapting, 1 frozen by the anti-windup). Default True.
     ref : str
         Prefix of the reference inputs: ``{ref}[i]`` and ``{ref}_dot[i]``.
