@@ -53,6 +53,27 @@ def _labels(labels, name):
     return labels
 
 
+def _checked_dynamics(dynamics, fw, Gw, n, xp, params):
+    """``dynamics(x, u)`` as an update function, after checking it against f + G u."""
+    if not callable(dynamics):
+        raise TypeError(f"dynamics: expected a callable (x, u) -> f(x) + G(x) u, or None; "
+                        f"received {type(dynamics).__name__}")
+    rng = np.random.default_rng(0)
+    for k in range(4):
+        x = xp if k == 0 else xp + rng.normal(0.0, 1.0, n)
+        u = rng.normal(0.0, 1.0, n)
+        want = fw(0.0, x, params) + Gw(0.0, x, params) @ u
+        got = checked_value(dynamics, (x, u), x, (n,), "dynamics", f" for n = {n}")
+        if not np.allclose(got, want, rtol=1e-9, atol=1e-12):
+            raise ValueError(
+                f"dynamics: expected f(x) + G(x) u; received {got.tolist()} against "
+                f"{want.tolist()} at x = {x.tolist()}, u = {u.tolist()}")
+
+    def updfcn(t, x, u, params):
+        return dynamics(x, u)                                   # (4), by hand
+    return updfcn
+
+
 class ControlAffinePlant(ct.NonlinearIOSystem):
     """A :class:`control.NonlinearIOSystem` for ``xdot = f(x) + G(x) u``.
 
@@ -78,7 +99,7 @@ class ControlAffinePlant(ct.NonlinearIOSystem):
 
 
 def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant",
-                         params=None, x_probe=None, truth=None):
+                         params=None, x_probe=None, truth=None, dynamics=None):
     """Turn callables f and G into a plant block ``xdot = f(x) + G(x) u``.
 
     Parameters
@@ -100,6 +121,12 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
         their shapes; default zeros.
     truth : dict, optional
         Named truth functions to keep with the plant.
+    dynamics : callable, optional
+        ``dynamics(x, u) -> f(x) + G(x) u`` written out by hand, for speed
+        (the right-hand side then skips forming G and the product; useful
+        for small plants simulated many times). ``f`` and ``G`` stay the
+        model the rest of the toolbox uses; at construction ``dynamics`` is
+        checked against ``f(x) + G(x) u`` at a few seeded points.
 
     Returns
     -------
@@ -162,7 +189,9 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     for fun, nm, shape in ((fw, "f", (n,)), (Gw, "G", (n, n))):
         checked_value(fun, (0.0, xp, params), xp, shape, nm, f" for n = {n}")
     direct = None
-    if f_arity == 1 and G_arity == 1:     # f(x), G(x): skip the wrappers in the hot path
+    if dynamics is not None:
+        direct = _checked_dynamics(dynamics, fw, Gw, n, xp, params)
+    elif f_arity == 1 and G_arity == 1:   # f(x), G(x): skip the wrappers in the hot path
         def direct(t, x, u, params):
             return f(x) + G(x) @ u                              # (4)
     return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth, _updfcn=direct)
@@ -223,5 +252,15 @@ def paper_plant(name="plant"):
         x2 = float(x[0]) ** 2
         return np.array([[w2, a3 + b3 * x2], [a5 + b5 * x2, w6]])
 
+    (A00, A01), (A10, A11) = PAPER_A.tolist()
+
+    def dynamics(x, u):
+        # f(x) + G(x) u of (47), in floats: a tenth of the numpy version's cost
+        xv, zv = x.tolist()
+        u0, u1 = u.tolist()
+        x2 = xv * xv
+        return np.array([A00 * xv + A01 * zv + w2 * u0 + (a3 + b3 * x2) * u1,
+                         A10 * xv + A11 * zv + (a5 + b5 * x2) * u0 + w6 * u1])
+
     return control_affine_plant(f, G, 2, states=["x", "z"], inputs=["u[0]", "u[1]"],
-                                name=name, truth=truth)
+                                name=name, truth=truth, dynamics=dynamics)

@@ -50,3 +50,24 @@ def test_a_diverging_simulation_says_so():
     t = np.linspace(0, 0.2, 21)
     with pytest.raises(anc.SimulationError, match="non-finite|diverged"):
         anc.simulate(clsys, t, np.zeros((2, t.size)), anc.closed_loop_initial_state(clsys, [0.1]))
+
+
+def test_paper_plant_closed_form_matches_f_plus_G_u():
+    plant = anc.paper_plant()
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        x, u = rng.uniform(-8, 8, 2), rng.uniform(-20, 20, 2)
+        np.testing.assert_allclose(plant.updfcn(0.0, x, u, {}),
+                                   plant.f(0.0, x, {}) + plant.G(0.0, x, {}) @ u,
+                                   rtol=1e-13, atol=1e-12)
+
+
+@pytest.mark.parametrize("dyn, exc, match", [
+    (lambda x, u: -x + 2.0 * u, ValueError, r"^dynamics: expected f\(x\) \+ G\(x\) u; received"),
+    (lambda x, u: np.zeros(3), ValueError, r"^dynamics: expected shape \(2,\) for n = 2"),
+    (lambda x, u: np.full(2, np.nan), ValueError, r"^dynamics: returned non-finite values"),
+    ("fast", TypeError, r"^dynamics: expected a callable"),
+])
+def test_bad_closed_form_is_refused(dyn, exc, match):
+    with pytest.raises(exc, match=match):
+        anc.control_affine_plant(lambda x: -x, lambda x: np.eye(2), 2, dynamics=dyn)
