@@ -93,7 +93,7 @@ from . import sweep
 from .sweep import SweepError, SweepTable, run_sweep
 
 # -- figures ---------------------------------------------------------------
-from .plotting import plot_approximation, plot_tracking
+from .plotting import plot_approximation, plot_tracking, save_figure
 
 # -- Lyapunov analysis -----------------------------------------------------
 from .analysis import UUBBound, best_weights, uub_bound
@@ -143,7 +143,7 @@ __all__ = [
     # sweeps
     "sweep", "SweepError", "SweepTable", "run_sweep",
     # figures
-    "plot_approximation", "plot_tracking",
+    "plot_approximation", "plot_tracking", "save_figure",
     # analysis
     "UUBBound", "best_weights", "uub_bound",
     # controller

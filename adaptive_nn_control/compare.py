@@ -21,14 +21,14 @@ import control as ct
 import numpy as np
 
 from ._checks import real_array
-
 from .baselines import (fixed_smc_baseline, gainsched_lqr_baseline, lqr_baseline,
                         neural_no_sliding_baseline)
 from .controller import NeuralSMCController, closed_loop
 from .example import _check_margin, paper_controller, paper_reference
 from .metrics import tracking_metrics
 from .plants import PAPER_A, control_affine_plant, paper_plant
-from .simulation import DEFAULT_SOLVER, SimulationError, simulate
+from .plotting import save_figure
+from .simulation import DEFAULT_SOLVER, SOLVE_IVP_METHODS, SimulationError, simulate
 
 __all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison",
            "with_effectiveness_loss", "scaled_model", "paper_scenarios",
@@ -78,7 +78,6 @@ def _real_array(value, argname, what):
 
 
 #: solve_ivp methods accepted by name in a ControllerSpec's solver.
-SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
 @dataclass
@@ -546,9 +545,7 @@ def compare_main(out="out/compare", T=60.0, quiet=False):
     for sc in dict.fromkeys(r["scenario"] for r in table):
         fig, ax = plt.subplots(figsize=(8, 4))
         plot_overlay(table, sc, ax=ax)
-        fig.tight_layout()
-        fig.savefig(os.path.join(out, f"overlay_{sc}.png"), dpi=110)
-        plt.close(fig)
+        save_figure(fig, out, f"overlay_{sc}.png", dpi=110, echo=None)
     if not quiet:
         print(clean.to_markdown())
         print("\n".join(verdict(clean)))

@@ -271,10 +271,10 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         """The block's output vector from one :meth:`step`."""
         if not self.diagnostics:
             return ustar
-        law = self.law
-        G_raw = ev["G_raw"]
-        extra = [law.domain_excess(x),
-                 float(np.count_nonzero((G_raw < law.G_lower) | (G_raw > law.G_upper)))]
+        # G_clipped: the entries the law's clip replaced by a bound (the clip keeps
+        # an entry inside its bounds as the same float object)
+        clipped = sum(1 for g, r in zip(ev.raw("G_hat"), ev.raw("_G_raw")) if g is not r)
+        extra = [self.law.domain_excess(x), float(clipped)]
         if self.u_max is not None:
             extra.append(0.0 if hold is None else 1.0 - hold)
         return np.concatenate([ustar, np.array(ev.raw("s") + ev.raw("u") + ev.raw("u_s")

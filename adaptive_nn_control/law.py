@@ -17,7 +17,7 @@ from math import tanh
 import numpy as np
 
 from ._checks import checked_value
-from .gains import _sliding, check_bounds, find_pairing
+from .gains import check_bounds, find_pairing
 from .networks import Network
 
 __all__ = ["NeuralSMCLaw", "SLIDING_MODES", "PARAM_NAMES"]
@@ -554,17 +554,6 @@ class NeuralSMCLaw:
             return [(d * r0 - b * r1) / det, (a * r1 - c * r0) / det]
         return np.linalg.solve(np.array(G).reshape(n, n), np.array(r)).tolist()
 
-    def sliding_term(self, s, q, t, psi, P):
-        """u_s from s, channels q, t = tanh(s q^T / eps) and psi (33)-(34), general n.
-
-        The array form, as :func:`gains.sliding_control`; :meth:`evaluate`
-        computes the same numbers in scalar arithmetic (cheaper at these sizes).
-        """
-        if self.sliding == "off":
-            return np.zeros(self.n)
-        sw = np.sign(s) if self.sliding == "exact" else np.tanh(s / P["delta"])
-        return _sliding(q, t, psi, self.Minv, self.pairing, self.diag_sign, sw)
-
     def evaluate(self, xc, x, xd, xd_dot, P):
         """Everything the output and the update need, at one instant.
 
@@ -576,7 +565,7 @@ class NeuralSMCLaw:
         The weights and features are whole-array operations. The rest is a
         few dozen numbers (n(n+1) of them), where one numpy call costs more
         than the arithmetic, so it is done on Python floats; a test checks
-        it against the array form (:meth:`sliding_term`, :func:`gains.sliding_control`).
+        it against the array form (:func:`gains.sliding_control`).
         """
         n = self.n
         n1 = n + 1
@@ -642,7 +631,8 @@ class NeuralSMCLaw:
                 u_s[p[kk]] = -sw[kk] * ds[kk] * b
         return _Evaluation(e=e, s=s, u=u, u_s=u_s,
                            ustar=np.array([a + b for a, b in zip(u, u_s)]),
-                           q=q, sq=sq, t=t, psi=psi, G_hat=gl, theta=theta, xi_w=xi_w,
+                           q=q, sq=sq, t=t, psi=psi, G_hat=gl, _G_raw=graw, theta=theta,
+                           xi_w=xi_w,
                            _dpsi=dpsi, _acc=acc, _n=n)
 
     def derivatives(self, ev, P, hold=None, out=None):

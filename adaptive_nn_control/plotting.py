@@ -2,7 +2,25 @@
 
 import numpy as np
 
-__all__ = ["plot_tracking", "plot_approximation"]
+__all__ = ["plot_tracking", "plot_approximation", "save_figure"]
+
+
+def save_figure(fig, out, filename, dpi=100, echo=print):
+    """Lay out ``fig``, write it to ``out/filename`` (creating ``out``), close it.
+
+    Returns the path; ``echo`` (default ``print``) reports it, None is silent.
+    """
+    import os
+
+    import matplotlib.pyplot as plt
+    os.makedirs(out, exist_ok=True)
+    path = os.path.join(out, filename)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    if echo is not None:
+        echo(f"wrote {path}")
+    return path
 
 
 def _axes(ax, nrows=1):

@@ -6,7 +6,7 @@ import os
 import numpy as np
 
 from .example import paper_example
-from .plotting import plot_approximation, plot_tracking
+from .plotting import plot_approximation, plot_tracking, save_figure
 
 __all__ = ["reproduce", "summarize"]
 
@@ -72,9 +72,7 @@ def reproduce(out="out", T=60.0, quiet=False):
 
     fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     plot_tracking(resp.time, resp.outputs[:2], ex.inputs[:2], labels=("x", "z"), ax=axes)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "fig1_tracking.png"), dpi=120)
-    plt.close(fig)
+    save_figure(fig, out, "fig1_tracking.png", dpi=120, echo=None)
 
     zg = np.linspace(-8.0, 8.0, 801)
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -82,9 +80,7 @@ def reproduce(out="out", T=60.0, quiet=False):
                        ex.ctrl.network_output("w3", zg, resp.states[2:, -1]), ax=ax)
     ax.axvspan(-3, 3, color="0.9", zorder=0, label="region the reference sweeps")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "fig2_w3_approximation.png"), dpi=120)
-    plt.close(fig)
+    save_figure(fig, out, "fig2_w3_approximation.png", dpi=120, echo=None)
 
     with open(os.path.join(out, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)

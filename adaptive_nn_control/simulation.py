@@ -70,8 +70,9 @@ def check_domain(resp, tol=0.0):
     labels = list(resp.output_labels or [])
     hits = [i for i, lab in enumerate(labels) if lab.split(".")[-1] == "domain_excess"]
     worst = 0.0
+    Y = np.asarray(resp.outputs).reshape(len(labels), -1) if hits else None
     for i in hits:
-        y = np.asarray(resp.outputs).reshape(len(labels), -1)[i]
+        y = Y[i]
         m = float(np.max(y)) if y.size else 0.0
         worst = max(worst, m)
         if m > tol:
@@ -88,15 +89,8 @@ def check_domain(resp, tol=0.0):
 SOLVE_IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
-def _all_params(sys):
-    """Every params key a system and its subsystems know."""
-    keys = set(getattr(sys, "params", {}) or {})
-    for sub in getattr(sys, "syslist", []):
-        keys |= _all_params(sub)
-    return keys
-
-
 def _blocks(sys):
+    """The system and, recursively, every subsystem of an interconnection."""
     yield sys
     for sub in getattr(sys, "syslist", []):
         yield from _blocks(sub)
@@ -148,7 +142,7 @@ def _check_signals(sys, timepts, inputs, X0, params, solver):
             law = getattr(block, "law", None)
             if law is not None and hasattr(law, "parse_params"):
                 law.parse_params({k: v for k, v in params.items() if k.startswith(law.prefix)})
-        known = _all_params(sys)
+        known = {k for block in _blocks(sys) for k in (getattr(block, "params", None) or {})}
         unknown = sorted(k for k in params if k not in known)
         if unknown:
             raise ValueError(f"params: unknown parameter(s) {unknown} for system "

@@ -7,7 +7,6 @@ rebuilding the controller. Run ``python examples/lab_boundary_layer.py [--fast]`
 """
 
 import argparse
-import os
 
 import matplotlib
 
@@ -33,7 +32,6 @@ def main(fast=False, out="out/examples"):
         print(f"eps = {eps:5.2f}: RMS error (last third) {m.rms_error_last_third:.4f}, "
               f"chattering {m.chattering_index:9.1f} /s, {info['rhs_evaluations']} evaluations")
     rows = np.array(rows)
-    os.makedirs(out, exist_ok=True)
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.loglog(rows[:, 2], rows[:, 1], "o-")
     for eps, err, chat, _ in rows:
@@ -43,11 +41,7 @@ def main(fast=False, out="out/examples"):
     ax.set_ylabel("RMS tracking error, last third")
     ax.set_title("Boundary layer: chattering against tracking error")
     ax.grid(alpha=0.3, which="both")
-    fig.tight_layout()
-    path = os.path.join(out, "lab_boundary_layer.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    print(f"wrote {path}")
+    anc.save_figure(fig, out, "lab_boundary_layer.png")
     return rows
 
 

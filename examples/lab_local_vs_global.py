@@ -10,7 +10,6 @@ Run ``python examples/lab_local_vs_global.py [--fast]``.
 """
 
 import argparse
-import os
 
 import matplotlib
 
@@ -54,7 +53,6 @@ def main(fast=False, out="out/examples"):
         print(f"{name:>20s}: max error on region A after training on A {errA_before:.3f}, "
               f"after then training on B {errA_after:.3f}")
 
-    os.makedirs(out, exist_ok=True)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, (name, (basis, th_A, th_AB, _, _)) in zip(axes, results.items()):
         ax.axvspan(*A, color="C0", alpha=0.08, label="region A (first)")
@@ -67,11 +65,7 @@ def main(fast=False, out="out/examples"):
         ax.set_xlabel("z")
         ax.legend(fontsize=7, loc="upper center")
     fig.suptitle("Local learning remembers region A; global learning forgets it")
-    fig.tight_layout()
-    path = os.path.join(out, "lab_local_vs_global.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    print(f"wrote {path}")
+    anc.save_figure(fig, out, "lab_local_vs_global.png")
     return results
 
 

@@ -7,7 +7,6 @@ effectiveness, the learning pays. Run ``python examples/lab_neural_vs_lqr.py [--
 """
 
 import argparse
-import os
 
 import matplotlib
 
@@ -27,14 +26,9 @@ def main(fast=False, out="out/examples"):
     scen = [s for s in paper_scenarios(t_loss=T / 2) if s.name == "model-mismatch"]
     specs = [s for s in paper_controller_specs() if s.label in ("neural", "lqr", "gainsched-lqr")]
     table = run_comparison(scen, specs, t, np.vstack([xd, xd_dot]), [0.5, -0.5], progress=print)
-    os.makedirs(out, exist_ok=True)
     fig, ax = plt.subplots(figsize=(8, 4))
     plot_overlay(table, "model-mismatch", ax=ax)
-    fig.tight_layout()
-    path = os.path.join(out, "lab_neural_vs_lqr.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    print(f"wrote {path}")
+    anc.save_figure(fig, out, "lab_neural_vs_lqr.png")
     return table
 
 

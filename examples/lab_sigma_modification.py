@@ -8,7 +8,6 @@ Run ``python examples/lab_sigma_modification.py [--fast]``.
 """
 
 import argparse
-import os
 
 import matplotlib
 
@@ -48,7 +47,6 @@ def main(fast=False, out="out/examples"):
                        np.linalg.norm(xc[ctrl.law.sl_theta], axis=0))
         print(f"sigma = {sigma:4.2f}: |psi| at the end {runs[sigma][0][-1]:.3f}, "
               f"|theta| at the end {runs[sigma][1][-1]:.3f}")
-    os.makedirs(out, exist_ok=True)
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     for sigma, (psi, th) in runs.items():
         axes[0].plot(t, psi, label=f"sigma = {sigma:g}")
@@ -60,11 +58,7 @@ def main(fast=False, out="out/examples"):
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = os.path.join(out, "lab_sigma_modification.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    print(f"wrote {path}")
+    anc.save_figure(fig, out, "lab_sigma_modification.png")
     return runs
 
 

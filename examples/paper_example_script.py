@@ -7,7 +7,6 @@ plot. Run it with ``python examples/paper_example_script.py [--fast]``.
 """
 
 import argparse
-import os
 
 import control as ct
 import matplotlib
@@ -43,18 +42,13 @@ def main(fast=False, out="out/examples"):
     print(f"RMS tracking error, first second: {np.sqrt(np.mean(e[t <= 1] ** 2)):.4f}")
     print(f"RMS tracking error, last third:   {np.sqrt(np.mean(e[t >= 2 * T / 3] ** 2)):.4f}")
 
-    os.makedirs(out, exist_ok=True)
     fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
     anc.plot_tracking(resp.time, resp.outputs[:2], xd, ax=axes[:2])
     axes[2].plot(t, resp.outputs["u_ce[0]"], label="u1 (certainty equivalent)")
     axes[2].plot(t, resp.outputs["u_s[0]"], label="u1 (sliding)")
     axes[2].set_ylabel("u1")
     axes[2].legend(fontsize=8)
-    fig.tight_layout()
-    path = os.path.join(out, "paper_example_script.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    print(f"wrote {path}")
+    anc.save_figure(fig, out, "paper_example_script.png")
     return resp
 
 

@@ -6,7 +6,6 @@ on G. Run ``python examples/three_state_plant.py [--fast]``.
 """
 
 import argparse
-import os
 
 import control as ct
 import matplotlib
@@ -55,17 +54,12 @@ def main(fast=False, out="out/examples"):
     e = np.linalg.norm(resp.outputs[:n] - xd, axis=0)
     print(f"RMS error first 5 s: {np.sqrt(np.mean(e[t <= 5] ** 2)):.4f}, "
           f"last third: {np.sqrt(np.mean(e[t >= 2 * T / 3] ** 2)):.4f}")
-    os.makedirs(out, exist_ok=True)
     fig, ax = plt.subplots(figsize=(7, 3))
     ax.semilogy(t, e)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("|e|")
     ax.set_title("3 x 3 plant: tracking error")
-    fig.tight_layout()
-    path = os.path.join(out, "three_state_plant.png")
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    print(f"wrote {path}")
+    anc.save_figure(fig, out, "three_state_plant.png")
     return resp
 
 

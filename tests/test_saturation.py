@@ -91,9 +91,9 @@ def test_windup_without_the_rule_and_not_with_it(runs):
 
 
 def test_without_saturation_the_limit_changes_nothing():
-    """A limit never reached leaves the loop exactly the paper's."""
+    """A limit never reached leaves the loop exactly the paper's (no u_max at all)."""
     _, loose, t, _ = _run("freeze", u_max=1e6)
-    _, plain, _, _ = _run("none", u_max=1e6)
+    _, plain, _, _ = _run("freeze", u_max=None)
     np.testing.assert_array_equal(loose.states, plain.states)
 
 
