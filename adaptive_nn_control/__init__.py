@@ -19,19 +19,19 @@ from .bases import (
 )
 
 # -- networks ------------------------------------------------------------
-from .networks import Network, fit_weights
+from .law.networks import Network, fit_weights
 
 # -- plants --------------------------------------------------------------
 from .plants import ControlAffinePlant, control_affine_plant, paper_plant
 
 # -- gains and the M-matrix condition ------------------------------------
-from .gains import KAPPA, comparison_matrix, find_pairing, m_matrix_margin, sliding_control
+from .law.gains import KAPPA, comparison_matrix, find_pairing, m_matrix_margin, sliding_control
 
 # -- fused closed loop (one block, the law evaluated once per step) ---------
-from .fused import fused_closed_loop
+from .sim.fused import fused_closed_loop
 
 # -- simulation ----------------------------------------------------------
-from .simulation import (
+from .sim.simulate import (
     DEFAULT_SOLVER,
     DomainWarning,
     SimulationError,
@@ -41,7 +41,7 @@ from .simulation import (
 )
 
 # -- the paper's example ---------------------------------------------------
-from .example import (
+from .studies.paper import (
     PAPER_DEFAULTS,
     PaperExample,
     paper_bounds,
@@ -51,7 +51,7 @@ from .example import (
 )
 
 # -- demo plants ----------------------------------------------------------
-from .demo_plants import (
+from .plants.demo import (
     RIGID_BODY_DOMAIN,
     SHORT_PERIOD_DOMAIN,
     rigid_body_bounds,
@@ -61,10 +61,10 @@ from .demo_plants import (
 )
 
 # -- references -------------------------------------------------------------
-from .references import command_filter, command_filter_initial_state, sample_reference, sinusoid
+from .studies.references import command_filter, command_filter_initial_state, sample_reference, sinusoid
 
 # -- metrics ----------------------------------------------------------------
-from .metrics import (
+from .studies.metrics import (
     TrackingMetrics,
     chattering_index,
     control_energy,
@@ -79,27 +79,28 @@ from .metrics import (
 )
 
 # -- baselines and comparisons ----------------------------------------------
-from .baselines import (
+from .studies.baselines import (
     fixed_smc_baseline,
     gainsched_lqr_baseline,
     lqr_baseline,
     model_feedforward,
     neural_no_sliding_baseline,
 )
-from .compare import ComparisonTable, ControllerSpec, Scenario, run_comparison
+from .studies.compare import ComparisonTable, ControllerSpec, Scenario, run_comparison
 
 # -- parameter sweeps and Monte Carlo (any concurrent.futures executor, Dask too) --
-from . import sweep
-from .sweep import SweepError, SweepTable, run_sweep
+from .sim import sweep
+from .sim.sweep import SweepError, SweepTable, run_sweep
+from .studies.paper_sweep import paper_scenario
 
 # -- figures ---------------------------------------------------------------
-from .plotting import plot_approximation, plot_tracking, save_figure
+from .studies.plotting import plot_approximation, plot_tracking, save_figure
 
 # -- Lyapunov analysis -----------------------------------------------------
-from .analysis import UUBBound, best_weights, uub_bound
+from .law.analysis import UUBBound, best_weights, uub_bound
 
 # -- the controller ------------------------------------------------------
-from .controller import (
+from .law.controller import (
     ANTI_WINDUP_RULES,
     NeuralSMCController,
     check_in_domain,
@@ -141,7 +142,7 @@ __all__ = [
     "neural_no_sliding_baseline", "ComparisonTable", "ControllerSpec", "Scenario",
     "run_comparison",
     # sweeps
-    "sweep", "SweepError", "SweepTable", "run_sweep",
+    "sweep", "SweepError", "SweepTable", "run_sweep", "paper_scenario",
     # figures
     "plot_approximation", "plot_tracking", "save_figure",
     # analysis

@@ -26,15 +26,15 @@ def main(argv=None):
     ben.add_argument("--no-sweep", action="store_true", help="skip the sweep timing")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command in (None, "reproduce"):
-        from .reproduce import reproduce
+        from .studies.reproduce import reproduce
         reproduce(out=getattr(args, "out", "out"), T=getattr(args, "T", 60.0))
         return 0
     if args.command == "compare":
-        from .compare import compare_main
+        from .studies.compare import compare_main
         compare_main(out=args.out, T=args.T)
         return 0
     if args.command == "bench":
-        from .bench import main as bench_main
+        from .studies.bench import main as bench_main
         return bench_main((["--json", args.json] if args.json else [])
                           + (["--quick"] if args.quick else [])
                           + (["--no-solvers"] if args.no_solvers else [])

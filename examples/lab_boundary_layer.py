@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
-from adaptive_nn_control.metrics import tracking_metrics  # noqa: E402
+from adaptive_nn_control.studies.metrics import tracking_metrics  # noqa: E402
 
 
 def main(fast=False, out="out/examples"):

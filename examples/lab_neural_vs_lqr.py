@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
-from adaptive_nn_control.compare import (paper_controller_specs, paper_scenarios,  # noqa: E402
+from adaptive_nn_control.studies.compare import (paper_controller_specs, paper_scenarios,  # noqa: E402
                                          plot_overlay, run_comparison)
 
 

@@ -8,10 +8,10 @@ import control as ct
 import numpy as np
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.baselines import (equilibrium_input, fixed_smc_baseline,
+from adaptive_nn_control.studies.baselines import (equilibrium_input, fixed_smc_baseline,
                                            gainsched_lqr_baseline, lqr_baseline,
                                            neural_no_sliding_baseline)
-from adaptive_nn_control.compare import (ControllerSpec, paper_scenarios, run_comparison,
+from adaptive_nn_control.studies.compare import (ControllerSpec, paper_scenarios, run_comparison,
                                          with_effectiveness_loss)
 
 W = dict(Q=[400.0, 400.0], Qi=[400.0, 400.0], R=[1 / 900, 1 / 900])
@@ -60,7 +60,7 @@ def test_gain_schedule_matches_fixed_design_at_its_nodes():
 
 def test_feedforward_makes_the_reference_a_trajectory_of_the_true_model():
     model = anc.paper_plant()
-    ff = anc.baselines.model_feedforward(model)
+    ff = anc.model_feedforward(model)
     rng = np.random.default_rng(5)
     for _ in range(10):
         xd, xd_dot = rng.uniform(-3, 3, size=2), rng.normal(size=2)
@@ -106,7 +106,7 @@ def test_runner_records_failures_with_their_reason():
     table = run_comparison(paper_scenarios()[:1], specs, t, np.vstack([xd, xd_dot]), [0.5, -0.5])
     assert [r["success"] for r in table] == [True, False]
     assert "designed to fail" in table[1]["message"]
-    md = anc.compare._export(table).to_markdown()
+    md = anc.studies.compare._export(table).to_markdown()
     assert "broken / truth-known failed: ValueError: designed to fail" in md
 
 
@@ -131,7 +131,7 @@ def test_compare_cli_writes_every_file(tmp_path):
 
 
 def test_verdict_names_winner_and_loser():
-    from adaptive_nn_control.compare import verdict
+    from adaptive_nn_control.studies.compare import verdict
     table = [dict(scenario="a", controller="neural", success=True, rms_error_last_third=0.01),
              dict(scenario="a", controller="lqr", success=True, rms_error_last_third=0.02),
              dict(scenario="b", controller="neural", success=True, rms_error_last_third=0.03),

@@ -3,7 +3,7 @@
 import json
 import math
 
-from adaptive_nn_control.bench import main, run_benchmark
+from adaptive_nn_control.studies.bench import main, run_benchmark
 
 
 def _numbers(obj):

@@ -7,7 +7,7 @@ from scipy.integrate import cumulative_trapezoid
 from hypothesis import given, settings, strategies as st
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.analysis import best_weights, uub_bound
+from adaptive_nn_control.law.analysis import best_weights, uub_bound
 
 from conftest import one_state_plant, three_state_plant
 

@@ -4,7 +4,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from adaptive_nn_control.demo_plants import (
+from adaptive_nn_control.plants.demo import (
     RIGID_BODY_DOMAIN,
     SHORT_PERIOD_DOMAIN,
     WIE_INERTIA,
@@ -13,7 +13,7 @@ from adaptive_nn_control.demo_plants import (
     short_period_bounds,
     short_period_plant,
 )
-from adaptive_nn_control.gains import find_pairing
+from adaptive_nn_control.law.gains import find_pairing
 
 
 @pytest.fixture

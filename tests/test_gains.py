@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.gains import comparison_matrix, find_pairing, sliding_control
+from adaptive_nn_control.law.gains import comparison_matrix, find_pairing, sliding_control
 
 from conftest import diagonally_dominant_bounds
 

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control import law as law_mod
+from adaptive_nn_control.law import build as law_mod
 from adaptive_nn_control.bases import (GaussianRBF, HatBasis, MultiResolutionRBF,
                                        NormalizedGaussianRBF, TensorProductBasis)
-from adaptive_nn_control.gains import sliding_control
+from adaptive_nn_control.law.gains import sliding_control
 
 
 def _plant(n):

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from distributed import Client, LocalCluster
 
-from adaptive_nn_control.sweep import SweepError, SweepTable, grid, paper_scenario, run_sweep
+from adaptive_nn_control import paper_scenario
+from adaptive_nn_control.sim.sweep import SweepError, SweepTable, grid, run_sweep
 
 
 # -- scenarios: module-level, so process pools can pickle them ------------------

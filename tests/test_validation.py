@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control import baselines, compare, gains
+from adaptive_nn_control.law import gains
+from adaptive_nn_control.studies import baselines, compare
 from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, MultiResolutionRBF,
                                        NormalizedGaussianRBF, TensorProductBasis)
 

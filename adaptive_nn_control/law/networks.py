@@ -10,8 +10,8 @@ import numbers
 
 import numpy as np
 
-from .bases import Basis
-from .bases.base import _real_array
+from ..bases import Basis
+from ..bases.base import _real_array
 
 __all__ = ["Network", "fit_weights"]
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import checked_value, real_vector
+from .._checks import checked_value, real_vector
 
 from .gains import KAPPA
 

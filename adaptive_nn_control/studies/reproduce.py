@@ -5,7 +5,7 @@ import os
 
 import numpy as np
 
-from .example import paper_example
+from .paper import paper_example
 from .plotting import plot_approximation, plot_tracking, save_figure
 
 __all__ = ["reproduce", "summarize"]

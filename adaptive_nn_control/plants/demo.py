@@ -2,7 +2,7 @@ r"""Demo plants with literature defaults, in the style of ControlSystems.jl ``de
 
 Two square control-affine plants ``xdot = f(x) + G(x) u``, each with a
 function giving documented elementwise bounds on ``G`` over a stated domain
-(the input of :func:`adaptive_nn_control.gains.find_pairing`):
+(the input of :func:`adaptive_nn_control.law.gains.find_pairing`):
 
 - :func:`short_period_plant` / :func:`short_period_bounds`: a 2-state
   aircraft short-period model (angle of attack, pitch rate) with lift loss,
@@ -20,7 +20,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.special import expit
 
-from .plants import control_affine_plant
+from .affine import control_affine_plant
 
 __all__ = [
     "RIGID_BODY_DOMAIN",
@@ -333,7 +333,7 @@ def short_period_bounds(margin=0.2, domain=SHORT_PERIOD_DOMAIN, **kwargs):
     ``upper = max + margin |max|``. Every entry keeps its sign on the
     default domain, so the paired intervals stay away from zero.
 
-    With the defaults, :func:`~adaptive_nn_control.gains.find_pairing`
+    With the defaults, :func:`~adaptive_nn_control.law.gains.find_pairing`
     picks the pairing ``(1, 0)`` (canard -> alpha row, elevator -> q row)
     with a Jacobi spectral radius of about 0.51 (about 0.34 with
     ``margin=0``; it stays < 1 up to ``margin`` of about 0.49).
@@ -358,7 +358,7 @@ def short_period_bounds(margin=0.2, domain=SHORT_PERIOD_DOMAIN, **kwargs):
 
     Examples
     --------
-    >>> from adaptive_nn_control.gains import find_pairing
+    >>> from adaptive_nn_control.law.gains import find_pairing
     >>> L, U = short_period_bounds()
     >>> pairing, M, rho = find_pairing(L, U)
     >>> pairing, bool(rho < 1)
@@ -466,7 +466,7 @@ def rigid_body_plant(J=WIE_INERTIA, *, name="rigid_body"):
 
     Check for the sliding-mode design: ``J^-1`` is diagonally dominant
     enough that :func:`rigid_body_bounds` passes
-    :func:`~adaptive_nn_control.gains.find_pairing` with the identity
+    :func:`~adaptive_nn_control.law.gains.find_pairing` with the identity
     pairing, Jacobi spectral radius about 0.21 for ``margin=0`` and 0.31
     for the default ``margin=0.2`` (it stays < 1 up to ``margin`` of about
     0.65). A J with large products of inertia relative to the spread of its
@@ -533,7 +533,7 @@ def rigid_body_bounds(margin=0.2, J=WIE_INERTIA):
 
     Examples
     --------
-    >>> from adaptive_nn_control.gains import find_pairing
+    >>> from adaptive_nn_control.law.gains import find_pairing
     >>> L, U = rigid_body_bounds()
     >>> pairing, M, rho = find_pairing(L, U)
     >>> pairing, bool(rho < 1)

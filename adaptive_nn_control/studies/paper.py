@@ -6,13 +6,13 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from ._checks import real_array
-from .bases import Basis, MultiResolutionRBF
-from .controller import (NeuralSMCController, check_in_domain, closed_loop,
+from .._checks import real_array
+from ..bases import Basis, MultiResolutionRBF
+from ..law.controller import (NeuralSMCController, check_in_domain, closed_loop,
                          closed_loop_initial_state)
-from .networks import Network
-from .plants import paper_plant
-from .simulation import DEFAULT_SOLVER, simulate
+from ..law.networks import Network
+from ..plants import paper_plant
+from ..sim.simulate import DEFAULT_SOLVER, simulate
 
 __all__ = ["PaperExample", "paper_bounds", "paper_controller", "paper_example",
            "paper_reference", "PAPER_DEFAULTS"]

@@ -3,7 +3,7 @@
 import control as ct
 import numpy as np
 
-from .law import NeuralSMCLaw
+from .build import NeuralSMCLaw
 
 __all__ = [
     "NeuralSMCController",

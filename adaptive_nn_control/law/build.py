@@ -16,7 +16,7 @@ from math import tanh
 
 import numpy as np
 
-from ._checks import checked_value
+from .._checks import checked_value
 from .gains import check_bounds, find_pairing
 from .networks import Network
 
@@ -403,8 +403,8 @@ class NeuralSMCLaw:
         up with the weights, so every network's output is one segment sum and
         every weight's update one product.
         """
-        from .bases.gaussian import GaussianRBF
-        from .bases.mra import MultiResolutionRBF
+        from ..bases.gaussian import GaussianRBF
+        from ..bases.mra import MultiResolutionRBF
         n = self.n
         koff = 0
         xi0, g_state, g_centre, g_scale, g_pos, g_nfeat, other = [], [], [], [], [], [], []

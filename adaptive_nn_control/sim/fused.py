@@ -11,7 +11,7 @@ inputs, outputs and params.
 import control as ct
 import numpy as np
 
-from .controller import NeuralSMCController
+from ..law.controller import NeuralSMCController
 
 __all__ = ["fused_closed_loop"]
 

@@ -5,9 +5,9 @@ import inspect
 import control as ct
 import numpy as np
 
-from ._checks import checked_value
+from .._checks import checked_value
 
-__all__ = ["ControlAffinePlant", "control_affine_plant", "paper_plant"]
+__all__ = ["ControlAffinePlant", "control_affine_plant"]
 
 
 def _normalize_callable(fun, name):
@@ -195,72 +195,3 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
         def direct(t, x, u, params):
             return f(x) + G(x) @ u                              # (4)
     return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth, _updfcn=direct)
-
-
-#: Truth model (47) of the paper: A and the entries of B(x).
-PAPER_A = np.array([[-0.839, 1.000], [-2.556, -1.696]])
-PAPER_W2, PAPER_W6 = 0.00208, 0.02          # constant entries of B
-PAPER_W3 = (0.02, 0.0012)                   # w3(x) = 0.02 + 0.0012 x^2
-PAPER_W5 = (0.13, -0.0017)                  # w5(x) = 0.13 - 0.0017 x^2
-
-
-def paper_plant(name="plant"):
-    r"""The paper's truth model (47)-(48), an aircraft-derived 2 x 2 plant.
-
-    .. math::
-        \dot x = -0.839 x + z + 0.00208 u_1 + (0.02 + 0.0012 x^2) u_2 \\
-        \dot z = -2.556 x - 1.696 z + (0.13 - 0.0017 x^2) u_1 + 0.02 u_2
-
-    States ``x`` and ``z``; inputs ``u[0]``, ``u[1]`` (u1*, u2*). ``truth``
-    holds the functions of (48), each of one scalar argument (vectorized):
-    ``w1x(x) = -0.839 x``, ``w1z(z) = z``, ``w2 = 0.00208``,
-    ``w3(x) = 0.02 + 0.0012 x^2``, ``w4x(x) = -2.556 x``,
-    ``w4z(z) = -1.696 z``, ``w5(x) = 0.13 - 0.0017 x^2``, ``w6 = 0.02``.
-
-    Source: "Stable Local Neural Control of Uncertain Systems", section 4,
-    equations (47)-(48).
-
-    Examples
-    --------
-    >>> plant = paper_plant()
-    >>> plant.state_labels
-    ['x', 'z']
-    >>> round(float(plant.truth['w3'](2.0)), 6)
-    0.0248
-    """
-    w2, w6 = PAPER_W2, PAPER_W6
-    (a3, b3), (a5, b5) = PAPER_W3, PAPER_W5
-
-    def const(v):
-        return lambda s: np.full(np.shape(s), v, dtype=float)
-
-    truth = {
-        "w1x": lambda x: PAPER_A[0, 0] * np.asarray(x, float),
-        "w1z": lambda z: PAPER_A[0, 1] * np.asarray(z, float),
-        "w2": const(w2),
-        "w3": lambda x: a3 + b3 * np.asarray(x, float) ** 2,
-        "w4x": lambda x: PAPER_A[1, 0] * np.asarray(x, float),
-        "w4z": lambda z: PAPER_A[1, 1] * np.asarray(z, float),
-        "w5": lambda x: a5 + b5 * np.asarray(x, float) ** 2,
-        "w6": const(w6),
-    }
-
-    def f(x):
-        return PAPER_A @ x
-
-    def G(x):
-        x2 = float(x[0]) ** 2
-        return np.array([[w2, a3 + b3 * x2], [a5 + b5 * x2, w6]])
-
-    (A00, A01), (A10, A11) = PAPER_A.tolist()
-
-    def dynamics(x, u):
-        # f(x) + G(x) u of (47), in floats: a tenth of the numpy version's cost
-        xv, zv = x.tolist()
-        u0, u1 = u.tolist()
-        x2 = xv * xv
-        return np.array([A00 * xv + A01 * zv + w2 * u0 + (a3 + b3 * x2) * u1,
-                         A10 * xv + A11 * zv + (a5 + b5 * x2) * u0 + w6 * u1])
-
-    return control_affine_plant(f, G, 2, states=["x", "z"], inputs=["u[0]", "u[1]"],
-                                name=name, truth=truth, dynamics=dynamics)

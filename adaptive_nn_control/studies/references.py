@@ -24,7 +24,7 @@ import numbers
 import control as ct
 import numpy as np
 
-from ._checks import real_array
+from .._checks import real_array
 
 __all__ = [
     "NUMERIC_STEP",

@@ -16,9 +16,9 @@ neural controller only bounds on G.
 import control as ct
 import numpy as np
 
-from ._checks import real_array, real_vector
+from .._checks import real_array, real_vector
 
-from .controller import NeuralSMCController
+from ..law.controller import NeuralSMCController
 
 __all__ = [
     "model_feedforward",

@@ -20,15 +20,15 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from ._checks import real_array
+from .._checks import real_array
 from .baselines import (fixed_smc_baseline, gainsched_lqr_baseline, lqr_baseline,
                         neural_no_sliding_baseline)
-from .controller import NeuralSMCController, closed_loop
-from .example import _check_margin, paper_controller, paper_reference
+from ..law.controller import NeuralSMCController, closed_loop
+from .paper import _check_margin, paper_controller, paper_reference
 from .metrics import tracking_metrics
-from .plants import PAPER_A, control_affine_plant, paper_plant
+from ..plants import PAPER_A, control_affine_plant, paper_plant
 from .plotting import save_figure
-from .simulation import DEFAULT_SOLVER, SOLVE_IVP_METHODS, SimulationError, simulate
+from ..sim.simulate import DEFAULT_SOLVER, SOLVE_IVP_METHODS, SimulationError, simulate
 
 __all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison",
            "with_effectiveness_loss", "scaled_model", "paper_scenarios",
@@ -425,7 +425,7 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
     -------
     table : ComparisonTable
         One record per (scenario, controller), with the metrics of
-        :func:`~adaptive_nn_control.metrics.tracking_metrics` on the
+        :func:`~adaptive_nn_control.studies.metrics.tracking_metrics` on the
         tracking error and the applied control, ``success`` and, for a run
         that failed, ``message``. Each record also keeps ``time``, ``error``
         (n, T) for the overlay figures (dropped by the exports).

@@ -65,7 +65,7 @@ def _times(t, number):
 
 def _representative_point(ex, t_end=5.0):
     """A closed-loop state after ``t_end`` s of learning, and the inputs there."""
-    from .simulation import simulate
+    from ..sim.simulate import simulate
     k = int(np.searchsorted(ex.timepts, t_end))
     resp, _ = simulate(ex.clsys, ex.timepts[:k + 1], ex.inputs[:, :k + 1], ex.X0,
                        solver=ex.solver)
@@ -112,11 +112,11 @@ def _floor_us(nstates, solver, repeat):
 
 def _scaling(ns, ks, number, repeat):
     """Fused right-hand-side cost for n states and k basis functions per network."""
-    from .bases import GaussianRBF
-    from .controller import NeuralSMCController
-    from .fused import fused_closed_loop
-    from .networks import Network
-    from .plants import control_affine_plant
+    from ..bases import GaussianRBF
+    from ..law.controller import NeuralSMCController
+    from ..sim.fused import fused_closed_loop
+    from ..law.networks import Network
+    from ..plants import control_affine_plant
     rows = []
     for n in ns:
         A = -np.eye(n)
@@ -151,8 +151,8 @@ def _scaling(ns, ks, number, repeat):
 
 
 def _paper_run(ex, sliding, fused):
-    from .fused import fused_closed_loop
-    from .simulation import simulate
+    from ..sim.fused import fused_closed_loop
+    from ..sim.simulate import simulate
     sys_ = ex.clsys
     X0 = ex.X0
     if fused:
@@ -194,9 +194,9 @@ def _solver_study(T, candidates, reference):
     reference's, and the smallest psi, which the exact solution keeps >= 0
     (a solver that drives it negative has misintegrated the small states).
     """
-    from .example import paper_example
-    from .fused import fused_closed_loop
-    from .simulation import simulate
+    from .paper import paper_example
+    from ..sim.fused import fused_closed_loop
+    from ..sim.simulate import simulate
     ex = paper_example(T=T)
     fused = fused_closed_loop(ex.plant, ex.ctrl)
     n = 2
@@ -228,9 +228,9 @@ def _solver_study(T, candidates, reference):
 
 
 def _memory(T):
-    from .example import paper_example
-    from .fused import fused_closed_loop
-    from .simulation import simulate
+    from .paper import paper_example
+    from ..sim.fused import fused_closed_loop
+    from ..sim.simulate import simulate
     ex = paper_example(T=T)
     fused = fused_closed_loop(ex.plant, ex.ctrl)
     tracemalloc.start()
@@ -243,7 +243,8 @@ def _memory(T):
 
 def _sweep(n_runs, T):
     try:
-        from .sweep import grid, paper_scenario, run_sweep
+        from ..sim.sweep import grid, run_sweep
+        from .paper_sweep import paper_scenario
     except ImportError:                       # pragma: no cover - older trees
         return {"skipped": "no sweep module"}
     sets = grid(seed=list(range(n_runs)), T=[T])
@@ -264,8 +265,8 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True):
     ``quick`` shrinks every size (a smoke test); ``solvers=False`` and
     ``sweep=False`` skip the solver study and the sweep timing.
     """
-    from .example import paper_example
-    from .fused import fused_closed_loop
+    from .paper import paper_example
+    from ..sim.fused import fused_closed_loop
     number, repeat = (200, 3) if quick else (2000, 7)
     T = 2.0 if quick else 60.0
     res = {"machine": {"python": platform.python_version(), "numpy": np.__version__,
@@ -326,7 +327,7 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True):
 
 
 def _solver_section(res, quick, echo):
-    from .simulation import DEFAULT_SOLVER
+    from ..sim.simulate import DEFAULT_SOLVER
     # the paper-exact sliding term switches with sgn(s): a high-order method at
     # tight tolerances crawls through every switch (DOP853 at rtol 1e-8 needs
     # about 500,000 evaluations per simulated second), so the reference is RK45
