@@ -102,6 +102,17 @@ class Basis(ABC):
     def _evaluate_point(self, z):
         return self._evaluate(z[None, :])[0]
 
+    def _kernel_factors(self):
+        """The basis as factors the compiled law evaluates, or None (features from Python).
+
+        A list of dicts ``kind`` ('gaussian', 'normalized_gaussian', 'hat'),
+        ``centre`` and ``inv_width`` (shape (functions, inputs)), ``bias``
+        (a constant feature last), ``lower``, ``upper``. Only the shipped
+        bases give one, and only for their own class (a subclass may
+        override the features): see ``law.build.kernel_factors``.
+        """
+        return None
+
     def __call__(self, z):
         """Evaluate the features.
 
@@ -151,3 +162,20 @@ class Basis(ABC):
         return (f"{type(self).__name__}(n_inputs={self.n_inputs}, "
                 f"n_features={self.n_features}, domain="
                 f"{list(zip(self.lower.tolist(), self.upper.tolist()))})")
+
+
+def kernel_factors(basis):
+    """``basis._kernel_factors()`` for the shipped bases, None for any other class.
+
+    A subclass of a shipped basis may change its features, so only the
+    exact shipped classes are compiled; the rest are evaluated in Python
+    and their features handed to the compiled law.
+    """
+    from .gaussian import GaussianRBF, NormalizedGaussianRBF
+    from .hat import HatBasis
+    from .mra import MultiResolutionRBF
+    from .product import TensorProductBasis
+    if type(basis) not in (GaussianRBF, NormalizedGaussianRBF, HatBasis, MultiResolutionRBF,
+                           TensorProductBasis):
+        return None
+    return basis._kernel_factors()

@@ -134,6 +134,10 @@ class GaussianRBF(Basis):
     def _evaluate_point(self, z):
         return np.exp(self._exponent_point(z))
 
+    def _kernel_factors(self):
+        return [dict(kind="gaussian", centre=self.centres, inv_width=self._inv_w, bias=False,
+                     lower=self.lower, upper=self.upper)]
+
 
 class NormalizedGaussianRBF(GaussianRBF):
     r"""Normalized Gaussians: :math:`\xi_i = \phi_i / \sum_l \phi_l`.
@@ -168,3 +172,7 @@ class NormalizedGaussianRBF(GaussianRBF):
 
     def _evaluate_point(self, z):
         return self._normalize(self._exponent_point(z))
+
+    def _kernel_factors(self):
+        return [dict(kind="normalized_gaussian", centre=self.centres, inv_width=self._inv_w,
+                     bias=False, lower=self.lower, upper=self.upper)]

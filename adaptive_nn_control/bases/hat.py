@@ -53,3 +53,8 @@ class HatBasis(Basis):
     def _evaluate_point(self, z):
         zc = min(max(z[0], self.lower[0]), self.upper[0])
         return np.maximum(0.0, 1.0 - np.abs(zc - self.knots) * self._inv_h)
+
+    def _kernel_factors(self):
+        k = self.knots.size
+        return [dict(kind="hat", centre=self.knots[:, None], inv_width=np.full((k, 1), self._inv_h),
+                     bias=False, lower=self.lower, upper=self.upper)]

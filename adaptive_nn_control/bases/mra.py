@@ -97,3 +97,7 @@ class MultiResolutionRBF(GaussianRBF):
         if self.bias:
             phi = np.append(phi, 1.0)
         return phi
+
+    def _kernel_factors(self):
+        return [dict(kind="gaussian", centre=self.centres, inv_width=self._inv_w,
+                     bias=self.bias, lower=self.lower, upper=self.upper)]

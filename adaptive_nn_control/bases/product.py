@@ -53,3 +53,8 @@ class TensorProductBasis(Basis):
         for b, sl in zip(self.factors, self._slices):
             out = np.multiply.outer(out, b._evaluate_point(z[sl])).ravel()
         return out
+
+    def _kernel_factors(self):
+        from .base import kernel_factors
+        parts = [kernel_factors(b) for b in self.factors]
+        return None if any(p is None for p in parts) else [f for p in parts for f in p]

@@ -1,26 +1,32 @@
-"""The neural sliding-mode control law for an n x n plant, as pure functions.
+"""A controller specification compiled into the kernel's tables.
 
-:class:`NeuralSMCLaw` compiles a controller specification (networks, bounds,
-pairing, defaults) into flat index arrays once, so that the right-hand side
-does no Python loop over networks or basis functions: networks that share a
-basis and inputs are evaluated together as one matrix-vector product.
+:class:`NeuralSMCLaw` takes what a user writes (networks on named states,
+bounds on G, a pairing, defaults) and builds, once, the read-only records
+of :mod:`~adaptive_nn_control.law.kernel`. Construction runs in four steps,
+each a function below:
 
-Controller state ``xc`` = ``[eta (n), theta (all weights), psi (n*(n+1))]``.
+1. :func:`bounds_and_pairing`: the bounds on G, the pairing and the
+   comparison matrix M (the stabilizability condition (46), generalized);
+2. :func:`network_layout`: every network named, its inputs resolved, its
+   place in theta, grouped by shared features, and the kernel's
+   :class:`~adaptive_nn_control.law.kernel.FeatureMap`;
+3. :func:`state_layout`: the controller state's slices and labels;
+4. the defaults of the tunables, validated by :meth:`NeuralSMCLaw.parse_params`
+   like any override.
 
-Equation numbers refer to the paper; the general form is in
-``shared/design/control-law.md``.
+Controller state ``xc = [eta (n), theta (all weights), psi (n (n+1))]``.
 """
-
-
-from math import tanh
 
 import numpy as np
 
 from .._checks import checked_value
+from ..bases.base import kernel_factors
+from . import kernel
 from .gains import check_bounds, find_pairing
 from .networks import Network
 
-__all__ = ["NeuralSMCLaw", "SLIDING_MODES", "PARAM_NAMES"]
+__all__ = ["NeuralSMCLaw", "SLIDING_MODES", "PARAM_NAMES", "bounds_and_pairing",
+           "network_layout", "state_layout"]
 
 SLIDING_MODES = ("exact", "smooth", "off")
 
@@ -28,17 +34,13 @@ SLIDING_MODES = ("exact", "smooth", "off")
 #: plus one ``rate_<network>`` per network.
 PARAM_NAMES = ("c", "k", "eps", "sigma", "gamma_psi", "psi0", "delta")
 
-#: Largest ``(n + n^2) * n_weights`` for which network outputs are summed by
-#: one dense matrix product (above it, a segment sum keeps the cost linear).
-DENSE_ASSIGN_MAX = 20000
-
-#: Largest number of weights for which features are evaluated directly in the
-#: weights' layout (one exp per weight) rather than once per feature and gathered.
-DIRECT_FEATURES_MAX = 2048
-
 #: Width of the smooth projection's boundary layer, as a fraction of the box.
 #: The Lyapunov argument keeps holding when theta* lies in the inner box.
 PROJECTION_LAYER = 0.1
+
+_KINDS = {"gaussian": kernel.GAUSSIAN, "normalized_gaussian": kernel.NORMALIZED_GAUSSIAN,
+          "hat": kernel.HAT}
+_SLIDING = {"exact": kernel.EXACT, "smooth": kernel.SMOOTH, "off": kernel.OFF}
 
 
 def _as_list(item):
@@ -65,47 +67,207 @@ def _check_callable_vec(fun, name, n, shape, x_probe):
     return fun
 
 
-class _Evaluation(dict):
-    """What :meth:`NeuralSMCLaw.evaluate` returns: ndarrays built on first access.
+def _ints(values):
+    return np.asarray(values, dtype=np.int64).reshape(-1)
 
-    The n-sized quantities are computed as Python lists (see ``evaluate``);
-    ``ev[key]`` gives the ndarray (``sq``, ``t``, ``psi`` and ``G_hat`` with
-    their 2-D shapes), ``ev.raw(key)`` the list. ``f_hat`` and ``G_raw`` are
-    views of the networks' summed outputs, made when asked for. So the
-    right-hand side pays for no array it does not use.
+
+def _floats(values):
+    return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
+
+
+# -- step 1: bounds and pairing -------------------------------------------------------
+
+def bounds_and_pairing(G_lower, G_upper, n, pairing="auto"):
+    """``(G_lower, G_upper, pairing, M, rho, Minv, diag_sign)`` for the sliding gains.
+
+    M is the comparison matrix of the bounds under the pairing; the
+    M-matrix condition (``rho < 1``) is checked here, so ``M^-1 >= 0``.
     """
+    L, U = check_bounds(G_lower, G_upper, n)
+    p, M, rho = find_pairing(L, U, pairing)
+    p = np.asarray(p, dtype=np.int64)
+    Minv = np.linalg.inv(M)
+    Minv[np.abs(Minv) < 1e-15 * np.abs(Minv).max()] = 0.0
+    if np.any(Minv < 0):
+        raise ValueError("M-matrix check: M^-1 has negative entries (internal error)")
+    diag_sign = np.sign(L[np.arange(n), p])
+    return L, U, p, M, rho, Minv, diag_sign
 
-    _SHAPES = {"sq": 1, "t": 1, "psi": 1, "G_hat": 0}
 
-    def raw(self, key):
-        """The value as computed (a list for the n-sized quantities)."""
-        val = dict.__getitem__(self, key)
-        if val.__class__ is np.ndarray:
-            return self.__dict__.get("_lists", {}).get(key, val)
-        return val
+# -- step 2: networks ------------------------------------------------------------------
 
-    def __getitem__(self, key):
+def _named_entries(n, f_nets, G_nets):
+    """Every network as ``(net, row j, channel m, function label, name)``, names unique."""
+    if f_nets is None:
+        f_nets = [None] * n
+    if G_nets is None:
+        G_nets = [[None] * n for _ in range(n)]
+    if not isinstance(f_nets, (list, tuple)) or len(f_nets) != n:
+        raise ValueError(f"f_nets: expected a list of {n} entries (one per row of f); "
+                         f"received {type(f_nets).__name__} of length "
+                         f"{len(f_nets) if hasattr(f_nets, '__len__') else '?'}")
+    if (not isinstance(G_nets, (list, tuple)) or len(G_nets) != n
+            or any(not isinstance(r, (list, tuple)) or len(r) != n for r in G_nets)):
+        raise ValueError(f"G_nets: expected a nested list of shape ({n}, {n}) "
+                         "(entry [j][k] for g_jk)")
+    entries = []
+    for j in range(n):
         try:
-            val = dict.__getitem__(self, key)
-        except KeyError:
-            if key not in ("f_hat", "G_raw"):
-                raise
-            n = dict.__getitem__(self, "_n")
-            acc = dict.__getitem__(self, "_acc")
-            val = acc[:n] if key == "f_hat" else acc[n:].reshape(n, n)
-            dict.__setitem__(self, key, val)
-            return val
-        if val.__class__ is list:
-            n = dict.__getitem__(self, "_n")
-            arr = np.array(val, dtype=float)
-            if key in self._SHAPES:
-                arr = arr.reshape(n, n + self._SHAPES[key])
-            if "_lists" not in self.__dict__:
-                self._lists = {}
-            self._lists[key] = val
-            dict.__setitem__(self, key, arr)
-            return arr
-        return val
+            entries += [(net, j, 0, f"f{j}") for net in _as_list(f_nets[j])]
+        except TypeError as exc:
+            raise TypeError(f"f_nets[{j}]: {exc}") from None
+        for k in range(n):
+            try:
+                entries += [(net, j, k + 1, f"g{j}{k}") for net in _as_list(G_nets[j][k])]
+            except TypeError as exc:
+                raise TypeError(f"G_nets[{j}][{k}]: {exc}") from None
+    # names: the user's, else the function label (suffixed when several)
+    counts = {}
+    for _, _, _, lab in entries:
+        counts[lab] = counts.get(lab, 0) + 1
+    seen, named = {}, []
+    for net, j, m, lab in entries:
+        if net.name is not None:
+            name = net.name
+        else:
+            seen[lab] = seen.get(lab, 0) + 1
+            name = lab if counts[lab] == 1 else f"{lab}_{seen[lab] - 1}"
+        named.append((net, j, m, lab, name))
+    names = [e[4] for e in named]
+    dup = sorted({nm for nm in names if names.count(nm) > 1})
+    if dup:
+        raise ValueError(f"networks: names must be unique; repeated: {dup}")
+    return named
+
+
+def _resolve_inputs(net, name, state_labels, n):
+    """The plant-state indices a network reads."""
+    label_index = {lab: i for i, lab in enumerate(state_labels)}
+    idx = []
+    for i in net.inputs:
+        if isinstance(i, str):
+            if i not in label_index:
+                raise ValueError(f"network {name!r}: input {i!r} is not a plant state; "
+                                 f"states are {list(state_labels)}")
+            idx.append(label_index[i])
+        else:
+            if not 0 <= i < n:
+                raise ValueError(f"network {name!r}: input index {i} out of range 0..{n - 1}")
+            idx.append(int(i))
+    return tuple(idx)
+
+
+def _feature_map(groups):
+    """The kernel's :class:`~adaptive_nn_control.law.kernel.FeatureMap` of the groups.
+
+    Returns ``(feature_map, external)``: ``external`` lists ``(basis,
+    inputs)`` of the groups whose features Python computes, in the order
+    of ``xi_external``.
+    """
+    g_start, g_size, g_factors, g_external = [], [], [0], []
+    f_kind, f_size, f_bias, f_inputs, f_params = [], [], [], [0], []
+    i_state, i_lower, i_upper, centre, inv_width = [], [], [], [], []
+    external, ext_off, off = [], 0, 0
+    for grp in groups:
+        basis, inputs = grp["basis"], grp["inputs"]
+        g_start.append(off)
+        g_size.append(basis.n_features)
+        factors = kernel_factors(basis)
+        if factors is None:
+            g_external.append(ext_off)
+            external.append((basis, np.asarray(inputs, dtype=int)))
+            ext_off += basis.n_features
+        else:
+            g_external.append(-1)
+            d0 = 0
+            for fac in factors:
+                C = np.asarray(fac["centre"], float)
+                d = C.shape[1]
+                f_kind.append(_KINDS[fac["kind"]])
+                f_size.append(C.shape[0] + int(fac["bias"]))
+                f_bias.append(int(fac["bias"]))
+                f_params.append(len(centre))
+                centre.extend(C.ravel())
+                inv_width.extend(np.asarray(fac["inv_width"], float).ravel())
+                i_state.extend(inputs[d0:d0 + d])
+                i_lower.extend(fac["lower"])
+                i_upper.extend(fac["upper"])
+                f_inputs.append(len(i_state))
+                d0 += d
+        g_factors.append(len(f_kind))
+        grp["xi"] = slice(off, off + basis.n_features)
+        off += basis.n_features
+    fmap = kernel.FeatureMap(
+        group_start=_ints(g_start), group_size=_ints(g_size), group_factors=_ints(g_factors),
+        group_external=_ints(g_external), factor_kind=_ints(f_kind), factor_size=_ints(f_size),
+        factor_bias=_ints(f_bias), factor_inputs=_ints(f_inputs), input_state=_ints(i_state),
+        input_lower=_floats(i_lower), input_upper=_floats(i_upper),
+        factor_params=_ints(f_params), centre=_floats(centre), inv_width=_floats(inv_width),
+        n_features=int(off))
+    return fmap, external
+
+
+def network_layout(n, state_labels, f_nets, G_nets):
+    """Networks named and placed: ``(networks, groups, feature_map, external)``.
+
+    ``networks``: one dict per network, in state order (``name``,
+    ``network``, ``row``, ``channel``, ``function``, ``inputs``, ``theta``
+    (its slice of theta), ``rate``, ``group``). Networks that share a basis
+    object and inputs form a group whose features are computed once; each
+    group's weights are one block of theta.
+    """
+    groups = {}
+    for net, j, m, lab, name in _named_entries(n, f_nets, G_nets):
+        key = (id(net.basis), _resolve_inputs(net, name, state_labels, n))
+        groups.setdefault(key, []).append((net, j, m, lab, name))
+    group_list = [dict(basis=members[0][0].basis, inputs=inputs, members=members)
+                  for (_, inputs), members in groups.items()]
+    fmap, external = _feature_map(group_list)
+    networks, toff = [], 0
+    for gi, grp in enumerate(group_list):
+        k = grp["basis"].n_features
+        for net, j, m, lab, name in grp["members"]:
+            networks.append(dict(name=name, network=net, row=j, channel=m, function=lab,
+                                 inputs=grp["inputs"], theta=slice(toff, toff + k),
+                                 rate=net.rate, group=gi))
+            toff += k
+    return networks, group_list, fmap, external
+
+
+def _projection_boxes(networks, groups, G_lower, G_upper, enabled):
+    """Per-weight box ``[lo, hi]`` that keeps each g_hat_jk in its bounds, or None.
+
+    Only for partition-of-unity networks on G: their output is a convex
+    combination of the weights, so a box on the weights bounds the output.
+    The box of an entry made of r networks is ``[lower / r, upper / r]``.
+    """
+    n_theta = sum(d["theta"].stop - d["theta"].start for d in networks)
+    lo, hi = np.full(n_theta, -np.inf), np.full(n_theta, np.inf)
+    per_entry = {}
+    for d in networks:
+        per_entry[(d["row"], d["channel"])] = per_entry.get((d["row"], d["channel"]), 0) + 1
+    any_box = False
+    for d in networks:
+        j, m = d["row"], d["channel"]
+        if enabled and m > 0 and groups[d["group"]]["basis"].partition_of_unity:
+            r = per_entry[(j, m)]
+            lo[d["theta"]] = G_lower[j, m - 1] / r
+            hi[d["theta"]] = G_upper[j, m - 1] / r
+            any_box = True
+    return (lo, hi) if any_box else None
+
+
+# -- step 3: the controller state ----------------------------------------------------
+
+def state_layout(n, networks):
+    """``(sl_eta, sl_theta, sl_psi, labels)`` of ``xc = [eta, theta, psi]``."""
+    n_theta = sum(d["theta"].stop - d["theta"].start for d in networks)
+    nstates = n + n_theta + n * (n + 1)
+    labels = [f"eta[{j}]" for j in range(n)]
+    for d in networks:
+        labels += [f"theta_{d['name']}[{i}]" for i in range(d["theta"].stop - d["theta"].start)]
+    labels += [f"psi[{j},{m}]" for j in range(n) for m in range(n + 1)]
+    return slice(0, n), slice(n, n + n_theta), slice(n + n_theta, nstates), labels
 
 
 class NeuralSMCLaw:
@@ -113,12 +275,15 @@ class NeuralSMCLaw:
 
     See :class:`adaptive_nn_control.NeuralSMCController` for the parameters;
     this class does the mathematics and knows nothing of python-control.
+    The law itself is :func:`adaptive_nn_control.law.kernel.law`; this class
+    builds its tables and calls it.
     """
 
     def __init__(self, n, state_labels, f_nets, G_nets, G_lower, G_upper, *,
                  c=1.0, k=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
                  pairing="auto", sliding="exact", f0=None, G0=None,
-                 projection=True, prefix="nsmc_", x_probe=None):
+                 projection=True, prefix="nsmc_", x_probe=None, u_max=None,
+                 freeze=True, aw_layer=0.05, diagnostics=True):
         # the tunables, captured before any loop variable can shadow them
         tunables = dict(c=c, k=k, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0,
                         delta=delta)
@@ -129,176 +294,62 @@ class NeuralSMCLaw:
             raise ValueError(f"sliding: expected one of {SLIDING_MODES}; received {sliding!r}")
         self.sliding = sliding
 
-        # -- bounds, pairing and comparison matrix (stabilizability, (46)) --
-        self.G_lower, self.G_upper = check_bounds(G_lower, G_upper, n)
-        self.pairing, self.M, self.rho = find_pairing(self.G_lower, self.G_upper, pairing)
-        self.pairing = np.asarray(self.pairing, dtype=int)
-        self.Minv = np.linalg.inv(self.M)
-        self.Minv[np.abs(self.Minv) < 1e-15 * np.abs(self.Minv).max()] = 0.0
-        if np.any(self.Minv < 0):
-            raise ValueError("M-matrix check: M^-1 has negative entries (internal error)")
-        p = self.pairing
-        self.diag_sign = np.sign(self.G_lower[np.arange(n), p])
+        # 1. bounds, pairing and comparison matrix (stabilizability, (46))
+        (self.G_lower, self.G_upper, self.pairing, self.M, self.rho, self.Minv,
+         self.diag_sign) = bounds_and_pairing(G_lower, G_upper, n, pairing)
         x_probe = np.zeros(n) if x_probe is None else np.asarray(x_probe, float)
-
-        # -- nominal model (a priori knowledge the networks correct) --
+        # nominal model (a priori knowledge the networks correct)
         self.f0 = _check_callable_vec(f0, "f0", n, (n,), x_probe)
         self.G0 = _check_callable_vec(G0, "G0", n, (n, n), x_probe)
 
-        # -- networks: flatten, name, resolve inputs, group by shared features --
-        if f_nets is None:
-            f_nets = [None] * n
-        if G_nets is None:
-            G_nets = [[None] * n for _ in range(n)]
-        if not isinstance(f_nets, (list, tuple)) or len(f_nets) != n:
-            raise ValueError(f"f_nets: expected a list of {n} entries (one per row of f); "
-                             f"received {type(f_nets).__name__} of length "
-                             f"{len(f_nets) if hasattr(f_nets, '__len__') else '?'}")
-        if (not isinstance(G_nets, (list, tuple)) or len(G_nets) != n
-                or any(not isinstance(r, (list, tuple)) or len(r) != n for r in G_nets)):
-            raise ValueError(f"G_nets: expected a nested list of shape ({n}, {n}) "
-                             "(entry [j][k] for g_jk)")
-        entries = []       # (network, row j, channel m, function label)
-        for j in range(n):
-            try:
-                for net in _as_list(f_nets[j]):
-                    entries.append((net, j, 0, f"f{j}"))
-            except TypeError as exc:
-                raise TypeError(f"f_nets[{j}]: {exc}") from None
-            for k in range(n):
-                try:
-                    for net in _as_list(G_nets[j][k]):
-                        entries.append((net, j, k + 1, f"g{j}{k}"))
-                except TypeError as exc:
-                    raise TypeError(f"G_nets[{j}][{k}]: {exc}") from None
-        # names: the user's, else the function label (suffixed when several)
-        counts = {}
-        for net, _, _, lab in entries:
-            counts[lab] = counts.get(lab, 0) + 1
-        seen = {}
-        named = []
-        for net, j, m, lab in entries:
-            if net.name is not None:
-                name = net.name
-            else:
-                seen[lab] = seen.get(lab, 0) + 1
-                name = lab if counts[lab] == 1 else f"{lab}_{seen[lab] - 1}"
-            named.append((net, j, m, lab, name))
-        names = [e[4] for e in named]
-        dup = sorted({nm for nm in names if names.count(nm) > 1})
-        if dup:
-            raise ValueError(f"networks: names must be unique; repeated: {dup}")
-        label_index = {lab: i for i, lab in enumerate(self.state_labels)}
-
-        def resolve(net, name):
-            idx = []
-            for i in net.inputs:
-                if isinstance(i, str):
-                    if i not in label_index:
-                        raise ValueError(
-                            f"network {name!r}: input {i!r} is not a plant state; "
-                            f"states are {self.state_labels}")
-                    idx.append(label_index[i])
-                else:
-                    if not 0 <= i < n:
-                        raise ValueError(
-                            f"network {name!r}: input index {i} out of range 0..{n - 1}")
-                    idx.append(int(i))
-            return tuple(idx)
-
-        groups = {}        # (id(basis), inputs) -> list of entries
-        for net, j, m, lab, name in named:
-            key = (id(net.basis), resolve(net, name))
-            groups.setdefault(key, []).append((net, j, m, lab, name))
-
-        # -- flat layout, ordered by group so each group's weights are one block --
-        self.networks = []          # in state order: dicts with metadata
-        self.groups = []            # (basis, inputs array, theta slice, net slice, k, count)
-        theta0, proj_lo, proj_hi = [], [], []
-        n_entries_per_fn = {}
-        for net, j, m, lab, name in named:
-            n_entries_per_fn[(j, m)] = n_entries_per_fn.get((j, m), 0) + 1
-        toff, noff = 0, 0
-        any_proj = False
-        for (bid, inputs), members in groups.items():
-            basis = members[0][0].basis
-            k = basis.n_features
-            for net, j, m, lab, name in members:
-                self.networks.append(dict(
-                    name=name, network=net, row=j, channel=m, function=lab,
-                    inputs=inputs, theta=slice(toff, toff + k), rate=net.rate))
-                theta0.append(net.theta0)
-                lo = np.full(k, -np.inf)
-                hi = np.full(k, np.inf)
-                # box projection keeps g_hat_jk in its bounds (partition of unity only)
-                if (projection and m > 0 and basis.partition_of_unity and self.G0 is None):
-                    r = n_entries_per_fn[(j, m)]
-                    lo[:] = self.G_lower[j, m - 1] / r
-                    hi[:] = self.G_upper[j, m - 1] / r
-                    any_proj = True
-                proj_lo.append(lo)
-                proj_hi.append(hi)
-                toff += k
-            self.groups.append(dict(
-                basis=basis, inputs=np.asarray(inputs, dtype=int), k=k,
-                theta=slice(toff - k * len(members), toff),
-                nets=slice(noff, noff + len(members)), count=len(members)))
-            noff += len(members)
-        self.n_networks = noff
-        self.n_theta = toff
-        self.theta0 = np.concatenate(theta0) if theta0 else np.zeros(0)
-        self.theta0.setflags(write=False)
-        if any_proj:
-            self.proj_lo = np.concatenate(proj_lo)
-            self.proj_hi = np.concatenate(proj_hi)
-            # projected weights only; boundary layer PROJECTION_LAYER of the box
-            # width (a degenerate box, lower == upper, freezes its weights)
-            self._proj_idx = np.flatnonzero(np.isfinite(self.proj_hi))
-            self._proj_lo_i = self.proj_lo[self._proj_idx]
-            self._proj_hi_i = self.proj_hi[self._proj_idx]
-            width = self._proj_hi_i - self._proj_lo_i
-            self._proj_inv_layer = 1.0 / (PROJECTION_LAYER * np.maximum(width, 1e-300))
-            if np.any(self.theta0 < self.proj_lo - 1e-12) or np.any(self.theta0 > self.proj_hi + 1e-12):
-                bad = [d["name"] for d in self.networks
-                       if np.any(self.theta0[d["theta"]] < self.proj_lo[d["theta"]] - 1e-12)
-                       or np.any(self.theta0[d["theta"]] > self.proj_hi[d["theta"]] + 1e-12)]
-                raise ValueError(
-                    f"theta0: the prior weights of {bad} lie outside the projection box "
-                    "given by the bounds on G (a partition-of-unity network's weights "
-                    "must lie in [lower, upper] of its entry)")
-        else:
-            self.proj_lo = self.proj_hi = None
-        self.row_idx = np.array([d["row"] for d in self.networks], dtype=int)
-        self.q_idx = np.array([d["channel"] for d in self.networks], dtype=int)
-        # assignment matrices: f_hat = Sf @ outs, vec(G_hat) = Sg @ outs
-        self.Sf = np.zeros((n, self.n_networks))
-        self.Sg = np.zeros((n * n, self.n_networks))
-        for i, d in enumerate(self.networks):
-            if d["channel"] == 0:
-                self.Sf[d["row"], i] = 1.0
-            else:
-                self.Sg[d["row"] * n + d["channel"] - 1, i] = 1.0
+        # 2. networks, their groups and the feature map
+        self.networks, self.groups, self.feature_map, self.external = network_layout(
+            n, self.state_labels, f_nets, G_nets)
         self.network_index = {d["name"]: i for i, d in enumerate(self.networks)}
-        self._compile_hot_path()
-        self._Minv_list = self.Minv.tolist()
-        self._G_lower_list = self.G_lower.ravel().tolist()
-        self._G_upper_list = self.G_upper.ravel().tolist()
-        self._diag_sign_list = self.diag_sign.tolist()
-        self._pairing_list = [int(i) for i in self.pairing]
+        self.n_networks = len(self.networks)
+        self.theta0 = (np.concatenate([d["network"].theta0 for d in self.networks])
+                       if self.networks else np.zeros(0))
+        self.n_theta = self.theta0.size
+        self.theta0.setflags(write=False)
+        boxes = _projection_boxes(self.networks, self.groups, self.G_lower, self.G_upper,
+                                  projection and self.G0 is None)
+        self.proj_lo, self.proj_hi = boxes if boxes is not None else (None, None)
+        if boxes is not None:
+            self._check_priors_in_boxes()
+        self.domain_lower, self.domain_upper = self._domain()
 
-        # -- state layout and labels --
+        # 3. the controller state
+        self.sl_eta, self.sl_theta, self.sl_psi, self.controller_state_labels = state_layout(
+            n, self.networks)
         self.n_psi = n * (n + 1)
-        self.nstates = n + self.n_theta + self.n_psi
-        self.sl_eta = slice(0, n)
-        self.sl_theta = slice(n, n + self.n_theta)
-        self.sl_psi = slice(n + self.n_theta, self.nstates)
-        labels = [f"eta[{j}]" for j in range(n)]
-        for d in self.networks:
-            labels += [f"theta_{d['name']}[{i}]" for i in range(d["theta"].stop - d["theta"].start)]
-        labels += [f"psi[{j},{m}]" for j in range(n) for m in range(n + 1)]
-        self.controller_state_labels = labels
+        self.nstates = self.sl_psi.stop
 
-        # -- default tunables (validated through the same parser as overrides) --
+        # the kernel's record of all of it
+        lo = self.proj_lo if boxes is not None else np.full(self.n_theta, -np.inf)
+        hi = self.proj_hi if boxes is not None else np.full(self.n_theta, np.inf)
+        width = hi - lo
+        inv_layer = np.where(np.isfinite(width),
+                             1.0 / (PROJECTION_LAYER * np.maximum(width, 1e-300)), 0.0)
+        self.u_max = None if u_max is None else _floats(u_max)
+        self.spec = kernel.LawSpec(
+            n=n, net_row=_ints([d["row"] for d in self.networks]),
+            net_channel=_ints([d["channel"] for d in self.networks]),
+            net_weights=_ints([d["theta"].start for d in self.networks]),
+            net_size=_ints([d["theta"].stop - d["theta"].start for d in self.networks]),
+            net_features=_ints([self.groups[d["group"]]["xi"].start for d in self.networks]),
+            theta0=_floats(self.theta0), G_lower=self.G_lower.copy(), G_upper=self.G_upper.copy(),
+            proj_lower=_floats(lo), proj_upper=_floats(hi), proj_inv_layer=_floats(inv_layer),
+            Minv=np.ascontiguousarray(self.Minv), pairing=self.pairing.copy(),
+            diag_sign=_floats(self.diag_sign), sliding=_SLIDING[sliding],
+            u_max=_floats([] if u_max is None else u_max), freeze=bool(freeze),
+            aw_layer=float(aw_layer), diagnostics=bool(diagnostics),
+            domain_lower=_floats(self.domain_lower), domain_upper=_floats(self.domain_upper))
+        self.n_outputs = kernel.n_outputs(n, diagnostics, u_max is not None)
+        self._zeros_f = np.zeros(n)
+        self._zeros_G = np.zeros((n, n))
+        self._no_trace = np.zeros(0)
+
+        # 4. default tunables, validated through the same parser as overrides
         self.defaults = {prefix + key: tunables[key] for key in PARAM_NAMES}
         for d in self.networks:
             self.defaults[prefix + "rate_" + d["name"]] = d["rate"]
@@ -317,18 +368,40 @@ class NeuralSMCLaw:
             self.defaults[prefix + "rate_" + d["name"]] = float(r)
         self._cache = (None, None)
 
+    def _check_priors_in_boxes(self):
+        out = (self.theta0 < self.proj_lo - 1e-12) | (self.theta0 > self.proj_hi + 1e-12)
+        if np.any(out):
+            bad = [d["name"] for d in self.networks if np.any(out[d["theta"]])]
+            raise ValueError(
+                f"theta0: the prior weights of {bad} lie outside the projection box "
+                "given by the bounds on G (a partition-of-unity network's weights "
+                "must lie in [lower, upper] of its entry)")
+
+    def _domain(self):
+        """The box every state must stay in for its networks (the diagnostics' domain)."""
+        lo, hi = np.full(self.n, -np.inf), np.full(self.n, np.inf)
+        for g in self.groups:
+            b = g["basis"]
+            for d, i in enumerate(g["inputs"]):
+                lo[i] = max(lo[i], b.lower[d])
+                hi[i] = min(hi[i], b.upper[d])
+        return lo, hi
+
     # ------------------------------------------------------------------
     # parameters
     # ------------------------------------------------------------------
     def parse_params(self, params):
         """Validate and convert the controller's entries of ``params``.
 
-        The result is cached per params dict (python-control passes the same
-        dict for every call of one simulation), so the hot path pays only a
-        dict identity check.
+        Returns a dict of the tunables by name, their per-network ``rates``
+        and, under ``"kernel"``, the kernel's
+        :class:`~adaptive_nn_control.law.kernel.Tunables`. The result is
+        cached per params dict (python-control passes the same dict to every
+        call of one simulation), so the hot path pays only an identity check.
         """
-        if params is self._cache[0]:
-            return self._cache[1]
+        cached = self._cache
+        if params is cached[0]:
+            return cached[1]
         n, pre = self.n, self.prefix
         unknown = [k for k in params if isinstance(k, str) and k.startswith(pre)
                    and k not in self._keys]
@@ -369,302 +442,101 @@ class NeuralSMCLaw:
             "psi0": arr("psi0", (n, n + 1), 0.0),
             "delta": float(arr("delta", (), 0.0, strict=True)),
         }
-        rates = np.empty(self.n_networks)
-        for i, d in enumerate(self.networks):
-            rates[i] = float(arr("rate_" + d["name"], (), 0.0))
+        rates = np.array([float(arr("rate_" + d["name"], (), 0.0)) for d in self.networks])
         out["rates"] = rates
-        # per-weight rates (and prior) laid out like theta, for the update
+        # per-weight rates, laid out like theta
         out["rate_theta"] = np.repeat(rates, [d["theta"].stop - d["theta"].start
-                                              for d in self.networks])
-        # state-independent products, computed once per simulation
-        out["inv_eps"] = 1.0 / out["eps"]
-        out["rate_sigma"] = out["rate_theta"] * out["sigma"]
-        out["rate_sigma_theta0"] = out["rate_sigma"] * self.theta0
-        out["gamma_sigma"] = out["gamma_psi"] * out["sigma"]
-        out["gamma_sigma_psi0"] = out["gamma_sigma"] * out["psi0"]
-        out["c_list"] = out["c"].tolist()
-        out["k_list"] = out["k"].tolist()
-        out["gamma_list"] = out["gamma_psi"].ravel().tolist()
-        out["gamma_sigma_list"] = out["gamma_sigma"].ravel().tolist()
-        out["gamma_sigma_psi0_list"] = out["gamma_sigma_psi0"].ravel().tolist()
+                                              for d in self.networks]).astype(float)
+        out["kernel"] = kernel.Tunables(
+            c=out["c"], k=out["k"], eps=out["eps"], sigma=out["sigma"], delta=out["delta"],
+            gamma_psi=out["gamma_psi"], psi0=out["psi0"], rate=out["rate_theta"])
         self._cache = (params, out)
         return out
 
     # ------------------------------------------------------------------
     # the law
     # ------------------------------------------------------------------
-    def _compile_hot_path(self):
-        """Flat index arrays so the right-hand side loops over neither networks nor features.
+    def python_parts(self, x):
+        """``(f0(x), G0(x), xi_external)``: what the kernel cannot compute itself.
 
-        All features of all groups live in one vector ``xi`` (group after
-        group). Plain Gaussian groups (``GaussianRBF``, ``MultiResolutionRBF``)
-        are evaluated together by one ``exp``; other bases by their own
-        ``_evaluate_point``, once per group. ``xi[widx]`` lines the features
-        up with the weights, so every network's output is one segment sum and
-        every weight's update one product.
+        The nominal model's values (zeros without one) and the features of
+        the groups whose basis is not one the kernel knows (a
+        :class:`~adaptive_nn_control.bases.FunctionBasis` or a user's own
+        :class:`~adaptive_nn_control.bases.Basis`), evaluated here in Python.
         """
-        from ..bases.gaussian import GaussianRBF
-        from ..bases.mra import MultiResolutionRBF
-        n = self.n
-        koff = 0
-        xi0, g_state, g_centre, g_scale, g_pos, g_nfeat, other = [], [], [], [], [], [], []
-        widx = []
-        for g in self.groups:
-            basis, inputs, k = g["basis"], g["inputs"], g["k"]
-            g["xi"] = slice(koff, koff + k)
-            block = np.zeros(k)
-            if type(basis) in (GaussianRBF, MultiResolutionRBF):
-                C, W = basis.centres, basis.widths
-                m = C.shape[0]
-                for i in range(m):
-                    g_pos.append(koff + i)
-                    g_nfeat.append(C.shape[1])
-                    for d in range(C.shape[1]):
-                        g_state.append(inputs[d])
-                        g_centre.append(C[i, d])
-                        g_scale.append(0.5 / W[i, d] ** 2)
-                block[m:] = 1.0                      # the MRA's bias
-            else:
-                other.append((basis, inputs, g["xi"]))
-            xi0.append(block)
-            for _ in range(g["count"]):
-                widx.append(koff + np.arange(k))
-            koff += k
-        self.n_features_total = koff
-        self._xi0 = np.concatenate(xi0) if xi0 else np.zeros(0)
-        self._g_state = np.asarray(g_state, dtype=int)
-        self._g_centre = np.asarray(g_centre, dtype=float)
-        self._g_scale = np.asarray(g_scale, dtype=float)
-        self._g_pos = np.asarray(g_pos, dtype=int)
-        nfeat = np.asarray(g_nfeat, dtype=int)
-        # multi-input Gaussians sum their per-input exponents; 1-D ones need no sum
-        self._g_starts = (None if np.all(nfeat == 1)
-                          else np.concatenate([[0], np.cumsum(nfeat)[:-1]]))
-        self._other = other
-        self._widx = np.concatenate(widx) if widx else np.zeros(0, dtype=int)
-        self._wnet = np.repeat(np.arange(self.n_networks),
-                               [d["theta"].stop - d["theta"].start for d in self.networks])
-        self._net_start = np.array([d["theta"].start for d in self.networks], dtype=int)
-        # where each network's output goes in [f_hat, vec(G_hat)]
-        self._dest = np.array([d["row"] if d["channel"] == 0
-                               else n + d["row"] * n + d["channel"] - 1
-                               for d in self.networks], dtype=int)
-        # all-Gaussian 1-D groups (the paper's case): evaluate the features directly
-        # in the weights' layout, exp(-a (x_i - c)^2) per weight, a bias being
-        # a = 0; that skips building xi and gathering it
-        # (only while the controller is small: the direct layout evaluates one
-        # exp per weight, not per feature, and pays when numpy's per-call cost
-        # dominates; a large controller evaluates each feature once and gathers)
-        self._direct = (not other and self._g_starts is None
-                        and 0 < self.n_theta <= DIRECT_FEATURES_MAX)
-        if self._direct:
-            pos_state = np.zeros(koff, dtype=int)
-            pos_centre = np.zeros(koff)
-            pos_nscale = np.zeros(koff)
-            pos_state[self._g_pos] = self._g_state
-            pos_centre[self._g_pos] = self._g_centre
-            pos_nscale[self._g_pos] = -self._g_scale
-            self._w_state = pos_state[self._widx]
-            self._w_centre = pos_centre[self._widx]
-            self._w_nscale = pos_nscale[self._widx]
-        # theta^T xi summed into [f_hat, vec(G_hat)]: one dense product while
-        # that matrix is small, else a segment sum and a scatter (linear cost)
-        self._H = None
-        if self.n_theta and (n + n * n) * self.n_theta <= DENSE_ASSIGN_MAX:
-            self._H = np.zeros((n + n * n, self.n_theta))
-            self._H[self._dest[self._wnet], np.arange(self.n_theta)] = 1.0
-        # s_j q_m of each weight's network, as an index into s q^T (row-major)
-        self._w_sq = (self.row_idx * (n + 1) + self.q_idx)[self._wnet]
-        # the domain every state must stay in for its networks (diagnostics)
-        lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
-        for g in self.groups:
-            b = g["basis"]
-            for d, i in enumerate(g["inputs"]):
-                lo[i] = max(lo[i], b.lower[d])
-                hi[i] = min(hi[i], b.upper[d])
-        self.domain_lower, self.domain_upper = lo, hi
+        f0x = self._zeros_f if self.f0 is None else np.asarray(self.f0(x), dtype=float)
+        G0x = self._zeros_G if self.G0 is None else np.asarray(self.G0(x), dtype=float)
+        if self.external:
+            xi_ext = np.concatenate([np.asarray(b._evaluate_point(x[inputs]), dtype=float)
+                                     for b, inputs in self.external])
+        else:
+            xi_ext = self._zeros_f[:0]
+        return f0x, G0x, xi_ext
 
-    def features_per_weight(self, x):
-        """``xi[widx]``: the feature each weight multiplies, at plant state ``x``."""
-        if self._direct:
-            d = x[self._w_state] - self._w_centre
-            return np.exp(d * d * self._w_nscale)
-        return self.features(x)[self._widx]
+    def step(self, xc, x, xd, xd_dot, params, trace=None):
+        """``(dxc, y)``: the controller state's derivative and the block's outputs."""
+        P = self.parse_params(params)["kernel"]
+        # one compiled specialization: python-control passes views of its vectors
+        xc, x, xd, xd_dot = (np.ascontiguousarray(a) for a in (xc, x, xd, xd_dot))
+        f0x, G0x, xi_ext = self.python_parts(x)
+        dxc = np.empty(self.nstates)
+        y = np.empty(self.n_outputs)
+        kernel.law(self.feature_map, self.spec, P, xc, x, xd, xd_dot, f0x, G0x, xi_ext, dxc, y,
+                   self._no_trace if trace is None else trace)
+        return dxc, y
+
+    def evaluate(self, xc, x, xd, xd_dot, P):
+        """Everything the law computes at one instant, as a dict of arrays (for tests).
+
+        ``e``, ``s``, ``u`` (certainty-equivalent), ``u_s``, ``ustar`` (u +
+        u_s, before any limit), ``u_out`` (after it), ``f_hat``, ``G_raw``
+        (before clipping), ``G_hat`` (clipped), ``dxc`` (the state's
+        derivative) and ``y`` (the block's outputs). ``P`` is a parsed params
+        dict (:meth:`parse_params`) or a params dict.
+        """
+        if "kernel" not in P:
+            P = self.parse_params(P)
+        n = self.n
+        spec = self.spec._replace(diagnostics=True)     # s, u, u_s wanted here
+        f0x, G0x, xi_ext = self.python_parts(np.asarray(x, float))
+        dxc = np.empty(self.nstates)
+        y = np.empty(kernel.n_outputs(n, True, self.u_max is not None))
+        trace = np.empty(2 * n * (n + 1))
+        args = [np.ascontiguousarray(a, dtype=float) for a in (xc, x, xd, xd_dot)]
+        kernel.law(self.feature_map, spec, P["kernel"], *args, f0x, G0x, xi_ext, dxc, y, trace)
+        u, u_s = y[2 * n:3 * n], y[3 * n:4 * n]
+        return {"e": trace[n + 2 * n * n:], "s": y[n:2 * n], "u": u, "u_s": u_s,
+                "ustar": u + u_s, "u_out": y[:n], "f_hat": trace[:n],
+                "G_raw": trace[n:n + n * n].reshape(n, n),
+                "G_hat": trace[n + n * n:n + 2 * n * n].reshape(n, n),
+                "dxc": dxc, "y": y[:self.n_outputs] if self.spec.diagnostics else y[:n]}
+
+    def derivatives(self, ev, P=None):
+        """d/dt of the controller state, eta, theta (27) and psi (28), from :meth:`evaluate`."""
+        return ev["dxc"]
 
     def features(self, x):
         """All feature values ``xi`` at plant state ``x``, group after group."""
-        xi = self._xi0.copy()
-        if self._g_pos.size:
-            d = x[self._g_state] - self._g_centre
-            a = d * d * self._g_scale
-            if self._g_starts is not None:
-                a = np.add.reduceat(a, self._g_starts)
-            xi[self._g_pos] = np.exp(-a)
-        for basis, inputs, sl in self._other:
-            xi[sl] = basis._evaluate_point(x[inputs])
-        return xi
+        x = np.ascontiguousarray(x, dtype=float)
+        return kernel.features(self.feature_map, x, self.python_parts(x)[2])
 
-    def network_outputs(self, theta, xi_w):
-        """theta^T xi for every network, in state order (7); ``xi_w = xi[widx]``."""
-        if self.n_networks == 0:
-            return np.zeros(0)
-        return np.add.reduceat(theta * xi_w, self._net_start)
-
-    def _estimates_flat(self, x, theta, xi_w):
-        """``[f_hat, vec(G_hat_raw)]`` in one vector (row-major G)."""
+    def estimates(self, x, theta):
+        """``(f_hat, G_hat_raw)``: nominal model plus networks, before clipping (7)."""
         n = self.n
-        if self._H is not None:
-            acc = np.dot(self._H, theta * xi_w)
-        elif self.n_networks == 0:              # a nominal model alone (no learning)
-            acc = np.zeros(n + n * n)
-        else:
-            acc = np.bincount(self._dest, weights=self.network_outputs(theta, xi_w),
-                              minlength=n + n * n)
-        if self.f0 is not None:
-            acc[:n] += self.f0(x)
-        if self.G0 is not None:
-            acc[n:] += np.ravel(self.G0(x))
-        return acc
-
-    def estimates(self, x, theta, xi_w=None):
-        """``(f_hat, G_hat_raw)``: nominal model plus networks, before clipping."""
-        n = self.n
-        if xi_w is None:
-            xi_w = self.features_per_weight(x)
-        acc = self._estimates_flat(x, theta, xi_w)
-        return acc[:n], acc[n:].reshape(n, n)
+        xi = self.features(x)
+        f_hat, G_hat = self.python_parts(np.asarray(x, float))[:2]
+        f_hat, G_hat = np.array(f_hat, dtype=float), np.array(G_hat, dtype=float)
+        for d in self.networks:
+            out = float(np.dot(theta[d["theta"]], xi[self.groups[d["group"]]["xi"]]))
+            if d["channel"] == 0:
+                f_hat[d["row"]] += out
+            else:
+                G_hat[d["row"], d["channel"] - 1] += out
+        return f_hat, G_hat.reshape(n, n)
 
     def clip_G(self, G_hat):
         """Bounded estimate: clip every g_hat_jk into its known interval."""
         return np.minimum(np.maximum(G_hat, self.G_lower), self.G_upper)
-
-    @staticmethod
-    def _solve(G, r):
-        """``G^-1 r`` as a list; closed forms for n = 1 and 2 (G is an H-matrix).
-
-        ``G`` is a row-major list of n*n floats, ``r`` a list.
-        """
-        n = len(r)
-        if n == 1:
-            return [r[0] / G[0]]
-        if n == 2:
-            a, b, c, d = G
-            r0, r1 = r
-            det = a * d - b * c
-            return [(d * r0 - b * r1) / det, (a * r1 - c * r0) / det]
-        return np.linalg.solve(np.array(G).reshape(n, n), np.array(r)).tolist()
-
-    def evaluate(self, xc, x, xd, xd_dot, P):
-        """Everything the output and the update need, at one instant.
-
-        Returns a dict of ndarrays: e, s, u (certainty-equivalent), u_s,
-        ustar = u + u_s, q = (1, u), sq = s q^T and t = tanh(sq / eps)
-        (both (n, n+1)), psi (n, n+1), G_hat (clipped), G_raw (before
-        clipping), f_hat, theta, and xi_w (the feature of every weight).
-
-        The weights and features are whole-array operations. The rest is a
-        few dozen numbers (n(n+1) of them), where one numpy call costs more
-        than the arithmetic, so it is done on Python floats; a test checks
-        it against the array form (:func:`gains.sliding_control`).
-        """
-        n = self.n
-        n1 = n + 1
-        theta = xc[self.sl_theta]
-        xi_w = self.features_per_weight(x)
-        acc = self._estimates_flat(x, theta, xi_w)
-        accl = acc.tolist()
-        fl, graw = accl[:n], accl[n:]
-        # the bounded estimate: clip every g_hat_jk into its known interval
-        gl = [lo if v < lo else (hi if v > hi else v)
-              for v, lo, hi in zip(graw, self._G_lower_list, self._G_upper_list)]
-        c, k = P["c_list"], P["k_list"]
-        eta = xc[:n].tolist()
-        xl, xdl, vl = x.tolist(), xd.tolist(), xd_dot.tolist()
-        e, s, r = [], [], []
-        for j in range(n):
-            ej = xl[j] - xdl[j]                                          # (13)-(14)
-            sj = ej + c[j] * eta[j]                                      # (15)
-            e.append(ej)
-            s.append(sj)
-            r.append(vl[j] - fl[j] - c[j] * ej - k[j] * sj)
-        u = self._solve(gl, r)                                           # (19)-(20)
-        q = [1.0] + u
-        aq = [abs(v) for v in q]
-        inv_eps = P["inv_eps"]
-        psi = xc[self.sl_psi].tolist()
-        g, gs, gs0 = P["gamma_list"], P["gamma_sigma_list"], P["gamma_sigma_psi0_list"]
-        # one pass over the n(n+1) pairs (j, m): s_j q_m, its tanh, psi's update
-        # (28), and w_j = sum_m psi_jm |t_jm| |q_m| for the sliding term (psi >= 0
-        # in exact arithmetic; the guard drops solver round-off below 0)
-        sq, t, dpsi, w = [], [], [], []
-        i = 0
-        for j in range(n):
-            sj = s[j]
-            wj = 0.0
-            for m in range(n1):
-                v = sj * q[m]
-                tv = tanh(v * inv_eps)
-                pv = psi[i]
-                sq.append(v)
-                t.append(tv)
-                dpsi.append(g[i] * v * tv - gs[i] * pv + gs0[i])
-                if pv > 0.0:
-                    wj += pv * abs(tv) * aq[m]
-                i += 1
-            w.append(wj)
-        if self.sliding == "off":
-            u_s = [0.0] * n
-        else:
-            # (33)-(34), general n: u_s[p(k)] = -sw_k sgn(g_k,p(k)) (M^-1 w)_k
-            if self.sliding == "exact":
-                sw = [(v > 0.0) - (v < 0.0) for v in s]
-            else:
-                idelta = 1.0 / P["delta"]
-                sw = [tanh(v * idelta) for v in s]
-            u_s = [0.0] * n
-            Minv, ds, p = self._Minv_list, self._diag_sign_list, self._pairing_list
-            for kk in range(n):
-                row = Minv[kk]
-                b = 0.0
-                for j in range(n):
-                    b += row[j] * w[j]
-                u_s[p[kk]] = -sw[kk] * ds[kk] * b
-        return _Evaluation(e=e, s=s, u=u, u_s=u_s,
-                           ustar=np.array([a + b for a, b in zip(u, u_s)]),
-                           q=q, sq=sq, t=t, psi=psi, G_hat=gl, _G_raw=graw, theta=theta,
-                           xi_w=xi_w,
-                           _dpsi=dpsi, _acc=acc, _n=n)
-
-    def derivatives(self, ev, P, hold=None, out=None):
-        """d/dt of the controller state: eta, theta (27) and psi (28).
-
-        ``hold`` in [0, 1] (anti-windup) scales the whole update: 1 adapts
-        and integrates as the paper does, 0 freezes eta, theta and psi.
-        ``out``: an array of length ``nstates`` to fill (default: a new one).
-        """
-        if out is None:
-            out = np.empty(self.nstates)
-        sq = ev.raw("sq")
-        # Gamma xi s_j q_m, per weight, minus the leakage (27), written in place
-        dtheta = out[self.sl_theta]
-        np.multiply(np.array(sq)[self._w_sq], dict.__getitem__(ev, "xi_w"), out=dtheta)
-        dtheta *= P["rate_theta"]
-        if P["sigma"]:
-            dtheta -= P["rate_sigma"] * dict.__getitem__(ev, "theta")
-            dtheta += P["rate_sigma_theta0"]
-        if self.proj_lo is not None:
-            # smooth box projection (Lavretsky-Wise, per coordinate): the outward
-            # part of the update fades from 1 to 0 across a boundary layer inside
-            # the box, so the field stays Lipschitz and the solver cannot step out
-            i = self._proj_idx
-            th, d = ev["theta"][i], dtheta[i]
-            fade = np.where(d > 0, self._proj_hi_i - th, th - self._proj_lo_i)
-            dtheta[i] = d * np.clip(fade * self._proj_inv_layer, 0.0, 1.0)
-        out[self.sl_eta] = ev.raw("e")                                   # eta' = e
-        out[self.sl_psi] = ev.raw("_dpsi")                               # (28), from evaluate
-        if hold is not None and hold != 1.0:
-            out *= hold
-        return out
 
     def domain_excess(self, x):
         """How far ``x`` lies outside the networks' domains (0 inside)."""

@@ -180,11 +180,16 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         if not isinstance(ref, str) or not ref.isidentifier():
             raise ValueError(f"ref: expected an identifier-like string; received {ref!r}")
         prefix = name + "_"
+        u_max = _check_u_max(u_max, n)
+        if anti_windup not in ANTI_WINDUP_RULES:
+            raise ValueError(f"anti_windup: expected one of {ANTI_WINDUP_RULES}; "
+                             f"received {anti_windup!r}")
         law = NeuralSMCLaw(
             n, plant.state_labels, f_nets, G_nets, G_lower, G_upper,
             c=c, k=k, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0, delta=delta,
             pairing=pairing, sliding=sliding, f0=f0, G0=G0, projection=projection,
-            prefix=prefix)
+            prefix=prefix, u_max=u_max, freeze=anti_windup == "freeze",
+            aw_layer=ANTI_WINDUP_LAYER, diagnostics=bool(diagnostics))
         clash = sorted(set(law.defaults) & set(plant.params))
         if clash:
             raise ValueError(f"name: controller params {clash} collide with the plant's "
@@ -195,10 +200,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         self.ref_labels = [f"{ref}[{i}]" for i in range(n)]
         self.ref_dot_labels = [f"{ref}_dot[{i}]" for i in range(n)]
         self.control_labels = list(plant.input_labels)
-        self.u_max = _check_u_max(u_max, n)
-        if anti_windup not in ANTI_WINDUP_RULES:
-            raise ValueError(f"anti_windup: expected one of {ANTI_WINDUP_RULES}; "
-                             f"received {anti_windup!r}")
+        self.u_max = u_max
         self.anti_windup = anti_windup
         self.diagnostics = bool(diagnostics)
         outputs = list(self.control_labels)
@@ -212,79 +214,20 @@ class NeuralSMCController(ct.NonlinearIOSystem):
             if lab in self.plant_outputs:
                 raise ValueError(f"ref: reference label {lab!r} clashes with a plant output")
         self._n = n
-        self._memo = None
         super().__init__(self._updfcn, self._outfcn, inputs=inputs, outputs=outputs,
                          states=law.controller_state_labels, params=dict(law.defaults),
                          name=name, dt=0)
 
     # -- callbacks (pure) ------------------------------------------------
-    def step(self, t, xc, x, xd, xd_dot, params):
-        """The law at one instant: ``(P, ev, u_out, hold)``.
-
-        ``P``: parsed params; ``ev``: :meth:`NeuralSMCLaw.evaluate`;
-        ``u_out``: the plant input (``u*``, clipped to ``u_max``);
-        ``hold``: the anti-windup factor (1: adapt, 0: frozen), or None.
-
-        python-control evaluates a block's output several times per step
-        with the same arguments and then its update, so the last evaluation
-        is kept and reused when ``(t, xc, x, xd, xd_dot)`` match bit for bit
-        and ``params`` is the same dict (python-control makes a new one per
-        simulation). The result is a function of the arguments alone; the
-        cache only saves recomputing it.
-        """
-        key = (t, xc.tobytes(), x.tobytes(), xd.tobytes(), xd_dot.tobytes())
-        memo = self._memo
-        if memo is not None and memo[1] is params and memo[0] == key:
-            return memo[2]
-        # a copy: the kept evaluation holds views of the state, and the caller
-        # may reuse its buffer
-        out = self._step(np.array(xc, dtype=float), x, xd, xd_dot, params)
-        self._memo = (key, params, out)
-        return out
-
-    def _step(self, xc, x, xd, xd_dot, params):
-        """:meth:`step` without the cache (the fused loop calls each instant once)."""
-        law = self.law
-        P = law.parse_params(params)
-        ev = law.evaluate(xc, x, xd, xd_dot, P)
-        ustar = dict.__getitem__(ev, "ustar")                # (5)-(6), an ndarray
-        hold = None
-        if self.u_max is not None:
-            ratio = float(np.max(np.abs(ustar) / self.u_max))
-            ustar = np.minimum(np.maximum(ustar, -self.u_max), self.u_max)
-            if self.anti_windup == "freeze":
-                hold = min(1.0, max(0.0, (1.0 + ANTI_WINDUP_LAYER - ratio) / ANTI_WINDUP_LAYER))
-        return P, ev, ustar, hold
-
+    # Both evaluate the law once, in the compiled kernel (law/kernel.py); each
+    # keeps what python-control asked for. Nothing is cached or mutated.
     def _updfcn(self, t, xc, u, params):
         n = self._n
-        P, ev, _, hold = self.step(t, xc, u[:n], u[n:2 * n], u[2 * n:], params)
-        return self.law.derivatives(ev, P, hold)
+        return self.law.step(xc, u[:n], u[n:2 * n], u[2 * n:], params)[0]
 
     def _outfcn(self, t, xc, u, params):
         n = self._n
-        x = u[:n]
-        P, ev, ustar, hold = self.step(t, xc, x, u[n:2 * n], u[2 * n:], params)
-        return self.outputs_from(x, ev, ustar, hold)
-
-    def outputs_from(self, x, ev, ustar, hold):
-        """The block's output vector from one :meth:`step`."""
-        if not self.diagnostics:
-            return ustar
-        # G_clipped: the entries the law's clip replaced by a bound (the clip keeps
-        # an entry inside its bounds as the same float object)
-        clipped = sum(1 for g, r in zip(ev.raw("G_hat"), ev.raw("_G_raw")) if g is not r)
-        extra = [self.law.domain_excess(x), float(clipped)]
-        if self.u_max is not None:
-            extra.append(0.0 if hold is None else 1.0 - hold)
-        return np.concatenate([ustar, np.array(ev.raw("s") + ev.raw("u") + ev.raw("u_s")
-                                               + extra)])
-
-    def __getstate__(self):
-        # the last evaluation is a cache, not state: do not pickle it
-        state = self.__dict__.copy()
-        state["_memo"] = None
-        return state
+        return self.law.step(xc, u[:n], u[n:2 * n], u[2 * n:], params)[1]
 
     # -- conveniences ------------------------------------------------------
     @property

@@ -3,7 +3,9 @@
 ``ct.interconnect`` evaluates the controller's output function about three
 times per right-hand-side call (python-control resolves the static signals
 by iteration, the first pass with zero inputs) plus its update once, so the
-law runs four times per step. The fused system computes it once. Its
+law runs four times per step. The fused system computes it once.
+:func:`~adaptive_nn_control.simulate` with ``engine="compiled"`` goes
+further: the whole loop in compiled code. Its
 behaviour is that of :func:`~adaptive_nn_control.closed_loop`: same states,
 inputs, outputs and params.
 """
@@ -61,20 +63,17 @@ def fused_closed_loop(plant, ctrl, name=None):
     plant_params = dict(plant.params)
     ctrl_params = dict(ctrl.params)
 
-    step = ctrl._step          # each instant is evaluated once here: no cache needed
-
     def updfcn(t, x, u, params):
         xp, xc = x[:n], x[n:]
-        P, ev, ustar, hold = step(xc, xp, u[:n], u[n:], params)
+        dxc, y = law.step(xc, xp, u[:n], u[n:], params)          # the law, once
         out = np.empty(x.shape[0])
-        out[:n] = plant_upd(t, xp, ustar, params)
-        law.derivatives(ev, P, hold, out=out[n:])
+        out[:n] = plant_upd(t, xp, y[:n], params)
+        out[n:] = dxc
         return out
 
     def outfcn(t, x, u, params):
         xp, xc = x[:n], x[n:]
-        P, ev, ustar, hold = step(xc, xp, u[:n], u[n:], params)
-        return np.concatenate([xp, ctrl.outputs_from(xp, ev, ustar, hold)])
+        return np.concatenate([xp, law.step(xc, xp, u[:n], u[n:], params)[1]])
 
     delim = ct.config.defaults["iosys.state_name_delim"]     # as ct.interconnect names them
     states = [f"{plant.name}{delim}{s}" for s in plant.state_labels] + \

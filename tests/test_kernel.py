@@ -1,18 +1,20 @@
-"""The fast right-hand side computes the law of the array form, for every basis and size.
+"""The compiled kernel computes the law of the array form, for every basis and size.
 
-``NeuralSMCLaw.evaluate`` lays the features out per weight, sums network
-outputs by one product (or a segment sum for large controllers) and does
-the n-sized part in scalar arithmetic. These tests recompute each quantity
-the plain way, network by network with numpy, and compare.
+``law/kernel.py`` evaluates the features of every shipped basis itself and
+takes a user's basis as features computed in Python. These tests recompute
+each quantity the plain way, network by network with numpy (the bases' own
+Python evaluation, ``np.linalg.solve`` and ``gains.sliding_control``), and
+compare.
 """
 
 import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.law import build as law_mod
-from adaptive_nn_control.bases import (GaussianRBF, HatBasis, MultiResolutionRBF,
-                                       NormalizedGaussianRBF, TensorProductBasis)
+from adaptive_nn_control.bases.base import kernel_factors
+from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis,
+                                       MultiResolutionRBF, NormalizedGaussianRBF,
+                                       TensorProductBasis)
 from adaptive_nn_control.law.gains import sliding_control
 
 
@@ -44,6 +46,13 @@ def _controller(n, kind, rng, sliding="exact"):
     elif kind == "mixed":
         bases = [HatBasis(-3, 3, 6), NormalizedGaussianRBF.grid(-3, 3, 5),
                  GaussianRBF.grid([-3, -3], [3, 3], [3, 4])]
+    elif kind == "product":
+        bases = [HatBasis(-3, 3, 5),
+                 TensorProductBasis(HatBasis(-3, 3, 4), NormalizedGaussianRBF.grid(-3, 3, 3)),
+                 TensorProductBasis(MultiResolutionRBF(-4, 4, levels=2), GaussianRBF.grid(-3, 3, 3))]
+    elif kind == "python":          # features computed in Python and handed to the kernel
+        bases = [FunctionBasis(lambda Z: np.hstack([Z ** 0, np.tanh(Z), Z ** 2 / 9]), -3.0, 3.0),
+                 _SubclassedHat(-3, 3, 5), GaussianRBF.grid(-3, 3, 4)]
     else:
         raise AssertionError(kind)
 
@@ -63,6 +72,16 @@ def _controller(n, kind, rng, sliding="exact"):
                                    gamma_psi=0.5, psi0=0.05, sliding=sliding,
                                    pairing=list(range(n)) if n > 3 else "auto")
     return ctrl
+
+
+class _SubclassedHat(HatBasis):
+    """A user's subclass of a shipped basis, with features of its own."""
+
+    def _evaluate(self, Z):
+        return super()._evaluate(Z) ** 2
+
+    def _evaluate_point(self, z):
+        return super()._evaluate_point(z) ** 2
 
 
 def _reference(law, xc, x, xd, xd_dot, P):
@@ -100,18 +119,12 @@ def _reference(law, xc, x, xd, xd_dot, P):
                 deriv=np.concatenate([e, dtheta, dpsi.ravel()]))
 
 
-@pytest.mark.parametrize("dense", [True, False], ids=["small-layout", "large-layout"])
 @pytest.mark.parametrize("sliding", ["exact", "smooth", "off"])
-@pytest.mark.parametrize("kind", ["mra", "gauss", "mixed"])
+@pytest.mark.parametrize("kind", ["mra", "gauss", "mixed", "product", "python"])
 @pytest.mark.parametrize("n", [1, 2, 3, 4])
-def test_fast_law_equals_the_array_form(n, kind, sliding, dense, monkeypatch, rng):
-    if not dense:        # the code paths of a large controller, at a small size
-        monkeypatch.setattr(law_mod, "DENSE_ASSIGN_MAX", 0)
-        monkeypatch.setattr(law_mod, "DIRECT_FEATURES_MAX", 0)
+def test_kernel_equals_the_array_form(n, kind, sliding, rng):
     ctrl = _controller(n, kind, rng, sliding)
     law = ctrl.law
-    assert (law._H is not None) == dense
-    assert law._direct == (dense and kind != "mixed")
     P = law.parse_params(ctrl.params)
     for _ in range(5):
         x = rng.uniform(-3, 3, n)
@@ -134,53 +147,39 @@ def test_fast_law_equals_the_array_form(n, kind, sliding, dense, monkeypatch, rn
             np.testing.assert_allclose(deriv, ref["deriv"], rtol=1e-10, atol=1e-12)
         else:                                 # the projection only removes outward parts
             free = np.ones(law.nstates, bool)
-            free[law.sl_theta.start + law._proj_idx] = False
+            free[law.sl_theta.start + np.flatnonzero(np.isfinite(law.proj_hi))] = False
             np.testing.assert_allclose(deriv[free], ref["deriv"][free], rtol=1e-10,
                                        atol=1e-12)
-        # the array views and the scalar lists agree
-        np.testing.assert_array_equal(ev["sq"].ravel(), ev.raw("sq"))
+        # the block's callbacks are the same kernel
+        uin = np.concatenate([x, xd, xd_dot])
+        np.testing.assert_array_equal(ctrl.dynamics(0.0, xc, uin), deriv)
+        np.testing.assert_array_equal(ctrl.output(0.0, xc, uin)[:n], ev["u_out"])
 
 
-def test_mutating_an_evaluation_cannot_change_the_next(rng):
-    ctrl = _controller(2, "mra", rng)
-    law = ctrl.law
-    P = law.parse_params(ctrl.params)
-    xc = ctrl.initial_state()
-    x, xd, v = np.array([0.3, -0.2]), np.zeros(2), np.zeros(2)
-    a = ctrl.step(0.0, xc, x, xd, v, ctrl.params)[2].copy()
-    ctrl.step(0.0, xc, x, xd, v, ctrl.params)[2][:] = 99.0  # a careless caller
-    # a new params dict misses the cache; the law is recomputed from the arguments
-    b = ctrl.step(0.0, xc, x, xd, v, dict(ctrl.params))[2]
-    np.testing.assert_array_equal(a, b)
+def test_the_kernel_evaluates_the_shipped_bases_and_python_the_others():
+    shipped = [MultiResolutionRBF(), GaussianRBF.grid([-1, -1], [1, 1], 3), HatBasis(0, 1, 3),
+               NormalizedGaussianRBF.grid(-1, 1, 4),
+               TensorProductBasis(HatBasis(0, 1, 3), MultiResolutionRBF(levels=2))]
+    assert all(kernel_factors(b) is not None for b in shipped)
+    others = [FunctionBasis(lambda Z: np.hstack([Z ** 0, Z]), -1.0, 1.0),
+              _SubclassedHat(0, 1, 3), TensorProductBasis(HatBasis(0, 1, 3), _SubclassedHat(0, 1, 3))]
+    assert all(kernel_factors(b) is None for b in others)
 
 
-def test_cache_key_is_the_arguments(rng):
-    """Same arguments give the cached result; any change recomputes."""
-    ctrl = _controller(2, "gauss", rng)
-    params = dict(ctrl.params)
-    xc = ctrl.initial_state().copy()
-    x, xd, v = np.array([0.3, -0.2]), np.zeros(2), np.zeros(2)
-    first = ctrl.step(0.0, xc, x, xd, v, params)
-    assert ctrl.step(0.0, xc.copy(), x.copy(), xd, v, params) is first
-    xc2 = xc.copy()
-    xc2[0] += 1e-300                                  # one ulp-level change of eta
-    assert ctrl.step(0.0, xc2, x, xd, v, params) is not first
-    assert ctrl.step(1e-12, xc, x, xd, v, params) is not first
-
-
-def test_evaluation_gives_arrays_and_lists(rng):
-    ctrl = _controller(2, "mra", rng)
-    law = ctrl.law
-    P = law.parse_params(ctrl.params)
-    ev = law.evaluate(ctrl.initial_state(), np.array([0.2, 0.1]), np.zeros(2), np.zeros(2), P)
-    assert isinstance(ev.raw("s"), list)
-    s = ev["s"]
-    assert isinstance(s, np.ndarray) and s.tolist() == ev.raw("s")
-    assert ev["sq"].shape == (2, 3) and ev["G_hat"].shape == (2, 2)
-    assert ev["G_raw"].shape == (2, 2) and ev["f_hat"].shape == (2,)
-    assert ev.raw("xi_w") is ev["xi_w"]
-    with pytest.raises(KeyError):
-        ev["nothing"]
+def test_the_callbacks_are_pure(rng):
+    """Same arguments, same result; the arguments are never written to."""
+    ctrl = _controller(3, "python", rng)
+    xc = ctrl.initial_state() + rng.normal(0, 0.01, ctrl.nstates)
+    uin = rng.uniform(-1, 1, 9)
+    keep_xc, keep_u = xc.copy(), uin.copy()
+    a = [ctrl.dynamics(0.5, xc, uin), ctrl.output(0.5, xc, uin)]
+    b = [ctrl.dynamics(0.5, xc, uin), ctrl.output(0.5, xc, uin)]
+    for p, q in zip(a, b):
+        np.testing.assert_array_equal(p, q)
+    a[0][:] = 99.0                                   # a careless caller
+    np.testing.assert_array_equal(ctrl.dynamics(0.5, xc, uin), b[0])
+    np.testing.assert_array_equal(xc, keep_xc)
+    np.testing.assert_array_equal(uin, keep_u)
 
 
 def test_nominal_model_without_networks(rng):
@@ -194,6 +193,7 @@ def test_nominal_model_without_networks(rng):
     P = law.parse_params(ctrl.params)
     x = np.array([0.4, -0.3])
     ev = law.evaluate(ctrl.initial_state(), x, np.zeros(2), np.zeros(2), P)
+    assert law.n_theta == 0
     np.testing.assert_allclose(ev["f_hat"], -x)
     np.testing.assert_allclose(ev["G_raw"], B)
     assert law.derivatives(ev, P).shape == (law.nstates,)
