@@ -339,6 +339,7 @@ class NeuralSMCLaw:
             net_features=_ints([self.groups[d["group"]]["xi"].start for d in self.networks]),
             theta0=_floats(self.theta0), G_lower=self.G_lower.copy(), G_upper=self.G_upper.copy(),
             proj_lower=_floats(lo), proj_upper=_floats(hi), proj_inv_layer=_floats(inv_layer),
+            projected=_ints(np.flatnonzero(inv_layer > 0)),
             Minv=np.ascontiguousarray(self.Minv), pairing=self.pairing.copy(),
             diag_sign=_floats(self.diag_sign), sliding=_SLIDING[sliding],
             u_max=_floats([] if u_max is None else u_max), freeze=bool(freeze),
@@ -481,7 +482,7 @@ class NeuralSMCLaw:
         f0x, G0x, xi_ext = self.python_parts(x)
         dxc = np.empty(self.nstates)
         y = np.empty(self.n_outputs)
-        kernel.law(self.feature_map, self.spec, P, xc, x, xd, xd_dot, f0x, G0x, xi_ext, dxc, y,
+        kernel.law_fresh(self.feature_map, self.spec, P, xc, x, xd, xd_dot, f0x, G0x, xi_ext, dxc, y,
                    self._no_trace if trace is None else trace)
         return dxc, y
 
@@ -503,7 +504,7 @@ class NeuralSMCLaw:
         y = np.empty(kernel.n_outputs(n, True, self.u_max is not None))
         trace = np.empty(2 * n * (n + 1))
         args = [np.ascontiguousarray(a, dtype=float) for a in (xc, x, xd, xd_dot)]
-        kernel.law(self.feature_map, spec, P["kernel"], *args, f0x, G0x, xi_ext, dxc, y, trace)
+        kernel.law_fresh(self.feature_map, spec, P["kernel"], *args, f0x, G0x, xi_ext, dxc, y, trace)
         u, u_s = y[2 * n:3 * n], y[3 * n:4 * n]
         return {"e": trace[n + 2 * n * n:], "s": y[n:2 * n], "u": u, "u_s": u_s,
                 "ustar": u + u_s, "u_out": y[:n], "f_hat": trace[:n],

@@ -25,8 +25,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-__all__ = ["FeatureMap", "LawSpec", "Tunables", "GAUSSIAN", "NORMALIZED_GAUSSIAN", "HAT",
-           "EXACT", "SMOOTH", "OFF", "features", "law", "n_outputs"]
+__all__ = ["FeatureMap", "LawSpec", "Tunables", "Work", "GAUSSIAN", "NORMALIZED_GAUSSIAN",
+           "HAT", "EXACT", "SMOOTH", "OFF", "features", "law", "law_fresh", "work", "n_outputs"]
 
 # kinds of basis factor
 GAUSSIAN, NORMALIZED_GAUSSIAN, HAT = 0, 1, 2
@@ -77,6 +77,7 @@ class LawSpec(NamedTuple):
     proj_lower: np.ndarray         # per weight: projection box (-inf, inf: none)
     proj_upper: np.ndarray
     proj_inv_layer: np.ndarray     # 1 / width of the projection's boundary layer
+    projected: np.ndarray          # the weights with a box
     Minv: np.ndarray               # (n, n) inverse of the comparison matrix, >= 0
     pairing: np.ndarray            # row k driven by input pairing[k]
     diag_sign: np.ndarray          # sgn g_{k, p(k)}
@@ -102,6 +103,35 @@ class Tunables(NamedTuple):
     rate: np.ndarray               # per weight: Gamma of its network (27)
 
 
+class Work(NamedTuple):
+    """Scratch arrays of one evaluation of the law (see :func:`work`); never state."""
+
+    xi: np.ndarray                 # the features
+    phi: np.ndarray                # one factor's features
+    f_hat: np.ndarray
+    G_raw: np.ndarray              # G_hat before clipping
+    G_hat: np.ndarray
+    e: np.ndarray
+    s: np.ndarray
+    r: np.ndarray                  # right-hand side of (19)-(20)
+    u: np.ndarray
+    q: np.ndarray
+    dpsi: np.ndarray
+    w: np.ndarray
+    u_s: np.ndarray
+    M: np.ndarray                  # the elimination's copy of G_hat
+
+
+@njit(cache=True, error_model="numpy")
+def work(F, S):
+    """Fresh scratch arrays for :func:`law` (one set per caller: the law stays pure)."""
+    n = S.n
+    return Work(np.empty(F.n_features), np.empty(F.factor_size.max() if F.factor_size.size else 0),
+                np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n),
+                np.empty(n), np.empty(n), np.empty(n + 1), np.empty(n * (n + 1)), np.empty(n),
+                np.empty(n), np.empty((n, n)))
+
+
 def n_outputs(n, diagnostics, limited):
     """The block's number of outputs: u*, then s, u_ce, u_s, domain_excess, G_clipped, aw_hold."""
     return n + (3 * n + 2 + int(limited) if diagnostics else 0)
@@ -109,60 +139,104 @@ def n_outputs(n, diagnostics, limited):
 
 # -- the features xi(x) ---------------------------------------------------------
 
-@njit(cache=True)
-def _factor(F, f, x, phi):
-    """Features of factor ``f`` at plant state ``x``, into ``phi``."""
-    size = F.factor_size[f]
-    m = size - F.factor_bias[f]                     # functions besides the bias
-    i0, i1 = F.factor_inputs[f], F.factor_inputs[f + 1]
-    d = i1 - i0
-    par = F.factor_params[f]
-    kind = F.factor_kind[f]
-    if kind == HAT:
-        # xi_i(z) = max(0, 1 - |z - c_i| / h), z clamped into the domain
-        z = min(max(x[F.input_state[i0]], F.input_lower[i0]), F.input_upper[i0])
-        for i in range(m):
-            phi[i] = max(0.0, 1.0 - abs(z - F.centre[par + i]) * F.inv_width[par + i])
-        return
-    # Gaussian: xi_i(z) = exp(-1/2 sum_d ((z_d - c_id) / w_id)^2)
-    top = -np.inf
+# The factor functions take the few arrays they read, not the whole FeatureMap:
+# a record of many arrays costs a reference count per array at every call.
+
+@njit(cache=True, error_model="numpy")
+def _exponents(x, state, centre, inv_width, i0, d, par, m, phi):
+    """-1/2 sum_d ((z_d - c_id) / w_id)^2 of the m Gaussians of a factor, into phi."""
     for i in range(m):
         a = 0.0
         for k in range(d):
-            r = (x[F.input_state[i0 + k]] - F.centre[par + i * d + k]) * F.inv_width[par + i * d + k]
+            r = (x[state[i0 + k]] - centre[par + i * d + k]) * inv_width[par + i * d + k]
             a += r * r
-        phi[i] = -0.5 * a                            # the exponent, for now
+        phi[i] = -0.5 * a
+
+
+@njit(cache=True, error_model="numpy")
+def _gaussian(x, state, centre, inv_width, i0, d, par, m, phi):
+    """xi_i(z) = exp(-1/2 sum_d ((z_d - c_id) / w_id)^2)."""
+    if d == 1:                                       # one input, the common case
+        z = x[state[i0]]
+        for i in range(m):
+            r = (z - centre[par + i]) * inv_width[par + i]
+            phi[i] = exp(-0.5 * (r * r))
+        return
+    for i in range(m):
+        a = 0.0
+        for k in range(d):
+            r = (x[state[i0 + k]] - centre[par + i * d + k]) * inv_width[par + i * d + k]
+            a += r * r
+        phi[i] = exp(-0.5 * a)
+
+
+@njit(cache=True, error_model="numpy")
+def _normalize(phi, m):
+    """xi_i = phi_i / sum_l phi_l from the exponents, relative to the largest (never 0 / 0)."""
+    top = phi[0]
+    for i in range(1, m):
         top = max(top, phi[i])
-    if kind == NORMALIZED_GAUSSIAN:
-        # xi_i = phi_i / sum_l phi_l, relative to the largest (never 0 / 0)
-        total = 0.0
-        for i in range(m):
-            phi[i] = exp(phi[i] - top)
-            total += phi[i]
-        for i in range(m):
-            phi[i] /= total
+    total = 0.0
+    for i in range(m):
+        phi[i] = exp(phi[i] - top)
+        total += phi[i]
+    for i in range(m):
+        phi[i] /= total
+
+
+@njit(cache=True, error_model="numpy")
+def _hat(z, lower, upper, knots, inv_h, par, m, phi):
+    """xi_i(z) = max(0, 1 - |z - c_i| / h), z clamped into the domain."""
+    z = min(max(z, lower), upper)
+    for i in range(m):
+        phi[i] = max(0.0, 1.0 - abs(z - knots[par + i]) * inv_h[par + i])
+
+
+@njit(cache=True, error_model="numpy")
+def _factor(F, f, x, phi):
+    """Features of factor ``f`` at plant state ``x``, into ``phi``."""
+    m = F.factor_size[f] - F.factor_bias[f]         # functions besides the bias
+    i0 = F.factor_inputs[f]
+    d = F.factor_inputs[f + 1] - i0
+    par = F.factor_params[f]
+    kind = F.factor_kind[f]
+    if kind == GAUSSIAN:
+        _gaussian(x, F.input_state, F.centre, F.inv_width, i0, d, par, m, phi)
+    elif kind == NORMALIZED_GAUSSIAN:
+        _exponents(x, F.input_state, F.centre, F.inv_width, i0, d, par, m, phi)
+        _normalize(phi, m)
     else:
-        for i in range(m):
-            phi[i] = exp(phi[i])
+        _hat(x[F.input_state[i0]], F.input_lower[i0], F.input_upper[i0], F.centre,
+             F.inv_width, par, m, phi)
     if F.factor_bias[f]:
         phi[m] = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def features(F, x, xi_external):
     """``xi(x)`` of every group, group after group (7)."""
     xi = np.empty(F.n_features)
-    phi = np.empty(F.factor_size.max() if F.factor_size.size else 0)
+    features_into(F, x, xi_external, xi, np.empty(F.factor_size.max() if F.factor_size.size else 0))
+    return xi
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def features_into(F, x, xi_external, xi, phi):
+    """:func:`features` into ``xi`` (``phi``: scratch for one factor)."""
     for g in range(F.group_start.shape[0]):
         start = F.group_start[g]
         if F.group_external[g] >= 0:                 # computed in Python
             for i in range(F.group_size[g]):
                 xi[start + i] = xi_external[F.group_external[g] + i]
             continue
+        f0, f1 = F.group_factors[g], F.group_factors[g + 1]
+        if f1 - f0 == 1:                             # one factor: its features
+            _factor(F, f0, x, xi[start:start + F.group_size[g]])
+            continue
         # the tensor product of the factors: xi <- xi (x) phi_f, in place
         size = 1
         xi[start] = 1.0
-        for f in range(F.group_factors[g], F.group_factors[g + 1]):
+        for f in range(f0, f1):
             _factor(F, f, x, phi)
             m = F.factor_size[f]
             for i in range(size - 1, -1, -1):
@@ -170,17 +244,14 @@ def features(F, x, xi_external):
                 for j in range(m - 1, -1, -1):
                     xi[start + i * m + j] = a * phi[j]
             size *= m
-    return xi
 
 
 # -- the law --------------------------------------------------------------------
 
-@njit(cache=True)
-def _solve(A, b):
-    """``A^-1 b`` by Gaussian elimination with partial pivoting (A is small)."""
-    n = b.shape[0]
-    M = A.copy()
-    v = b.copy()
+@njit(cache=True, error_model="numpy", inline="always")
+def _solve(M, v, u):
+    """``u = M^-1 v`` by Gaussian elimination with partial pivoting; M and v are overwritten."""
+    n = v.shape[0]
     for col in range(n):
         piv = col
         for r in range(col + 1, n):
@@ -195,76 +266,80 @@ def _solve(A, b):
             for c in range(col, n):
                 M[r, c] -= factor * M[col, c]
             v[r] -= factor * v[col]
-    u = np.empty(n)
     for r in range(n - 1, -1, -1):
         acc = v[r]
         for c in range(r + 1, n):
             acc -= M[r, c] * u[c]
         u[r] = acc / M[r, r]
-    return u
 
 
-@njit(cache=True)
-def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, dxc, y, trace):
+@njit(cache=True, error_model="numpy", inline="always")
+def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y, trace):
     """One instant of the law: the controller state's derivative ``dxc`` and the outputs ``y``.
 
     ``f_nominal``, ``G_nominal``: the nominal model f0(x), G0(x) (zeros
     without one); ``xi_external``: the features of the groups the kernel
-    does not compute. ``y`` has :func:`n_outputs` entries. ``trace``, if
-    not empty (length ``2 n (n + 1)``), receives ``f_hat``, ``G_hat`` before
-    clipping, ``G_hat`` clipped and ``e`` (for tests and diagnostics).
+    does not compute; ``W``: scratch from :func:`work`. ``y`` has
+    :func:`n_outputs` entries. ``trace``, if not empty (length
+    ``2 n (n + 1)``), receives ``f_hat``, ``G_hat`` before clipping,
+    ``G_hat`` clipped and ``e`` (for tests).
     """
     n = S.n
     nw = S.theta0.shape[0]
     eta = xc[:n]
     theta = xc[n:n + nw]
     psi = xc[n + nw:]                                # psi[j, m] at j (n + 1) + m
+    xi, f_hat, G_raw, G_hat = W.xi, W.f_hat, W.G_raw, W.G_hat
+    e, s, u, q, u_s = W.e, W.s, W.u, W.q, W.u_s
 
     # (7): every network's output theta^T xi, summed into f_hat and G_hat
-    xi = features(F, x, xi_external)
-    f_hat = f_nominal.copy()
-    G_raw = G_nominal.copy()
+    features_into(F, x, xi_external, xi, W.phi)
+    for j in range(n):
+        f_hat[j] = f_nominal[j]
+        for k in range(n):
+            G_raw[j, k] = G_nominal[j, k]
     for i in range(S.net_row.shape[0]):
         out = 0.0
-        for w in range(S.net_size[i]):
-            out += theta[S.net_weights[i] + w] * xi[S.net_features[i] + w]
+        for v in range(S.net_size[i]):
+            out += theta[S.net_weights[i] + v] * xi[S.net_features[i] + v]
         if S.net_channel[i] == 0:
             f_hat[S.net_row[i]] += out
         else:
             G_raw[S.net_row[i], S.net_channel[i] - 1] += out
 
     # bounded estimate: every g_hat_jk clipped into its known interval
-    G_hat = np.empty((n, n))
     clipped = 0
     for j in range(n):
         for k in range(n):
             G_hat[j, k] = min(max(G_raw[j, k], S.G_lower[j, k]), S.G_upper[j, k])
             clipped += G_hat[j, k] != G_raw[j, k]
+            W.M[j, k] = G_hat[j, k]                  # the elimination's copy
 
-    # (13)-(15): e = x - x_d, s = e + C eta
-    e = x - xd
-    s = e + P.c * eta
+    for j in range(n):
+        e[j] = x[j] - xd[j]                          # (13)-(14)
+        s[j] = e[j] + P.c[j] * eta[j]                # (15)
+        W.r[j] = xd_dot[j] - f_hat[j] - P.c[j] * e[j] - P.k[j] * s[j]
     # (19)-(20), general n: G_hat u = -K s - f_hat + xdot_d - C e
-    u = _solve(G_hat, xd_dot - f_hat - P.c * e - P.k * s)
-    q = np.empty(n + 1)                              # q = (1, u)
-    q[0] = 1.0
-    q[1:] = u
+    _solve(W.M, W.r, u)
+    q[0] = 1.0                                       # q = (1, u)
+    for k in range(n):
+        q[k + 1] = u[k]
 
     # (28), and w_j = sum_m psi_jm |t_jm| |q_m| for the sliding term (psi >= 0
     # in exact arithmetic; the guard drops solver round-off below 0)
-    dpsi = np.empty(n * (n + 1))
-    w = np.zeros(n)
     for j in range(n):
+        W.w[j] = 0.0
         for m in range(n + 1):
             i = j * (n + 1) + m
             sq = s[j] * q[m]
             t = tanh(sq / P.eps)
-            dpsi[i] = P.gamma_psi[j, m] * (sq * t - P.sigma * (psi[i] - P.psi0[j, m]))  # (28)
+            W.dpsi[i] = P.gamma_psi[j, m] * (sq * t - P.sigma * (psi[i] - P.psi0[j, m]))
             if psi[i] > 0.0:
-                w[j] += psi[i] * abs(t) * abs(q[m])
+                W.w[j] += psi[i] * abs(t) * abs(q[m])
 
     # (33)-(34), general n: u_s[p(k)] = -sw_k sgn(g_k,p(k)) (M^-1 w)_k
-    u_s = np.zeros(n)
+    for k in range(n):
+        u_s[k] = 0.0
     if S.sliding != OFF:
         for k in range(n):
             if S.sliding == EXACT:
@@ -273,48 +348,50 @@ def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, dxc, y, t
                 sw = tanh(s[k] / P.delta)            # the smooth variant
             a = 0.0
             for j in range(n):
-                a += S.Minv[k, j] * w[j]
+                a += S.Minv[k, j] * W.w[j]
             u_s[S.pairing[k]] = -sw * S.diag_sign[k] * a
-    ustar = u + u_s                                  # (5)-(6)
 
-    # actuator limits: u* clipped; 'freeze' holds the updates while saturated,
-    # faded in over aw_layer beyond the limit so the field stays Lipschitz
+    # u* = u + u_s (5)-(6), clipped to the actuator limits; 'freeze' holds the
+    # updates while saturated, faded in over aw_layer beyond the limit so the
+    # field stays Lipschitz
     hold = 1.0
-    u_out = ustar.copy()
-    if S.u_max.shape[0]:
-        ratio = 0.0
-        for k in range(n):
-            ratio = max(ratio, abs(ustar[k]) / S.u_max[k])
-            u_out[k] = min(max(ustar[k], -S.u_max[k]), S.u_max[k])
-        if S.freeze:
-            hold = min(1.0, max(0.0, (1.0 + S.aw_layer - ratio) / S.aw_layer))
+    ratio = 0.0
+    for k in range(n):
+        ustar = u[k] + u_s[k]
+        if S.u_max.shape[0]:
+            ratio = max(ratio, abs(ustar) / S.u_max[k])
+            ustar = min(max(ustar, -S.u_max[k]), S.u_max[k])
+        y[k] = ustar
+    if S.u_max.shape[0] and S.freeze:
+        hold = min(1.0, max(0.0, (1.0 + S.aw_layer - ratio) / S.aw_layer))
 
     # eta' = e
     for j in range(n):
         dxc[j] = hold * e[j]
-    # (27): theta' = Gamma (xi s_j q_m - sigma (theta - theta_0)), projected
+    # (27): theta' = Gamma (xi s_j q_m - sigma (theta - theta_0))
+    dtheta = dxc[n:n + nw]
     for i in range(S.net_row.shape[0]):
         sq = s[S.net_row[i]] * q[S.net_channel[i]]
+        w0, f0 = S.net_weights[i], S.net_features[i]
         for v in range(S.net_size[i]):
-            wi = S.net_weights[i] + v
-            d = P.rate[wi] * (xi[S.net_features[i] + v] * sq - P.sigma * (theta[wi] - S.theta0[wi]))
-            if S.proj_inv_layer[wi] > 0.0:
-                # smooth box projection (Lavretsky-Wise): the outward part of the
-                # update fades from 1 to 0 across a layer inside the box
-                room = S.proj_upper[wi] - theta[wi] if d > 0.0 else theta[wi] - S.proj_lower[wi]
-                d *= min(1.0, max(0.0, room * S.proj_inv_layer[wi]))
-            dxc[n + wi] = hold * d
+            dtheta[w0 + v] = hold * P.rate[w0 + v] * (
+                xi[f0 + v] * sq - P.sigma * (theta[w0 + v] - S.theta0[w0 + v]))
+    # smooth box projection (Lavretsky-Wise) of the projected weights: the
+    # outward part of the update fades from 1 to 0 across a layer inside the box
+    for wi in S.projected:
+        d = dtheta[wi]
+        room = S.proj_upper[wi] - theta[wi] if d > 0.0 else theta[wi] - S.proj_lower[wi]
+        dtheta[wi] = d * min(1.0, max(0.0, room * S.proj_inv_layer[wi]))
     for i in range(n * (n + 1)):
-        dxc[n + nw + i] = hold * dpsi[i]
+        dxc[n + nw + i] = hold * W.dpsi[i]                   # (28)
 
-    # outputs: u*, then the diagnostics
-    y[:n] = u_out
+    # the diagnostic outputs
     if S.diagnostics:
-        y[n:2 * n] = s
-        y[2 * n:3 * n] = u
-        y[3 * n:4 * n] = u_s
         excess = 0.0                                 # how far x is outside the domain
         for j in range(n):
+            y[n + j] = s[j]
+            y[2 * n + j] = u[j]
+            y[3 * n + j] = u_s[j]
             excess = max(excess, S.domain_lower[j] - x[j], x[j] - S.domain_upper[j])
         y[4 * n] = excess
         y[4 * n + 1] = clipped
@@ -325,3 +402,10 @@ def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, dxc, y, t
         trace[n:n + n * n] = G_raw.ravel()
         trace[n + n * n:n + 2 * n * n] = G_hat.ravel()
         trace[n + 2 * n * n:] = e
+
+
+@njit(cache=True, error_model="numpy")
+def law_fresh(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, dxc, y, trace):
+    """:func:`law` with its own scratch (the python-control blocks call this)."""
+    law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, work(F, S), dxc, y,
+        trace)

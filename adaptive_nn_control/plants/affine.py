@@ -80,13 +80,21 @@ class ControlAffinePlant(ct.NonlinearIOSystem):
     Build it with :func:`control_affine_plant`. Outputs are the states
     (``outfcn=None``). The attributes ``f(t, x, params)`` and
     ``G(t, x, params)`` give the model, and ``truth`` an optional dict of
-    named truth functions (for figures and tests).
+    named truth functions (for figures and tests). :meth:`compiled` gives
+    the right-hand side as a compiled function for the compiled engine.
     """
 
-    def __init__(self, f, G, n, states, inputs, name, params, truth=None, _updfcn=None):
+    def __init__(self, f, G, n, states, inputs, name, params, truth=None, _updfcn=None,
+                 _compile=None):
         self.f = f
         self.G = G
         self.truth = dict(truth or {})
+        # how to compile the right-hand side: ("callback", name, constants) for a
+        # plant of this package, ("user", f, G, dynamics) for f(x), G(x), or a
+        # reason why it cannot be compiled
+        self._compile = _compile if _compile is not None else \
+            ("no", "f and G take params or t (only f(x), G(x) or dynamics(x, u) compile)")
+        self._compiled = None
 
         def updfcn(t, x, u, params):
             return f(t, x, params) + G(t, x, params) @ u        # (4)
@@ -97,9 +105,51 @@ class ControlAffinePlant(ct.NonlinearIOSystem):
         super().__init__(updfcn, None, states=states, inputs=inputs, outputs=states,
                          params=params, name=name, dt=0)
 
+    def compiled(self):
+        """The right-hand side as a :class:`~adaptive_nn_control.plants.compiled.CompiledPlant`.
+
+        Made on first use and checked against ``f(x) + G(x) u`` at seeded
+        points. Raises :class:`~adaptive_nn_control.plants.compiled.NotCompilable`
+        with the reason when the plant cannot be compiled.
+        """
+        from . import compiled as comp
+        if self._compiled is not None:
+            return self._compiled
+        kind = self._compile[0]
+        if kind == "no":
+            raise comp.NotCompilable(f"plant {self.name!r}: {self._compile[1]}")
+        n = self.nstates
+        if kind == "callback":
+            _, name, constants = self._compile
+            cp = comp.CompiledPlant(getattr(comp, name), constants, n, f"{name} (cached)")
+        else:
+            _, f, G, dynamics = self._compile
+            try:
+                cp = comp.compile_user_plant(f, G, n, dynamics)
+            except comp.NotCompilable as exc:
+                raise comp.NotCompilable(f"plant {self.name!r}: {exc}") from None
+        rng = np.random.default_rng(1)
+        for _ in range(3):
+            x, u = rng.normal(0.0, 1.0, n), rng.normal(0.0, 1.0, n)
+            want = self.f(0.0, x, self.params) + self.G(0.0, x, self.params) @ u
+            got = cp(0.0, x, u)
+            if not np.allclose(got, want, rtol=1e-9, atol=1e-12):
+                raise comp.NotCompilable(
+                    f"plant {self.name!r}: the compiled right-hand side gives {got.tolist()} "
+                    f"where f(x) + G(x) u is {want.tolist()} at x = {x.tolist()}, "
+                    f"u = {u.tolist()}")
+        self._compiled = cp
+        return cp
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_compiled"] = None         # compiled code does not pickle; made again
+        return state
+
 
 def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant",
-                         params=None, x_probe=None, truth=None, dynamics=None):
+                         params=None, x_probe=None, truth=None, dynamics=None,
+                         _compiled_rhs=None):
     """Turn callables f and G into a plant block ``xdot = f(x) + G(x) u``.
 
     Parameters
@@ -194,4 +244,11 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     elif f_arity == 1 and G_arity == 1:   # f(x), G(x): skip the wrappers in the hot path
         def direct(t, x, u, params):
             return f(x) + G(x) @ u                              # (4)
-    return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth, _updfcn=direct)
+    if _compiled_rhs is not None:          # a plant of this package: its own callback
+        how = ("callback",) + tuple(_compiled_rhs)
+    elif f_arity == 1 and G_arity == 1:
+        how = ("user", f, G, dynamics)
+    else:
+        how = None
+    return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth, _updfcn=direct,
+                              _compile=how)

@@ -184,6 +184,8 @@ def _short_period_model(Z_coeffs, M_coeffs, Mq, alpha_stall, stall_width, pitch_
         "g01": lambda alpha: cz * eta_c(alpha),
         "g10": lambda alpha: (em[0] + em[1] * A(alpha) ** 2) * eta_e(alpha),
         "g11": lambda alpha: cm * eta_c(alpha),
+        # the same model for the compiled right-hand side (plants/compiled.py)
+        "_constants": [*z, *m, Mq, a_s, w, k_pu, hinge0, *ez, *em, e_loss, cz, cm, c_loss],
     }
     return truth
 
@@ -308,6 +310,7 @@ def short_period_plant(*, Z_coeffs=SHORT_PERIOD_DEFAULTS["Z_coeffs"],
     truth = _short_period_model(Z_coeffs, M_coeffs, Mq, alpha_stall, stall_width, pitch_up,
                                 elevator_Z, elevator_M, elevator_loss, canard_Z, canard_M,
                                 canard_loss)
+    constants = truth.pop("_constants")
     Z, M, Mq_fun = truth["Z"], truth["M"], truth["Mq"]
     g = [[truth["g00"], truth["g01"]], [truth["g10"], truth["g11"]]]
 
@@ -321,7 +324,8 @@ def short_period_plant(*, Z_coeffs=SHORT_PERIOD_DEFAULTS["Z_coeffs"],
                          [g[1][0](alpha), g[1][1](alpha)]], dtype=float)
 
     return control_affine_plant(f, G, 2, states=["alpha", "q"], inputs=["u[0]", "u[1]"],
-                                name=name, truth=truth)
+                                name=name, truth=truth,
+                                _compiled_rhs=("short_period_rhs", constants))
 
 
 def short_period_bounds(margin=0.2, domain=SHORT_PERIOD_DOMAIN, **kwargs):
@@ -371,6 +375,7 @@ def short_period_bounds(margin=0.2, domain=SHORT_PERIOD_DOMAIN, **kwargs):
         raise TypeError(f"short_period_bounds: unexpected keyword(s) {sorted(unknown)}")
     params = {**SHORT_PERIOD_DEFAULTS, **kwargs}
     truth = _short_period_model(**params)
+    truth.pop("_constants")
     alphas = np.linspace(lo[0], hi[0], 2001)
     gmin, gmax = np.empty((2, 2)), np.empty((2, 2))
     for j in range(2):
@@ -503,7 +508,9 @@ def rigid_body_plant(J=WIE_INERTIA, *, name="rigid_body"):
     truth = {"f": f, "G": G, "kinetic_energy": kinetic_energy,
              "angular_momentum": angular_momentum}
     return control_affine_plant(f, G, 3, states=["p", "q", "r"],
-                                inputs=["u[0]", "u[1]", "u[2]"], name=name, truth=truth)
+                                inputs=["u[0]", "u[1]", "u[2]"], name=name, truth=truth,
+                                _compiled_rhs=("rigid_body_rhs",
+                                               [*Jm.ravel(), *Jinv.ravel()]))
 
 
 def rigid_body_bounds(margin=0.2, J=WIE_INERTIA):

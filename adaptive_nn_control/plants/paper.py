@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from .._checks import real_array
 from .affine import control_affine_plant
 
 __all__ = ["paper_plant", "PAPER_A", "PAPER_W2", "PAPER_W3", "PAPER_W5", "PAPER_W6"]
@@ -14,7 +15,7 @@ PAPER_W3 = (0.02, 0.0012)                   # w3(x) = 0.02 + 0.0012 x^2
 PAPER_W5 = (0.13, -0.0017)                  # w5(x) = 0.13 - 0.0017 x^2
 
 
-def paper_plant(name="plant"):
+def paper_plant(name="plant", *, A=None, G_scale=None):
     r"""The paper's truth model (47)-(48), an aircraft-derived 2 x 2 plant.
 
     .. math::
@@ -27,6 +28,20 @@ def paper_plant(name="plant"):
     ``w3(x) = 0.02 + 0.0012 x^2``, ``w4x(x) = -2.556 x``,
     ``w4z(z) = -1.696 z``, ``w5(x) = 0.13 - 0.0017 x^2``, ``w6 = 0.02``.
 
+    Parameters
+    ----------
+    name : str
+        System name.
+    A : array_like (2, 2), optional
+        Another A in place of (47)'s (a perturbed truth for robustness
+        studies); the truth functions w1x ... w4z follow it.
+    G_scale : float or array_like (2, 2), optional
+        Multiplies G(x) elementwise (0.7: a 30% loss of effectiveness); the
+        truth functions w2 ... w6 follow it.
+
+    The plant has a compiled right-hand side (``plant.compiled()``), so the
+    compiled engine runs it, perturbed or not.
+
     Source: "Stable Local Neural Control of Uncertain Systems", section 4,
     equations (47)-(48).
 
@@ -38,31 +53,40 @@ def paper_plant(name="plant"):
     >>> round(float(plant.truth['w3'](2.0)), 6)
     0.0248
     """
-    w2, w6 = PAPER_W2, PAPER_W6
-    (a3, b3), (a5, b5) = PAPER_W3, PAPER_W5
+    A = PAPER_A.copy() if A is None else real_array(A, "A", "a 2 x 2 array of numbers",
+                                                        finite=True)
+    if A.shape != (2, 2):
+        raise ValueError(f"A: expected shape (2, 2); received shape {A.shape}")
+    S = np.ones((2, 2)) if G_scale is None else real_array(
+        G_scale, "G_scale", "a number or a 2 x 2 array of numbers", finite=True)
+    if S.shape not in ((), (2, 2)):
+        raise ValueError(f"G_scale: expected a number or shape (2, 2); received shape {S.shape}")
+    S = np.broadcast_to(S, (2, 2))
+    w2, w6 = PAPER_W2 * S[0, 0], PAPER_W6 * S[1, 1]
+    a3, b3 = PAPER_W3[0] * S[0, 1], PAPER_W3[1] * S[0, 1]
+    a5, b5 = PAPER_W5[0] * S[1, 0], PAPER_W5[1] * S[1, 0]
 
     def const(v):
         return lambda s: np.full(np.shape(s), v, dtype=float)
 
-    truth = {
-        "w1x": lambda x: PAPER_A[0, 0] * np.asarray(x, float),
-        "w1z": lambda z: PAPER_A[0, 1] * np.asarray(z, float),
-        "w2": const(w2),
-        "w3": lambda x: a3 + b3 * np.asarray(x, float) ** 2,
-        "w4x": lambda x: PAPER_A[1, 0] * np.asarray(x, float),
-        "w4z": lambda z: PAPER_A[1, 1] * np.asarray(z, float),
-        "w5": lambda x: a5 + b5 * np.asarray(x, float) ** 2,
-        "w6": const(w6),
-    }
+    def linear(a):
+        return lambda s: a * np.asarray(s, float)
+
+    def quadratic(a, b):
+        return lambda s: a + b * np.asarray(s, float) ** 2
+
+    truth = {"w1x": linear(A[0, 0]), "w1z": linear(A[0, 1]), "w2": const(w2),
+             "w3": quadratic(a3, b3), "w4x": linear(A[1, 0]), "w4z": linear(A[1, 1]),
+             "w5": quadratic(a5, b5), "w6": const(w6)}
 
     def f(x):
-        return PAPER_A @ x
+        return A @ x
 
     def G(x):
         x2 = float(x[0]) ** 2
         return np.array([[w2, a3 + b3 * x2], [a5 + b5 * x2, w6]])
 
-    (A00, A01), (A10, A11) = PAPER_A.tolist()
+    (A00, A01), (A10, A11) = A.tolist()
 
     def dynamics(x, u):
         # f(x) + G(x) u of (47), in floats: a tenth of the numpy version's cost
@@ -72,5 +96,7 @@ def paper_plant(name="plant"):
         return np.array([A00 * xv + A01 * zv + w2 * u0 + (a3 + b3 * x2) * u1,
                          A10 * xv + A11 * zv + (a5 + b5 * x2) * u0 + w6 * u1])
 
+    constants = [A00, A01, A10, A11, w2, a3, b3, a5, b5, w6]        # see paper_rhs
     return control_affine_plant(f, G, 2, states=["x", "z"], inputs=["u[0]", "u[1]"],
-                                name=name, truth=truth, dynamics=dynamics)
+                                name=name, truth=truth, dynamics=dynamics,
+                                _compiled_rhs=("paper_rhs", constants))

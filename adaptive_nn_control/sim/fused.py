@@ -15,7 +15,7 @@ import numpy as np
 
 from ..law.controller import NeuralSMCController
 
-__all__ = ["fused_closed_loop"]
+__all__ = ["fused_closed_loop", "FusedClosedLoop"]
 
 
 def fused_closed_loop(plant, ctrl, name=None):
@@ -32,8 +32,8 @@ def fused_closed_loop(plant, ctrl, name=None):
 
     Returns
     -------
-    NonlinearIOSystem
-        States: the plant's, then the controller's (labels as in the
+    FusedClosedLoop
+        A :class:`control.NonlinearIOSystem`. States: the plant's, then the controller's (labels as in the
         interconnected loop, ``<sys>_<state>``). Inputs ``xd[i]``,
         ``xd_dot[i]``. Outputs: the plant's outputs, then the controller's.
         Params: the plant's and the controller's, merged.
@@ -57,29 +57,34 @@ def fused_closed_loop(plant, ctrl, name=None):
                          f"built for ({ctrl.plant_outputs} -> {ctrl.control_labels})")
     if plant.nstates != plant.noutputs:
         raise ValueError("plant: expected outputs equal to the states (outfcn=None)")
-    n = plant.nstates
-    law = ctrl.law
-    plant_upd = plant.updfcn
-    plant_params = dict(plant.params)
-    ctrl_params = dict(ctrl.params)
+    return FusedClosedLoop(plant, ctrl, name)
 
-    def updfcn(t, x, u, params):
+
+class FusedClosedLoop(ct.NonlinearIOSystem):
+    """The fused loop of :func:`fused_closed_loop`; ``plant`` and ``ctrl`` are its blocks."""
+
+    def __init__(self, plant, ctrl, name=None):
+        self.plant = plant
+        self.ctrl = ctrl
+        delim = ct.config.defaults["iosys.state_name_delim"]   # as ct.interconnect names them
+        states = [f"{plant.name}{delim}{s}" for s in plant.state_labels] + \
+            [f"{ctrl.name}{delim}{s}" for s in ctrl.state_labels]
+        outputs = list(plant.output_labels) + list(ctrl.output_labels)
+        inputs = ctrl.ref_labels + ctrl.ref_dot_labels
+        super().__init__(self._updfcn, self._outfcn, inputs=inputs, outputs=outputs,
+                         states=states, params={**plant.params, **ctrl.params},
+                         name=name or f"{ctrl.name}_fused", dt=0)
+
+    def _updfcn(self, t, x, u, params):
+        n = self.plant.nstates
         xp, xc = x[:n], x[n:]
-        dxc, y = law.step(xc, xp, u[:n], u[n:], params)          # the law, once
+        dxc, y = self.ctrl.law.step(xc, xp, u[:n], u[n:], params)    # the law, once
         out = np.empty(x.shape[0])
-        out[:n] = plant_upd(t, xp, y[:n], params)
+        out[:n] = self.plant.updfcn(t, xp, y[:n], params)
         out[n:] = dxc
         return out
 
-    def outfcn(t, x, u, params):
+    def _outfcn(self, t, x, u, params):
+        n = self.plant.nstates
         xp, xc = x[:n], x[n:]
-        return np.concatenate([xp, law.step(xc, xp, u[:n], u[n:], params)[1]])
-
-    delim = ct.config.defaults["iosys.state_name_delim"]     # as ct.interconnect names them
-    states = [f"{plant.name}{delim}{s}" for s in plant.state_labels] + \
-        [f"{ctrl.name}{delim}{s}" for s in ctrl.state_labels]
-    outputs = list(plant.output_labels) + list(ctrl.output_labels)
-    inputs = ctrl.ref_labels + ctrl.ref_dot_labels
-    return ct.nlsys(updfcn, outfcn, inputs=inputs, outputs=outputs, states=states,
-                    params={**plant_params, **ctrl_params},
-                    name=name or f"{ctrl.name}_fused", dt=0)
+        return np.concatenate([xp, self.ctrl.law.step(xc, xp, u[:n], u[n:], params)[1]])

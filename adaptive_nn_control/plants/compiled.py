@@ -1,0 +1,152 @@
+"""Plants as compiled functions, for the compiled simulation engine.
+
+A compiled plant is a C callback ``rhs(t, x, u, p, dx)`` (pointers to
+float64 arrays; ``p`` holds the plant's constants) with the signature
+:data:`PLANT_SIGNATURE`, so that the engine, compiled once, can call any
+plant through a function pointer.
+
+- The paper's plant and the demo plants have hand-written callbacks here,
+  compiled once and cached on disk; their constants travel in ``p``.
+- A plant from :func:`~adaptive_nn_control.control_affine_plant` whose
+  ``f(x)`` and ``G(x)`` (or ``dynamics(x, u)``) numba can compile gets a
+  callback made for it when the engine first needs it (about a second;
+  it is not cached, because it closes over the user's functions). At that
+  point it is checked against the Python plant at a few seeded points.
+
+Anything else (``f(x, params)``, time-varying ``f(t, x, params)``, a
+function numba cannot compile) raises :class:`NotCompilable` with the
+reason, and the engine falls back to python-control.
+"""
+
+from math import exp
+
+import numpy as np
+from numba import carray, cfunc, njit, types
+
+__all__ = ["PLANT_SIGNATURE", "NotCompilable", "CompiledPlant", "paper_rhs",
+           "short_period_rhs", "rigid_body_rhs", "compile_user_plant"]
+
+_ptr = types.CPointer(types.float64)
+
+#: ``void rhs(double t, double *x, double *u, double *p, double *dx)``.
+PLANT_SIGNATURE = types.void(types.float64, _ptr, _ptr, _ptr, _ptr)
+
+
+class NotCompilable(ValueError):
+    """This plant (or block) cannot run on the compiled engine; the message says why."""
+
+
+class CompiledPlant:
+    """A plant's compiled right-hand side: the callback, its constants, its size."""
+
+    def __init__(self, callback, params, n, source):
+        self.callback = callback        # numba cfunc with PLANT_SIGNATURE
+        self.params = np.ascontiguousarray(params, dtype=float)
+        self.n = int(n)
+        self.source = source            # how it was made (for the engine's reason)
+
+    def __call__(self, t, x, u):
+        """The compiled right-hand side from Python (for checks and tests)."""
+        dx = np.empty(self.n)
+        _call(self.callback, float(t), np.ascontiguousarray(x, dtype=float),
+              np.ascontiguousarray(u, dtype=float), self.params, dx)
+        return dx
+
+
+@njit(cache=True)
+def _call(fn, t, x, u, p, dx):
+    fn(t, x.ctypes, u.ctypes, p.ctypes, dx.ctypes)
+
+
+# -- the paper's plant (47) -----------------------------------------------------------
+
+@cfunc(PLANT_SIGNATURE, cache=True)
+def paper_rhs(t, xp, up, pp, dxp):
+    """(47): p = (A00, A01, A10, A11, w2, a3, b3, a5, b5, w6), w3 = a3 + b3 x^2, w5 = a5 + b5 x^2."""
+    x, u, p, dx = carray(xp, 2), carray(up, 2), carray(pp, 10), carray(dxp, 2)
+    x2 = x[0] * x[0]
+    dx[0] = p[0] * x[0] + p[1] * x[1] + p[4] * u[0] + (p[5] + p[6] * x2) * u[1]
+    dx[1] = p[2] * x[0] + p[3] * x[1] + (p[7] + p[8] * x2) * u[0] + p[9] * u[1]
+
+
+# -- the short-period aircraft model ----------------------------------------------------
+
+@cfunc(PLANT_SIGNATURE, cache=True)
+def short_period_rhs(t, xp, up, pp, dxp):
+    """alpha' = q + Z(alpha) + g00 u0 + g01 u1, q' = M(alpha) + Mq q + g10 u0 + g11 u1.
+
+    p = (z1, z2, z3, m1, m2, m3, Mq, alpha_stall, stall_width, pitch_up, hinge0,
+    ez0, ez2, em0, em2, elevator_loss, cz, cm, canard_loss); see
+    :func:`~adaptive_nn_control.short_period_plant`.
+    """
+    x, u, p, dx = carray(xp, 2), carray(up, 2), carray(pp, 19), carray(dxp, 2)
+    a, q = x[0], x[1]
+    r = (a - p[7]) / p[8]
+    stall = 1.0 / (1.0 + exp(-r))                                # smooth step
+    hinge = p[8] * np.logaddexp(0.0, r) - p[10]                  # smooth max(0, a - a_s)
+    Z = p[0] * a + p[1] * a ** 2 + p[2] * a ** 3
+    M = p[3] * a + p[4] * a ** 2 + p[5] * a ** 3 + p[9] * hinge
+    eta_e = 1.0 - p[15] * stall
+    eta_c = 1.0 - p[18] * stall
+    dx[0] = q + Z + (p[11] + p[12] * a * a) * eta_e * u[0] + p[16] * eta_c * u[1]
+    dx[1] = M + p[6] * q + (p[13] + p[14] * a * a) * eta_e * u[0] + p[17] * eta_c * u[1]
+
+
+# -- the rigid body --------------------------------------------------------------------
+
+@cfunc(PLANT_SIGNATURE, cache=True)
+def rigid_body_rhs(t, xp, up, pp, dxp):
+    """omega' = J^-1 (-omega x J omega + tau); p = (J (row-major 3 x 3), J^-1 (same))."""
+    w, u, p, dx = carray(xp, 3), carray(up, 3), carray(pp, 18), carray(dxp, 3)
+    h0 = p[0] * w[0] + p[1] * w[1] + p[2] * w[2]                 # h = J omega
+    h1 = p[3] * w[0] + p[4] * w[1] + p[5] * w[2]
+    h2 = p[6] * w[0] + p[7] * w[1] + p[8] * w[2]
+    m0 = -(w[1] * h2 - w[2] * h1) + u[0]                         # -omega x h + tau
+    m1 = -(w[2] * h0 - w[0] * h2) + u[1]
+    m2 = -(w[0] * h1 - w[1] * h0) + u[2]
+    for i in range(3):
+        dx[i] = p[9 + 3 * i] * m0 + p[10 + 3 * i] * m1 + p[11 + 3 * i] * m2
+
+
+# -- a user's plant ----------------------------------------------------------------------
+
+def _first_line(exc):
+    text = str(exc).strip().splitlines()
+    return next((ln for ln in text if ln.strip()), type(exc).__name__)[:200]
+
+
+def compile_user_plant(f, G, n, dynamics=None):
+    """A :class:`CompiledPlant` from ``f(x)``, ``G(x)`` or ``dynamics(x, u)``.
+
+    Raises :class:`NotCompilable` when numba cannot compile them.
+    """
+    import numba
+    try:
+        if dynamics is not None:
+            dyn = numba.njit(dynamics)
+
+            @cfunc(PLANT_SIGNATURE)
+            def rhs(t, xp, up, pp, dxp):
+                x, u, dx = carray(xp, n), carray(up, n), carray(dxp, n)
+                r = dyn(x, u)
+                for i in range(n):
+                    dx[i] = r[i]
+            source = "dynamics(x, u), compiled by numba"
+        else:
+            fj, Gj = numba.njit(f), numba.njit(G)
+
+            @cfunc(PLANT_SIGNATURE)
+            def rhs(t, xp, up, pp, dxp):
+                x, u, dx = carray(xp, n), carray(up, n), carray(dxp, n)
+                fx = fj(x)
+                Gx = Gj(x)
+                for i in range(n):
+                    acc = fx[i]
+                    for k in range(n):
+                        acc += Gx[i, k] * u[k]                  # (4)
+                    dx[i] = acc
+            source = "f(x) and G(x), compiled by numba"
+    except Exception as exc:        # numba's typing errors are long: keep the first line
+        raise NotCompilable(f"numba could not compile the plant's functions: "
+                            f"{_first_line(exc)}") from None
+    return CompiledPlant(rhs, np.zeros(0), n, source)

@@ -1,0 +1,202 @@
+"""The compiled engine: a closed loop recognized, compiled and integrated in one call.
+
+:func:`plan` looks at a system and says whether the engine can run it:
+
+- a loop of :func:`~adaptive_nn_control.fused_closed_loop`;
+- an interconnection of exactly two blocks, a compiled plant
+  (:class:`~adaptive_nn_control.ControlAffinePlant` whose ``compiled()``
+  succeeds) and a :class:`~adaptive_nn_control.NeuralSMCController`, wired
+  in any way python-control allows (``closed_loop``,
+  ``create_neural_smc_iosystem`` or the user's own ``ct.interconnect``,
+  with any selection of outputs), as long as the controller's inputs do
+  not depend on its own outputs;
+- the controller's law entirely in the kernel: no nominal model ``f0``,
+  ``G0`` and no basis evaluated in Python;
+- solver settings the port has: ``method`` RK23 or RK45, ``rtol``,
+  ``atol``, ``max_step``, ``first_step``.
+
+Anything else raises :class:`~adaptive_nn_control.plants.compiled.NotCompilable`
+naming the block and the reason; :func:`~adaptive_nn_control.simulate`
+then falls back to python-control (``engine="auto"``) or raises
+(``engine="compiled"``). :func:`run` integrates with :mod:`.rk` and
+returns the :class:`control.TimeResponseData` that
+:func:`control.input_output_response` would.
+"""
+
+import warnings
+
+import control as ct
+import numpy as np
+
+from ..law.controller import NeuralSMCController
+from ..plants.compiled import NotCompilable
+from . import loop as loop_kernel
+from . import rk
+from .fused import FusedClosedLoop
+
+__all__ = ["ENGINES", "EnginePlan", "plan", "run"]
+
+#: The values of ``simulate(..., engine=...)``.
+ENGINES = ("auto", "compiled", "python-control")
+
+_METHODS = {"RK23": rk.RK23, "RK45": rk.RK45}
+_OPTIONS = ("rtol", "atol", "max_step", "first_step")
+
+
+class EnginePlan:
+    """What the compiled engine needs of one closed loop (made by :func:`plan`)."""
+
+    def __init__(self, sys, plant, ctrl, compiled, offsets, connect, feed, output, reason):
+        self.sys, self.plant, self.ctrl, self.compiled = sys, plant, ctrl, compiled
+        self.offsets = offsets          # plant_x, ctrl_x, plant_y, ctrl_y, plant_v, ctrl_v
+        self.connect, self.feed, self.output = connect, feed, output
+        self.reason = reason
+
+
+def _check_law(ctrl):
+    law = ctrl.law
+    if law.f0 is not None or law.G0 is not None:
+        raise NotCompilable(f"controller {ctrl.name!r}: its nominal model f0/G0 is Python code")
+    if law.external:
+        kinds = sorted({type(b).__name__ for b, _ in law.external})
+        raise NotCompilable(f"controller {ctrl.name!r}: basis {', '.join(kinds)} is evaluated "
+                            "in Python (only the shipped bases are compiled)")
+
+
+def _compiled_plant(plant):
+    if not hasattr(plant, "compiled"):
+        raise NotCompilable(f"block {plant.name!r} ({type(plant).__name__}) is not a "
+                            "ControlAffinePlant, so it has no compiled right-hand side")
+    if plant.noutputs != plant.nstates or plant.outfcn is not None:
+        raise NotCompilable(f"plant {plant.name!r}: its outputs are not its states")
+    return plant.compiled()
+
+
+def plan(sys):
+    """An :class:`EnginePlan` for ``sys``, or :class:`NotCompilable` saying why not."""
+    if isinstance(sys, FusedClosedLoop):
+        plant, ctrl = sys.plant, sys.ctrl
+        _check_law(ctrl)
+        compiled = _compiled_plant(plant)
+        n, ny_c = plant.nstates, ctrl.noutputs
+        nY, nV = n + ny_c, n + 3 * n            # Y = [x_p, y_c], V = [u_p, (x, xd, xd_dot)]
+        connect = np.zeros((nV, nY))
+        connect[:n, n:2 * n] = np.eye(n)        # plant inputs <- u*
+        connect[n:2 * n, :n] = np.eye(n)        # controller's x <- plant states
+        feed = np.zeros((nV, 2 * n))
+        feed[2 * n:, :] = np.eye(2 * n)         # xd, xd_dot <- external inputs
+        output = np.hstack([np.eye(nY), np.zeros((nY, nV))])
+        offsets = dict(plant_x=0, ctrl_x=n, plant_y=0, ctrl_y=n, plant_v=0, ctrl_v=n)
+        return EnginePlan(sys, plant, ctrl, compiled, offsets, connect, feed, output,
+                          f"fused loop of {plant.name!r} and {ctrl.name!r}, plant "
+                          f"{compiled.source}")
+    if not isinstance(sys, ct.InterconnectedSystem):
+        raise NotCompilable(f"system {getattr(sys, 'name', sys)!r} ({type(sys).__name__}) "
+                            "is neither a closed loop of a plant and a NeuralSMCController "
+                            "nor a fused loop")
+    blocks = list(sys.syslist)
+    ctrls = [i for i, b in enumerate(blocks) if isinstance(b, NeuralSMCController)]
+    if len(blocks) != 2 or len(ctrls) != 1:
+        names = [f"{b.name!r} ({type(b).__name__})" for b in blocks]
+        raise NotCompilable(f"system {sys.name!r}: the engine runs a plant and one "
+                            f"NeuralSMCController; this loop has the blocks {', '.join(names)}")
+    ic = ctrls[0]
+    ip = 1 - ic
+    plant, ctrl = blocks[ip], blocks[ic]
+    _check_law(ctrl)
+    compiled = _compiled_plant(plant)
+    if plant.ninputs != ctrl.law.n:
+        raise NotCompilable(f"plant {plant.name!r}: {plant.ninputs} inputs, but the "
+                            f"controller drives {ctrl.law.n}")
+    offsets = dict(plant_x=sys.state_offset[ip], ctrl_x=sys.state_offset[ic],
+                   plant_y=sys.output_offset[ip], ctrl_y=sys.output_offset[ic],
+                   plant_v=sys.input_offset[ip], ctrl_v=sys.input_offset[ic])
+    connect = np.array(sys.connect_map, dtype=float)
+    rows = slice(offsets["ctrl_v"], offsets["ctrl_v"] + ctrl.ninputs)
+    cols = slice(offsets["ctrl_y"], offsets["ctrl_y"] + ctrl.noutputs)
+    if np.any(connect[rows, cols]):
+        raise NotCompilable(f"controller {ctrl.name!r}: its inputs depend on its own outputs "
+                            "(an algebraic loop through the controller)")
+    return EnginePlan(sys, plant, ctrl, compiled, offsets, connect,
+                      np.array(sys.input_map, dtype=float),
+                      np.array(sys.output_map, dtype=float),
+                      f"interconnection of {plant.name!r} and {ctrl.name!r}, plant "
+                      f"{compiled.source}")
+
+
+def check_solver(solver):
+    """``(method code, options)`` of solver settings the port has, else NotCompilable."""
+    method = solver.get("method", "RK45")
+    if not isinstance(method, str) or method not in _METHODS:
+        raise NotCompilable(f"solver['method'] = {method!r}: the compiled engine has "
+                            f"{sorted(_METHODS)}")
+    extra = sorted(k for k in solver if k != "method" and k not in _OPTIONS)
+    if extra:
+        raise NotCompilable(f"solver option(s) {extra}: the compiled engine has "
+                            f"{list(_OPTIONS)}")
+    return _METHODS[method], {k: v for k, v in solver.items() if k != "method"}
+
+
+def _merged_params(sys, ctrl, params):
+    """The params the controller sees, as python-control merges them."""
+    if isinstance(sys, FusedClosedLoop):
+        return {**sys.params, **(params or {})}
+    return {**ctrl.params, **sys.params, **(params or {})}
+
+
+def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
+    """Integrate the plan's loop; ``(resp, rhs_evaluations, status, message)``.
+
+    ``timepts``, ``U`` (inputs x time points) and ``X0`` are checked
+    already. The response is what :func:`control.input_output_response`
+    returns for the same call (its time points, states, outputs and inputs).
+    """
+    sys, ctrl, law = p.sys, p.ctrl, p.ctrl.law
+    method, opts = check_solver(solver)
+    n_states = sys.nstates
+    rtol = float(opts.get("rtol", 1e-3))
+    if rtol < 100 * np.finfo(float).eps:
+        warnings.warn("At least one element of `rtol` is too small. Setting `rtol = "
+                      f"np.maximum(rtol, {100 * np.finfo(float).eps})`.", stacklevel=3)
+        rtol = 100 * np.finfo(float).eps
+    atol = np.broadcast_to(np.asarray(opts.get("atol", 1e-6), dtype=float),
+                           (n_states,)).copy()
+    max_step = float(opts.get("max_step", np.inf))
+    first = opts.get("first_step")
+    first_step = 0.0 if first is None else float(first)
+    T = np.ascontiguousarray(timepts, dtype=float)
+    t_eval = T if t_eval is None else np.ascontiguousarray(t_eval, dtype=float)
+    if np.any(t_eval < T[0]) or np.any(t_eval > T[-1]) or np.any(np.diff(t_eval) <= 0):
+        raise ValueError("t_eval: expected increasing times within [timepts[0], timepts[-1]]")
+    P = law.parse_params(_merged_params(sys, ctrl, params))["kernel"]
+    o = p.offsets
+    n = law.n
+    L = loop_kernel.Loop(
+        plant_x=o["plant_x"], n_plant=p.plant.nstates, ctrl_x=o["ctrl_x"],
+        n_ctrl=ctrl.nstates, plant_y=o["plant_y"], ctrl_y=o["ctrl_y"],
+        n_ctrl_y=ctrl.noutputs, plant_v=o["plant_v"], ctrl_v=o["ctrl_v"],
+        connect=np.ascontiguousarray(p.connect), feed=np.ascontiguousarray(p.feed),
+        output=np.ascontiguousarray(p.output), T=T,
+        U=np.ascontiguousarray(U, dtype=float).reshape(-1, T.size),
+        plant_p=p.compiled.params, f_zero=np.zeros(n), G_zero=np.zeros((n, n)),
+        xi_none=np.zeros(0))
+    F, S = law.feature_map, law.spec
+    y0 = np.ascontiguousarray(X0, dtype=float)
+    status, X, n_eval, nfev, _ = rk.solve(
+        method, L, F, S, P, p.compiled.callback, loop_kernel.loop_work(L, F, S),
+        rk.work(method, y0.size), float(T[0]),
+        float(T[-1]), y0, t_eval, rtol, atol, max_step,
+        first_step, int(max_evaluations or 0))
+    t_out = t_eval[:n_eval]
+    X = X[:n_eval]                                   # one row per time
+    Y, Uo = loop_kernel.outputs_at(L, F, S, P, p.compiled.callback,
+                                   loop_kernel.loop_work(L, F, S), t_out, X, np.empty(n_states))
+    X = np.ascontiguousarray(X.T)
+    message = None if status == 0 else rk.STATUS_MESSAGES[status]
+    resp = ct.TimeResponseData(
+        t_out, Y, X, Uo, params=params, issiso=sys.issiso(),
+        output_labels=sys.output_labels, input_labels=sys.input_labels,
+        state_labels=sys.state_labels, sysname=sys.name,
+        title="Input/output response for " + sys.name, transpose=False, return_x=False,
+        squeeze=None, success=status == 0, message=message)
+    return resp, int(nfev), status, message

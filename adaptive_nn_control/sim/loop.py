@@ -1,0 +1,140 @@
+"""A closed loop of a plant and the neural controller, compiled: its right-hand side and outputs.
+
+The loop is described as python-control describes an interconnection: a
+vector ``Y`` of all block outputs, a vector ``V`` of all block inputs, and
+
+    V = connect @ Y + feed @ u(t)          (python-control's connect_map, input_map)
+    y = output @ [Y, V]                    (its output_map)
+
+with ``u(t)`` the external inputs, interpolated linearly between the
+time points as :func:`control.input_output_response` does. The plant has
+no direct feedthrough (its outputs are its states), and the controller's
+inputs do not depend on its own outputs (checked by the engine), so one
+pass evaluates the loop: plant outputs, controller inputs, controller
+(the law), plant inputs, plant.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .._numba import borrowed
+from ..law.kernel import law, work
+
+__all__ = ["Loop", "LoopWork", "loop_work", "inputs_at", "rhs", "outputs_at"]
+
+
+class Loop(NamedTuple):
+    """Where each block's states, outputs and inputs sit, and the maps between them."""
+
+    plant_x: int                   # first plant state in X
+    n_plant: int                   # plant states (= its outputs)
+    ctrl_x: int                    # first controller state in X
+    n_ctrl: int                    # controller states
+    plant_y: int                   # first plant output in Y
+    ctrl_y: int                    # first controller output in Y
+    n_ctrl_y: int                  # controller outputs
+    plant_v: int                   # first plant input in V
+    ctrl_v: int                    # first controller input in V (x, xd, xd_dot)
+    connect: np.ndarray            # (len V, len Y)
+    feed: np.ndarray               # (len V, number of external inputs)
+    output: np.ndarray             # (outputs, len Y + len V)
+    T: np.ndarray                  # time points of the external inputs
+    U: np.ndarray                  # (inputs, len T)
+    plant_p: np.ndarray            # the compiled plant's constants
+    f_zero: np.ndarray             # (n,) no nominal model
+    G_zero: np.ndarray             # (n, n)
+    xi_none: np.ndarray            # (0,) no external features
+
+
+class LoopWork(NamedTuple):
+    """Scratch of one pass through the loop (one set per integration)."""
+
+    u: np.ndarray                  # external inputs at t
+    Y: np.ndarray                  # all block outputs
+    V: np.ndarray                  # all block inputs
+    law: object                    # the law's scratch (kernel.Work)
+
+
+@njit(cache=True, error_model="numpy")
+def loop_work(L, F, S):
+    """Fresh scratch for :func:`rhs` and :func:`outputs`."""
+    return LoopWork(np.empty(L.U.shape[0]), np.empty(L.connect.shape[1]),
+                    np.empty(L.connect.shape[0]), work(F, S))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def inputs_at(L, t, u):
+    """u(t) into ``u``: linear interpolation between the time points, as python-control's ``ufun``."""
+    N = L.T.shape[0]
+    idx = min(max(np.searchsorted(L.T, t, side="left"), 1), N - 1)
+    dt = (t - L.T[idx - 1]) / (L.T[idx] - L.T[idx - 1])
+    for i in range(u.shape[0]):
+        u[i] = L.U[i, idx - 1] * (1.0 - dt) + L.U[i, idx] * dt
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rows(M, lo, hi, vec, out):
+    """``out[i] += sum_j M[i, j] vec[j]`` for the rows lo .. hi - 1."""
+    for i in range(lo, hi):
+        acc = 0.0
+        for j in range(vec.shape[0]):
+            acc += M[i, j] * vec[j]
+        out[i] += acc
+
+
+@njit(cache=True, error_model="numpy")
+def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
+    """One pass through the loop at (t, X), filling ``W.Y``, ``W.V`` and ``dX``."""
+    n = S.n
+    u, Y, V = W.u, W.Y, W.V
+    inputs_at(L, t, u)
+    Y[:] = 0.0
+    V[:] = 0.0
+    xp = X[L.plant_x:L.plant_x + L.n_plant]
+    Y[L.plant_y:L.plant_y + L.n_plant] = xp                  # plant outputs: its states
+    # the controller's inputs (x, xd, xd_dot): plant outputs and references
+    c = L.ctrl_v
+    _rows(L.connect, c, c + 3 * n, Y, V)
+    _rows(L.feed, c, c + 3 * n, u, V)
+    law(F, S, P, X[L.ctrl_x:L.ctrl_x + L.n_ctrl], V[c:c + n], V[c + n:c + 2 * n],
+        V[c + 2 * n:c + 3 * n], L.f_zero, L.G_zero, L.xi_none, W.law,
+        dX[L.ctrl_x:L.ctrl_x + L.n_ctrl], Y[L.ctrl_y:L.ctrl_y + L.n_ctrl_y], L.xi_none)
+    # the plant's inputs: the controller's outputs (and anything else wired in)
+    _rows(L.connect, L.plant_v, L.plant_v + n, Y, V)
+    _rows(L.feed, L.plant_v, L.plant_v + n, u, V)
+    plant_fn(t, xp.ctypes, V[L.plant_v:L.plant_v + n].ctypes, L.plant_p.ctypes,
+             dX[L.plant_x:L.plant_x + L.n_plant].ctypes)
+
+
+@njit(cache=True, error_model="numpy")
+def rhs(L, F, S, P, plant_fn, W, t, X, dX):
+    """dX/dt of the closed loop, into ``dX``."""
+    _evaluate(L, F, S, P, plant_fn, W, t, X, dX)
+
+
+@njit(cache=True, error_model="numpy")
+def outputs_at(L, F, S, P, plant_fn, W, times, X, dX):
+    """Outputs and inputs at each time: ``(y (outputs, len times), u (inputs, len times))``.
+
+    The outputs are ``output @ [Y, V]``, as python-control computes them.
+    ``X`` has one row per time. ``W`` (:func:`loop_work`) and ``dX`` (one
+    state vector) are scratch owned by the caller.
+    """
+    L, F, S, P, W, X, dX = borrowed(L), borrowed(F), borrowed(S), borrowed(P), borrowed(W), \
+        borrowed(X), borrowed(dX)
+    Yo = np.zeros((L.output.shape[0], times.shape[0]))
+    Uo = np.empty((L.U.shape[0], times.shape[0]))
+    nY = W.Y.shape[0]
+    for k in range(times.shape[0]):
+        _evaluate(L, F, S, P, plant_fn, W, times[k], X[k], dX)
+        for i in range(Yo.shape[0]):
+            acc = 0.0
+            for j in range(nY):
+                acc += L.output[i, j] * W.Y[j]
+            for j in range(W.V.shape[0]):
+                acc += L.output[i, nY + j] * W.V[j]
+            Yo[i, k] = acc
+        Uo[:, k] = W.u
+    return Yo, Uo

@@ -1,0 +1,245 @@
+"""scipy's RK23 and RK45, compiled, integrating the compiled closed loop.
+
+A faithful port of :mod:`scipy.integrate._ivp.rk` and of the loop of
+:func:`scipy.integrate.solve_ivp` with ``t_eval``: the same Butcher tableaux
+(Bogacki-Shampine 3(2), Dormand-Prince 5(4)), the same first-step
+selection, error norm (RMS of the error over ``atol + rtol max(|y|,
+|y_new|)``), step-size controller (safety 0.9, factors in [0.2, 10], no
+growth right after a rejection), minimum step, and dense output at the
+requested times (cubic Hermite for RK23, scipy's quartic for RK45). A test
+holds it to scipy step for step on the closed loop.
+
+Why not CyRK: its numba entry point (``nbsolve2_ivp``) calls a C callback
+whose only data is one flat float64 array, so the loop's tables (integer
+layouts, bases, maps) would have to be packed into floats or frozen into a
+callback compiled anew for every controller, and its results do not give
+the right-hand-side count that ``simulate`` reports. The port is small, is
+compiled once for every loop, and matches scipy's choices exactly.
+
+The right-hand side is :func:`adaptive_nn_control.sim.loop.rhs`.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .._numba import borrowed
+from .loop import _evaluate, rhs
+
+__all__ = ["RK23", "RK45", "RKWork", "work", "solve", "STATUS_MESSAGES"]
+
+RK23, RK45 = 0, 1
+
+# Bogacki-Shampine 3(2), as scipy.integrate.RK23
+C23 = np.array([0.0, 1 / 2, 3 / 4])
+A23 = np.array([[0.0, 0.0, 0.0], [1 / 2, 0.0, 0.0], [0.0, 3 / 4, 0.0]])
+B23 = np.array([2 / 9, 1 / 3, 4 / 9])
+E23 = np.array([5 / 72, -1 / 12, -1 / 9, 1 / 8])
+P23 = np.array([[1.0, -4 / 3, 5 / 9], [0.0, 1.0, -2 / 3], [0.0, 4 / 3, -8 / 9],
+                [0.0, -1.0, 1.0]])
+
+# Dormand-Prince 5(4), as scipy.integrate.RK45
+C45 = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
+A45 = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [1 / 5, 0.0, 0.0, 0.0, 0.0],
+    [3 / 40, 9 / 40, 0.0, 0.0, 0.0],
+    [44 / 45, -56 / 15, 32 / 9, 0.0, 0.0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656]])
+B45 = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+E45 = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+P45 = np.array([
+    [1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0.0, 0.0, 0.0, 0.0],
+    [0.0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+    [0.0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0.0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+    [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423]])
+
+SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
+
+#: ``status`` of :func:`solve`, as solve_ivp words it (and the budget).
+STATUS_MESSAGES = {0: "The solver successfully reached the end of the integration interval.",
+                   -1: "Required step size is less than spacing between numbers.",
+                   -2: "The budget of right-hand-side evaluations (max_evaluations) is spent."}
+
+
+@njit(cache=True, error_model="numpy")
+def _initial_step(L, F, S, P, plant_fn, W, t0, y0, t_bound, max_step, f0, order, rtol, atol):
+    """scipy's ``select_initial_step`` (Hairer, Norsett and Wanner, II.4); one evaluation."""
+    interval = abs(t_bound - t0)
+    if interval == 0.0:
+        return 0.0
+    n = y0.shape[0]
+    scale = atol + np.abs(y0) * rtol
+    d0 = np.sqrt(np.sum((y0 / scale) ** 2) / n)              # RMS norms, as scipy's
+    d1 = np.sqrt(np.sum((f0 / scale) ** 2) / n)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    f1 = np.empty(n)
+    rhs(L, F, S, P, plant_fn, W, t0 + h0, y0 + h0 * f0, f1)
+    d2 = np.sqrt(np.sum(((f1 - f0) / scale) ** 2) / n) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1))
+    return min(100 * h0, h1, interval, max_step)
+
+
+class RKWork(NamedTuple):
+    """Scratch of one integration (made by :func:`work`, owned by the caller)."""
+
+    K: np.ndarray                  # the stages; K[-1] = f(t_new, y_new)
+    y: np.ndarray
+    y_new: np.ndarray
+    y_stage: np.ndarray
+    dy: np.ndarray
+    bx: np.ndarray                 # dense-output weights
+
+
+@njit(cache=True)
+def work(method, n):
+    """Fresh :class:`RKWork` for ``n`` states."""
+    n_stages = 3 if method == RK23 else 6
+    return RKWork(np.empty((n_stages + 1, n)), np.empty(n), np.empty(n), np.empty(n),
+                  np.empty(n), np.empty(n_stages + 1))
+
+
+@njit(cache=True, error_model="numpy")
+def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, atol, max_step,
+          first_step, max_evaluations):
+    """Integrate the loop from ``t0`` to ``t_bound``; the state at every ``t_eval``.
+
+    ``W``: the loop's scratch (:func:`~adaptive_nn_control.sim.loop.loop_work`),
+    ``R``: the integrator's (:func:`work`), both owned by the caller.
+    ``atol``: one per state. ``first_step`` <= 0: chosen as scipy does.
+    ``max_evaluations`` <= 0: no budget. Returns ``(status, Y, n_eval, nfev,
+    step_times)``: status as :data:`STATUS_MESSAGES`, ``Y`` (len(t_eval),
+    states) of which the first ``n_eval`` rows are filled, the number of
+    right-hand-side evaluations, and the end of every accepted step.
+    """
+    if method == RK23:
+        A, B, C, E, Pd, order = A23, B23, C23, E23, P23, 2
+    else:
+        A, B, C, E, Pd, order = A45, B45, C45, E45, P45, 4
+    # the records live as long as this call: pass them on without reference counts
+    L, F, S, P, W, R = borrowed(L), borrowed(F), borrowed(S), borrowed(P), borrowed(W), \
+        borrowed(R)
+    n_stages = B.shape[0]
+    n = y0.shape[0]
+    exponent = -1.0 / (order + 1)
+    Y = np.empty((t_eval.shape[0], n))          # one row per output time
+    steps = np.empty(1024)
+    n_steps = 0
+    K, y, y_new, y_stage, dy, bx = R.K, R.y, R.y_new, R.y_stage, R.dy, R.bx
+    y[:] = y0
+    t = t0
+    rhs(L, F, S, P, plant_fn, W, t, y, K[0])     # f = fun(t0, y0)
+    nfev = 1
+    if first_step > 0.0:
+        h_abs = first_step
+    else:
+        h_abs = _initial_step(L, F, S, P, plant_fn, W, t, y, t_bound, max_step, K[0].copy(),
+                              order, rtol, atol)
+        nfev += 1
+    i_eval = 0
+    status = 1
+    while status == 1:
+        if t == t_bound:
+            status = 0
+            break
+        # -- one step, scipy's RungeKutta._step_impl --
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        h_abs = min(max(h_abs, min_step), max_step)
+        accepted, rejected = False, False
+        t_new, h = t, 0.0
+        while not accepted:
+            if h_abs < min_step:
+                status = -1
+                break
+            if max_evaluations > 0 and nfev + n_stages > max_evaluations:
+                status = -2
+                break
+            t_new = min(t + h_abs, t_bound)
+            h = t_new - t
+            h_abs = abs(h)
+            for s in range(1, n_stages + 1):
+                # the stage's sum over j, K^T a (the same order of operations as
+                # scipy's np.dot, laid out so that the loops over states vectorize)
+                dy[:] = 0.0
+                if s < n_stages:                 # K[s] = f(t + c_s h, y + h sum_j a_sj K[j])
+                    for j in range(s):
+                        a = A[s, j]
+                        for i in range(n):
+                            dy[i] += K[j, i] * a
+                    for i in range(n):
+                        y_stage[i] = y[i] + dy[i] * h
+                    t_stage = t + C[s] * h
+                else:                            # y_new = y + h sum_j b_j K[j]; K[-1] = f(t + h, y_new)
+                    for j in range(n_stages):
+                        b = B[j]
+                        for i in range(n):
+                            dy[i] += K[j, i] * b
+                    for i in range(n):
+                        y_new[i] = y[i] + h * dy[i]
+                        y_stage[i] = y_new[i]
+                    t_stage = t + h
+                _evaluate(L, F, S, P, plant_fn, W, t_stage, y_stage, K[s])
+            nfev += n_stages
+            # error estimate h E^T K, RMS over atol + rtol max(|y|, |y_new|)
+            dy[:] = 0.0
+            for j in range(n_stages + 1):
+                e = E[j]
+                for i in range(n):
+                    dy[i] += K[j, i] * e
+            for i in range(n):
+                dy[i] = dy[i] * h / (atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol)
+            total = 0.0
+            for i in range(n):
+                total += dy[i] * dy[i]
+            error_norm = np.sqrt(total / n)
+            if error_norm < 1.0:
+                factor = MAX_FACTOR if error_norm == 0.0 else \
+                    min(MAX_FACTOR, SAFETY * error_norm ** exponent)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                accepted = True
+            else:
+                h_abs *= max(MIN_FACTOR, SAFETY * error_norm ** exponent)
+                rejected = True
+        if not accepted:
+            break
+        # -- dense output at the requested times in (t, t_new], solve_ivp's loop:
+        # y(t + x h) = y + h K^T P (x, x^2, ...) --
+        while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new:
+            x = (t_eval[i_eval] - t) / h
+            for j in range(n_stages + 1):
+                acc, p = 0.0, x
+                for k in range(Pd.shape[1]):
+                    acc += Pd[j, k] * p
+                    p *= x
+                bx[j] = acc
+            dy[:] = 0.0
+            for j in range(n_stages + 1):
+                b = bx[j]
+                for i in range(n):
+                    dy[i] += K[j, i] * b
+            for i in range(n):
+                Y[i_eval, i] = h * dy[i] + y[i]
+            i_eval += 1
+        if n_steps == steps.shape[0]:
+            grown = np.empty(2 * n_steps)
+            grown[:n_steps] = steps
+            steps = grown
+        steps[n_steps] = t_new
+        n_steps += 1
+        t = t_new
+        y[:] = y_new
+        K[0] = K[n_stages]                       # f = f_new
+        if t - t_bound >= 0:
+            status = 0
+    return status, Y, i_eval, nfev, steps[:n_steps]
