@@ -1,10 +1,14 @@
 """Run ``ct.input_output_response`` with the settings the law needs, and check it."""
 
+import copy
+import numbers
 import time
 import warnings
 
 import control as ct
 import numpy as np
+
+from ..plants.compiled import NotCompilable
 
 __all__ = ["DEFAULT_SOLVER", "SimulationError", "DomainWarning", "check_response",
            "check_domain", "simulate"]
@@ -106,7 +110,7 @@ def _as_float_array(value, argname, what):
 
 def _check_signals(sys, timepts, inputs, X0, params, solver):
     """Clear errors for arguments python-control would reject deep inside, or ignore."""
-    if not isinstance(sys, ct.InputOutputSystem) or not hasattr(sys, "_rhs"):
+    if not isinstance(sys, ct.NonlinearIOSystem):
         raise TypeError(f"sys: expected a control.NonlinearIOSystem; received "
                         f"{type(sys).__name__}")
     T = _as_float_array(timepts, "timepts", "an array of times")
@@ -119,6 +123,8 @@ def _check_signals(sys, timepts, inputs, X0, params, solver):
         pass
     elif U.ndim == 0:
         U = np.full((sys.ninputs, T.size), float(U))
+    elif U.ndim == 2 and U.shape == (sys.ninputs, T.size):
+        pass
     else:
         U2 = U.reshape(1, -1) if U.ndim == 1 and sys.ninputs == 1 else U
         if U2.shape != (sys.ninputs, T.size):
@@ -151,57 +157,38 @@ def _check_signals(sys, timepts, inputs, X0, params, solver):
     if isinstance(method, str) and method not in SOLVE_IVP_METHODS:
         raise ValueError(f"solver['method']: expected one of {SOLVE_IVP_METHODS} (or a "
                          f"scipy OdeSolver class); received {method!r}")
+    if sys.ninputs and U.ndim == 1 and U.size == T.size:
+        U = U.reshape(1, -1)
+    return T, (U if sys.ninputs else np.zeros((0, T.size))), X
 
 
-def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None,
-             domain="warn"):
-    """Simulate with ``ct.input_output_response`` and count right-hand-side calls.
+class _BudgetSpent(Exception):
+    """Raised inside python-control's run when max_evaluations is reached."""
 
-    Parameters
-    ----------
-    sys : NonlinearIOSystem
-        Usually a closed loop.
-    timepts, inputs, X0, params
-        As for :func:`control.input_output_response`.
-    solver : dict, optional
-        ``method``, ``rtol``, ``atol`` and any other :func:`scipy.integrate.solve_ivp`
-        keyword; default :data:`DEFAULT_SOLVER`.
-    t_eval : array_like, optional
-        Output times; default ``timepts``.
-    domain : {'warn', 'raise', 'ignore'}
-        What to do when a neural controller's ``domain_excess`` output shows
-        the state left the networks' domain: a :class:`DomainWarning`
-        (default), a :class:`SimulationError`, or nothing.
 
-    Returns
-    -------
-    resp : TimeResponseData
-        Checked with :func:`check_response`.
-    info : dict
-        ``rhs_evaluations``, ``wall_time_s`` and ``solver``.
-    """
-    if domain not in ("warn", "raise", "ignore"):
-        raise ValueError(f"domain: expected 'warn', 'raise' or 'ignore'; received {domain!r}")
-    solver = dict(DEFAULT_SOLVER if solver is None else solver)
-    _check_signals(sys, timepts, inputs, X0, params, solver)
-    method = solver.pop("method", "RK45")
+def _python_control(sys, T, inputs, X0, params, method, solver, t_eval, max_evaluations):
+    """``ct.input_output_response`` on a copy of ``sys`` that counts its right-hand sides."""
     count = [0]
-    inner = sys._rhs
+    clone = copy.copy(sys)              # the caller's system is never touched
+    rhs = type(clone)._rhs
 
     def counted(t, x, u):
         count[0] += 1
-        return inner(t, x, u)
+        if max_evaluations is not None and count[0] > max_evaluations:
+            raise _BudgetSpent()
+        return rhs(clone, t, x, u)
 
-    # count calls without touching the system's behaviour: an instance
-    # attribute shadows the method for this run only
-    sys._rhs = counted
-    t0 = time.perf_counter()
+    clone._rhs = counted
     try:
         resp = ct.input_output_response(
-            sys, timepts, inputs, X0, params=params, solve_ivp_method=method,
-            solve_ivp_kwargs=solver, t_eval=timepts if t_eval is None else t_eval)
+            clone, T, inputs, X0, params=params, solve_ivp_method=method,
+            solve_ivp_kwargs=solver, t_eval=T if t_eval is None else t_eval)
     except SimulationError:
         raise
+    except _BudgetSpent:
+        raise SimulationError(
+            f"the budget of {max_evaluations} right-hand-side evaluations (max_evaluations) "
+            "was spent before the end of the run") from None
     except RuntimeError as exc:
         # python-control 0.10.2 detects algebraic loops by comparing signals
         # with ==, so a NaN in any block's output also reads as a loop
@@ -214,8 +201,108 @@ def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None,
         # python-control raises a plain RuntimeError when solve_ivp gives up
         raise SimulationError(f"the solver failed: {exc} (the closed loop may have "
                               "diverged; check the bounds on G, eps and the rates)") from exc
-    finally:
-        del sys._rhs
+    return resp, count[0]
+
+
+def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=None,
+             t_eval=None, domain="warn", max_evaluations=None):
+    """Simulate a closed loop and count its right-hand-side evaluations.
+
+    Two engines give the same result (a :class:`control.TimeResponseData`
+    with the same labels, time points, states, outputs and inputs):
+
+    - ``"python-control"``: :func:`control.input_output_response`, the reference;
+    - ``"compiled"``: the whole loop (plant, controller, python-control's
+      linear input interpolation, the outputs at the requested times)
+      integrated in compiled code by a port of scipy's RK23 and RK45
+      (:mod:`adaptive_nn_control.sim.rk`), tens of times faster. It runs a
+      loop of a compiled plant and a :class:`NeuralSMCController`: from
+      :func:`create_neural_smc_iosystem`, :func:`closed_loop`, your own
+      ``ct.interconnect`` of the two, or :func:`fused_closed_loop`.
+
+    Parameters
+    ----------
+    sys : NonlinearIOSystem
+        Usually a closed loop.
+    timepts, inputs, X0, params
+        As for :func:`control.input_output_response`.
+    engine : {'auto', 'compiled', 'python-control'}
+        'auto' (default): the compiled engine when it can run ``sys`` with
+        these solver settings, else python-control; ``info['engine_reason']``
+        says why. 'compiled': a ``ValueError`` naming the block and the
+        reason when it cannot. 'python-control': always the reference.
+    solver : dict, optional
+        ``method``, ``rtol``, ``atol`` and any other :func:`scipy.integrate.solve_ivp`
+        keyword; default :data:`DEFAULT_SOLVER`. The compiled engine has
+        ``method`` RK23 or RK45, ``rtol``, ``atol``, ``max_step`` and
+        ``first_step``.
+    t_eval : array_like, optional
+        Output times; default ``timepts``.
+    domain : {'warn', 'raise', 'ignore'}
+        What to do when a neural controller's ``domain_excess`` output shows
+        the state left the networks' domain: a :class:`DomainWarning`
+        (default), a :class:`SimulationError`, or nothing.
+    max_evaluations : int, optional
+        A budget of right-hand-side evaluations: a run that needs more stops
+        with a :class:`SimulationError` (a wrong law, or a loop the solver
+        crawls through, fails in seconds instead of running for hours).
+
+    Returns
+    -------
+    resp : TimeResponseData
+        Checked with :func:`check_response`.
+    info : dict
+        ``rhs_evaluations``, ``wall_time_s``, ``solver``, ``engine``
+        ('compiled' or 'python-control') and ``engine_reason``.
+
+    Examples
+    --------
+    >>> import adaptive_nn_control as anc
+    >>> ex = anc.paper_example(T=1.0)
+    >>> resp, info = anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0)
+    >>> info["engine"], resp.states.shape == (ex.clsys.nstates, ex.timepts.size)
+    ('compiled', True)
+    """
+    from . import engine as eng
+    if domain not in ("warn", "raise", "ignore"):
+        raise ValueError(f"domain: expected 'warn', 'raise' or 'ignore'; received {domain!r}")
+    if not isinstance(engine, str) or engine not in eng.ENGINES:
+        raise ValueError(f"engine: expected one of {eng.ENGINES}; received {engine!r}")
+    if max_evaluations is not None and (isinstance(max_evaluations, bool) or not isinstance(
+            max_evaluations, numbers.Integral) or max_evaluations < 1):
+        raise ValueError(f"max_evaluations: expected None or an integer >= 1; received "
+                         f"{max_evaluations!r}")
+    solver = dict(DEFAULT_SOLVER if solver is None else solver)
+    T, U, X = _check_signals(sys, timepts, inputs, X0, params, solver)
+    plan, reason = None, "engine='python-control' was asked for"
+    if engine != "python-control":
+        try:
+            plan = eng.plan(sys)
+            eng.check_solver(solver)
+            reason = plan.reason
+        except NotCompilable as exc:
+            if engine == "compiled":
+                raise ValueError(f"engine: 'compiled' cannot run {sys.name!r}: {exc}") from None
+            plan, reason = None, str(exc)
+    method = solver.pop("method", "RK45")
+    t0 = time.perf_counter()
+    if plan is not None:
+        resp, count, status, message = eng.run(plan, T, U, X, params, {"method": method, **solver},
+                                               t_eval, max_evaluations)
+        if status == -2:
+            raise SimulationError(
+                f"the budget of {max_evaluations} right-hand-side evaluations (max_evaluations) "
+                f"was spent before the end of the run (reached t = {resp.time[-1]:.6g} s)"
+                if resp.time.size else
+                f"the budget of {max_evaluations} right-hand-side evaluations "
+                "(max_evaluations) was spent before the first output time")
+        if status != 0:
+            raise SimulationError(f"the solver failed: solve_ivp failed: {message} (the closed "
+                                  "loop may have diverged; check the bounds on G, eps and the "
+                                  "rates)")
+    else:
+        resp, count = _python_control(sys, T, inputs, X, params, method, solver, t_eval,
+                                      max_evaluations)
     wall = time.perf_counter() - t0
     check_response(resp)
     if domain == "raise":
@@ -227,5 +314,7 @@ def simulate(sys, timepts, inputs, X0, params=None, *, solver=None, t_eval=None,
                 raise SimulationError(str(exc)) from None
     elif domain == "warn":
         check_domain(resp)
-    return resp, {"rhs_evaluations": count[0], "wall_time_s": wall,
-                  "solver": {"method": method, **solver}}
+    return resp, {"rhs_evaluations": count, "wall_time_s": wall,
+                  "solver": {"method": method, **solver},
+                  "engine": "compiled" if plan is not None else "python-control",
+                  "engine_reason": reason}

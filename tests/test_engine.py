@@ -1,0 +1,337 @@
+"""The compiled engine against python-control: the same responses, the same behaviour.
+
+python-control (``engine="python-control"``) is the reference. The ported
+integrator takes scipy's steps (the same evaluations; step times equal up to
+the rounding of BLAS against plain loops); at a tight tolerance the two
+engines integrate the same vector field to the same trajectory; at the
+default solver (RK23, rtol 1e-3), where the paper-exact switching makes
+every step a near-tie, they take the same number of steps to within a few
+percent and give the same figures.
+
+Two choices, measured on the paper's example over 10 s:
+
+- the tight runs use RK45 at rtol 1e-10, atol 1e-12. At rtol 1e-8 the
+  integration error itself, against a run at rtol 1e-11, is 6e-6 in the
+  states and 5e-4 in u (|u| is about 100), for python-control and the
+  compiled engine alike, so no two integrators agree to 1e-6 there; at
+  1e-10 it is 1e-7 in the states;
+- they use the smooth variant of the sliding term: with the paper-exact
+  sgn(s), RK45 at rtol 1e-8 already needs about 160,000 evaluations per
+  simulated second, and python-control would take minutes. The exact law is
+  compared at the default solver.
+"""
+
+import itertools
+import warnings
+
+import control as ct
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import adaptive_nn_control as anc
+from adaptive_nn_control.plants.compiled import NotCompilable
+from adaptive_nn_control.sim import engine, loop, rk
+from adaptive_nn_control.studies.reproduce import summarize
+
+from conftest import three_state_plant
+
+TIGHT = {"method": "RK45", "rtol": 1e-10, "atol": 1e-12}
+BUDGET = 400_000          # a wrong law fails in seconds, not at CI's limit
+
+
+def _paper(sliding, T):
+    ex = anc.paper_example(T=T, sliding=sliding)
+    return ex.clsys, ex.timepts, ex.inputs, ex.X0
+
+
+def _short_period(sliding, T):
+    plant = anc.short_period_plant()
+    L, U = anc.short_period_bounds()
+    basis = anc.HatBasis(-0.3, 0.5, 17)
+    mid = 0.5 * (L + U)
+    f_nets = [[anc.Network(basis, "alpha", rate=50.0), anc.Network(basis, "q", rate=50.0)]
+              for _ in range(2)]
+    G_nets = [[anc.Network(basis, "alpha", theta0=mid[j, k], rate=1e-2) for k in range(2)]
+              for j in range(2)]
+    ctrl, clsys = anc.create_neural_smc_iosystem(plant, f_nets, G_nets, L, U, eps=0.05,
+                                                 gamma_psi=[[0.5, 1e-3, 1e-3]] * 2,
+                                                 sliding=sliding)
+    t = np.linspace(0, T, int(round(100 * T)) + 1)
+    refs = np.vstack([0.1 + 0.15 * np.sin(0.8 * t), 0.12 * np.cos(0.8 * t),
+                      0.12 * np.cos(0.8 * t), -0.096 * np.sin(0.8 * t)])
+    return clsys, t, refs, anc.closed_loop_initial_state(clsys, [0.05, 0.0])
+
+
+def _rigid_body(sliding, T):
+    plant = anc.rigid_body_plant()
+    L, U = anc.rigid_body_bounds(margin=0.3)
+    hat = anc.HatBasis(-1.0, 1.0, 5)
+    pair = anc.TensorProductBasis(hat, hat)
+    const = anc.HatBasis(-1.0, 1.0, 2)
+    f_nets = [[anc.Network(pair, (a, b), rate=2.0) for a, b in itertools.combinations(range(3), 2)]
+              for _ in range(3)]
+    mid = 0.5 * (L + U)
+    G_nets = [[anc.Network(const, k, theta0=mid[j, k] * (1.2 if j == k else 0.75), rate=1e-6)
+               for k in range(3)] for j in range(3)]
+    ctrl, clsys = anc.create_neural_smc_iosystem(
+        plant, f_nets, G_nets, L, U, eps=5.0, sigma=0.05, gamma_psi=[[0.5] + [1e-7] * 3] * 3,
+        psi0=1e-3, sliding=sliding)
+    t = np.linspace(0, T, int(round(100 * T)) + 1)
+    w = np.array([0.5, 0.7, 0.9])
+    refs = np.vstack([0.4 * np.sin(w[:, None] * t), 0.4 * w[:, None] * np.cos(w[:, None] * t)])
+    return clsys, t, refs, anc.closed_loop_initial_state(clsys, [0.2, -0.1, 0.1])
+
+
+def _three_state(sliding, T):
+    plant, _, _ = three_state_plant()
+    L = np.full((3, 3), -0.15)
+    U = np.full((3, 3), 0.15)
+    np.fill_diagonal(L, 0.7)
+    np.fill_diagonal(U, 1.3)
+    basis = anc.MultiResolutionRBF(-4, 4, levels=3)
+    f_nets = [[anc.Network(basis, k, rate=1.0) for k in range(3)] for _ in range(3)]
+    G_nets = [[anc.Network(basis, k, theta0=1.0 if j == k else 0.0, rate=1e-3) for k in range(3)]
+              for j in range(3)]
+    ctrl, clsys = anc.create_neural_smc_iosystem(plant, f_nets, G_nets, L, U, eps=0.5,
+                                                 sliding=sliding)
+    t = np.linspace(0, T, int(round(100 * T)) + 1)
+    refs = np.vstack([np.sin(t + k) for k in range(3)] + [np.cos(t + k) for k in range(3)])
+    return clsys, t, refs, anc.closed_loop_initial_state(clsys, [0.3, 0.0, -0.3])
+
+
+LOOPS = {"paper": _paper, "short-period": _short_period, "rigid-body": _rigid_body,
+         "three-state": _three_state}
+
+
+def _both(sys, t, U, X0, **kw):
+    a, ia = anc.simulate(sys, t, U, X0, engine="python-control", max_evaluations=BUDGET, **kw)
+    b, ib = anc.simulate(sys, t, U, X0, engine="compiled", max_evaluations=BUDGET, **kw)
+    return (a, ia), (b, ib)
+
+
+def _same_response_object(a, b):
+    assert type(a) is type(b)
+    for key in ("output_labels", "input_labels", "state_labels", "sysname", "title",
+                "success", "ninputs", "noutputs", "nstates", "issiso"):
+        assert getattr(a, key) == getattr(b, key), key
+    np.testing.assert_array_equal(a.time, b.time)
+    np.testing.assert_array_equal(a.inputs, b.inputs)
+    assert np.shape(a.outputs) == np.shape(b.outputs)
+    assert np.shape(a.states) == np.shape(b.states)
+
+
+@pytest.mark.parametrize("name", list(LOOPS))
+def test_at_a_tight_tolerance_every_output_agrees(name):
+    clsys, t, U, X0 = LOOPS[name]("smooth", 10.0)
+    plant, ctrl = clsys.syslist
+    sys = anc.fused_closed_loop(plant, ctrl)         # python-control's fastest path
+    (a, ia), (b, ib) = _both(sys, t, U, X0, solver=TIGHT)
+    assert (ia["engine"], ib["engine"]) == ("python-control", "compiled")
+    _same_response_object(a, b)
+    # the integration: every state, the plant's outputs among them
+    np.testing.assert_allclose(b.states, a.states, rtol=0, atol=1e-6)
+    # the outputs: python-control's output function at the compiled states gives
+    # the compiled outputs (u amplifies a state difference some 250-fold through
+    # tanh(s q / eps), so the two runs' u differ by about 3e-5 here, within the
+    # states' 1e-7 times that gain)
+    yb = np.asarray(b.outputs)
+    for k in range(0, t.size, 7):
+        ref = sys.output(t[k], b.states[:, k], b.inputs[:, k])
+        np.testing.assert_allclose(yb[:, k], ref, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["short-period", "rigid-body", "three-state"])
+def test_at_the_default_solver_the_runs_agree(name):
+    sys, t, U, X0 = LOOPS[name]("exact", 6.0)
+    (a, ia), (b, ib) = _both(sys, t, U, X0)
+    _same_response_object(a, b)
+    assert abs(ib["rhs_evaluations"] / ia["rhs_evaluations"] - 1) <= 0.05
+    n = U.shape[0] // 2
+    ma = anc.tracking_metrics(t, np.asarray(a.outputs[:n]) - U[:n], np.asarray(a.outputs[n:2 * n]))
+    mb = anc.tracking_metrics(t, np.asarray(b.outputs[:n]) - U[:n], np.asarray(b.outputs[n:2 * n]))
+    for key in ("rms_error_last_third", "rms_error", "iae", "control_energy", "peak_error"):
+        assert getattr(mb, key) == pytest.approx(getattr(ma, key), rel=0.02), key
+
+
+def test_the_paper_example_summary_agrees_at_the_default_solver():
+    ex = anc.paper_example(T=60.0)
+    fused = anc.fused_closed_loop(ex.plant, ex.ctrl)
+    (a, ia), (b, ib) = _both(fused, ex.timepts, ex.inputs, ex.X0)
+    sa, sb = summarize(ex, a, ia), summarize(ex, b, ib)
+    assert abs(sb["rhs_evaluations"] / sa["rhs_evaluations"] - 1) <= 0.05
+    for key, va in sa.items():
+        if isinstance(va, float) and key != "wall_time_s":
+            assert sb[key] == pytest.approx(va, rel=0.02), key
+
+
+def test_the_readme_interconnection_runs_compiled():
+    """A user's own ct.interconnect, with only some outputs, is recognized."""
+    plant = anc.paper_plant()
+    ctrl = anc.paper_controller(plant, diagnostics=False, sliding="smooth")
+    refs = ["xd[0]", "xd[1]", "xd_dot[0]", "xd_dot[1]"]
+    outs = ["z", "u[1]", "x"]
+    loop_ = ct.interconnect([ctrl, plant], inplist=refs, inputs=refs, outlist=outs,
+                            outputs=outs)
+    t = np.linspace(0, 3, 301)
+    xd, xd_dot = anc.paper_reference(t)
+    X0 = np.concatenate([ctrl.initial_state(), [0.5, -0.5]])       # controller first here
+    (a, _), (b, ib) = _both(loop_, t, np.vstack([xd, xd_dot]), X0, solver=TIGHT)
+    assert ib["engine"] == "compiled"
+    _same_response_object(a, b)
+    np.testing.assert_allclose(b.states, a.states, atol=1e-6)
+    ix, iz = loop_.state_index["plant_x"], loop_.state_index["plant_z"]
+    np.testing.assert_array_equal(np.asarray(b.outputs)[[0, 2]], b.states[[iz, ix]])
+
+
+def test_params_overrides_and_actuator_limits_act_the_same():
+    ex = anc.paper_example(T=4.0, u_max=40.0, sliding="smooth")
+    params = {"nsmc_eps": 1.0, "nsmc_rate_w1x": 2.0}
+    (a, _), (b, _) = _both(ex.clsys, ex.timepts, ex.inputs, ex.X0, params=params, solver=TIGHT)
+    u = np.asarray(b.outputs[[ex.clsys.output_index["u[0]"], ex.clsys.output_index["u[1]"]]])
+    assert np.abs(u).max() <= 40.0 + 1e-12
+    hold = np.asarray(b.outputs[ex.clsys.output_index["aw_hold"]])
+    assert hold.max() > 0                           # the limit was hit and the rule acted
+    np.testing.assert_allclose(b.states, a.states, atol=1e-6)
+    # the override changed the run
+    c, _ = anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled", solver=TIGHT)
+    assert np.abs(c.states - b.states).max() > 1e-3
+
+
+def test_leaving_the_domain_is_reported_by_both_engines():
+    ex = anc.paper_example(T=3.0, basis=anc.MultiResolutionRBF(-2.0, 2.0))
+    for eng in ("python-control", "compiled"):
+        with pytest.warns(anc.DomainWarning, match="left the networks' domain"):
+            anc.simulate(ex.clsys, ex.timepts, 2 * ex.inputs, ex.X0, engine=eng)
+        with pytest.raises(anc.SimulationError, match="left the networks' domain"):
+            anc.simulate(ex.clsys, ex.timepts, 2 * ex.inputs, ex.X0, engine=eng,
+                         domain="raise")
+
+
+def test_a_wrong_sign_fails_fast_on_the_budget():
+    """A plant whose control authority has the wrong sign: the budget ends the run."""
+    bad = anc.paper_plant(G_scale=-1.0)
+    ctrl = anc.paper_controller(anc.paper_plant(), diagnostics=False)
+    fused = anc.fused_closed_loop(bad, ctrl)
+    t = np.linspace(0, 5, 501)
+    xd, xd_dot = anc.paper_reference(t)
+    X0 = np.concatenate([[0.5, -0.5], ctrl.initial_state()])
+    for eng in ("compiled", "python-control"):
+        with pytest.raises(anc.SimulationError, match="budget|non-finite|solver failed"):
+            anc.simulate(fused, t, np.vstack([xd, xd_dot]), X0, engine=eng,
+                         max_evaluations=20_000, domain="ignore")
+
+
+def _python_plant():
+    return anc.control_affine_plant(lambda x, p: -x, lambda x, p: np.eye(2), 2)
+
+
+@pytest.mark.parametrize("case", ["function-basis", "plant-with-params", "extra-block",
+                                  "stiff-solver", "solver-option", "nominal-model"])
+def test_what_the_engine_cannot_run_falls_back_with_the_reason(case):
+    ex = anc.paper_example(T=0.5)
+    sys, solver, expect = ex.clsys, None, None
+    X0, U = ex.X0, ex.inputs
+    if case == "function-basis":
+        basis = anc.FunctionBasis(lambda Z: np.hstack([Z ** 0, Z]), -8.0, 8.0)
+        ex = anc.paper_example(T=0.5, basis=basis)
+        sys, X0, expect = ex.clsys, ex.X0, "FunctionBasis is evaluated in Python"
+    elif case == "plant-with-params":
+        plant = _python_plant()
+        ctrl, sys = anc.create_neural_smc_iosystem(plant, G_lower=np.eye(2) * 0.5,
+                                                   G_upper=np.eye(2) * 2.0)
+        X0 = anc.closed_loop_initial_state(sys, [0.1, 0.1])
+        expect = "take params or t"
+    elif case == "extra-block":
+        sensor = ct.nlsys(None, lambda t, x, u, p: u, inputs=["x", "z"], outputs=["xm", "zm"],
+                          name="sensor")
+        sys = ct.interconnect([ex.plant, ex.ctrl, sensor], inplist=ex.clsys.input_labels,
+                              inputs=ex.clsys.input_labels, outlist=["x", "z"],
+                              outputs=["x", "z"], check_unused=False)
+        expect = "the blocks"
+    elif case == "stiff-solver":
+        solver, expect = {"method": "BDF", "rtol": 1e-3}, "'BDF'"
+    elif case == "solver-option":
+        solver, expect = dict(anc.DEFAULT_SOLVER, dense_output=False), "dense_output"
+    elif case == "nominal-model":
+        plant = anc.paper_plant()
+        nominal = anc.fixed_smc_baseline(anc.paper_controller(plant), 0.1)
+        sys = anc.closed_loop(plant, nominal)
+        X0 = anc.closed_loop_initial_state(sys, [0.5, -0.5])
+        expect = "f0/G0 is Python code"
+    resp, info = anc.simulate(sys, ex.timepts, U, X0, solver=solver, domain="ignore")
+    assert info["engine"] == "python-control"
+    assert expect in info["engine_reason"]
+    with pytest.raises(ValueError, match="engine: 'compiled' cannot run") as err:
+        anc.simulate(sys, ex.timepts, U, X0, solver=solver, engine="compiled")
+    assert expect in str(err.value)
+
+
+def test_a_users_plant_is_compiled_and_checked():
+    plant, f, G = three_state_plant()
+    cp = plant.compiled()
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x, u = rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_allclose(cp(0.0, x, u), f(x) + G(x) @ u, rtol=1e-12, atol=1e-14)
+    with pytest.raises(NotCompilable, match="take params or t"):
+        _python_plant().compiled()
+    unknown = anc.control_affine_plant(lambda x: np.array([float(np.linalg.slogdet(
+        np.outer(x, x) + np.eye(2))[1]), 0.0]), lambda x: np.eye(2), 2)
+    try:
+        unknown.compiled()
+    except NotCompilable as exc:            # a numba limitation is a reason, not a crash
+        assert "plant 'plant'" in str(exc)
+
+
+@pytest.mark.parametrize("method", ["RK23", "RK45"])
+def test_the_ported_integrator_takes_scipys_steps(method):
+    """Step for step: the same accepted steps and evaluations as scipy's solver."""
+    ex = anc.paper_example(T=3.0, sliding="smooth")
+    p = engine.plan(ex.clsys)
+    law = ex.ctrl.law
+    F, S = law.feature_map, law.spec
+    P = law.parse_params(ex.ctrl.params)["kernel"]
+    o = p.offsets
+    L = loop.Loop(plant_x=o["plant_x"], n_plant=2, ctrl_x=o["ctrl_x"], n_ctrl=ex.ctrl.nstates,
+                  plant_y=o["plant_y"], ctrl_y=o["ctrl_y"], n_ctrl_y=ex.ctrl.noutputs,
+                  plant_v=o["plant_v"], ctrl_v=o["ctrl_v"], connect=p.connect, feed=p.feed,
+                  output=p.output, T=ex.timepts, U=ex.inputs, plant_p=p.compiled.params,
+                  f_zero=np.zeros(2), G_zero=np.zeros((2, 2)), xi_none=np.zeros(0))
+    W = loop.loop_work(L, F, S)
+    cb = p.compiled.callback
+
+    def fun(t, y):
+        dy = np.empty(y.size)
+        loop.rhs(L, F, S, P, cb, W, t, np.ascontiguousarray(y), dy)
+        return dy
+
+    ref = solve_ivp(fun, (0.0, 3.0), ex.X0, method=method, rtol=1e-4, atol=1e-7)
+    code = rk.RK23 if method == "RK23" else rk.RK45
+    status, Y, n_eval, nfev, steps = rk.solve(
+        code, L, F, S, P, cb, W, rk.work(code, ex.X0.size), 0.0, 3.0, ex.X0.copy(),
+        np.array([0.0, 3.0]), 1e-4, np.full(ex.X0.size, 1e-7), np.inf, 0.0, 0)
+    assert status == 0
+    assert nfev == ref.nfev and steps.size == ref.t.size - 1
+    np.testing.assert_allclose(steps, ref.t[1:], rtol=1e-9, atol=0)
+    np.testing.assert_allclose(Y[-1], ref.y[:, -1], rtol=1e-7, atol=1e-10)
+
+
+def test_simulate_leaves_the_system_alone():
+    ex = anc.paper_example(T=0.5)
+    before = dict(ex.clsys.__dict__)
+    for eng in ("compiled", "python-control"):
+        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine=eng)
+    assert "_rhs" not in ex.clsys.__dict__
+    assert set(ex.clsys.__dict__) == set(before)
+
+
+def test_bad_engine_arguments_are_refused():
+    ex = anc.paper_example(T=0.2)
+    with pytest.raises(ValueError, match="engine: expected one of"):
+        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="fast")
+    with pytest.raises(ValueError, match="max_evaluations: expected None or an integer"):
+        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, max_evaluations=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
