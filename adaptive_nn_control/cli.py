@@ -24,6 +24,8 @@ def main(argv=None):
     ben.add_argument("--quick", action="store_true", help="small sizes (a smoke test)")
     ben.add_argument("--no-solvers", action="store_true", help="skip the solver study")
     ben.add_argument("--no-sweep", action="store_true", help="skip the sweep timing")
+    ben.add_argument("--no-startup", action="store_true",
+                     help="skip the start-up timing (cold compile, cached start)")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command in (None, "reproduce"):
         from .studies.reproduce import reproduce
@@ -38,7 +40,8 @@ def main(argv=None):
         return bench_main((["--json", args.json] if args.json else [])
                           + (["--quick"] if args.quick else [])
                           + (["--no-solvers"] if args.no_solvers else [])
-                          + (["--no-sweep"] if args.no_sweep else []))
+                          + (["--no-sweep"] if args.no_sweep else [])
+                          + (["--no-startup"] if args.no_startup else []))
     parser.error(f"unknown command {args.command!r}")
     return 2
 

@@ -30,7 +30,8 @@ def main(fast=False, out="out/examples"):
         m = tracking_metrics(ex.timepts, e, u)
         rows.append((eps, m.rms_error_last_third, m.chattering_index, info["rhs_evaluations"]))
         print(f"eps = {eps:5.2f}: RMS error (last third) {m.rms_error_last_third:.4f}, "
-              f"chattering {m.chattering_index:9.1f} /s, {info['rhs_evaluations']} evaluations")
+              f"chattering {m.chattering_index:9.1f} /s, {info['rhs_evaluations']} evaluations, "
+              f"{info['wall_time_s']:.2f} s on the {info['engine']} engine")
     rows = np.array(rows)
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.loglog(rows[:, 2], rows[:, 1], "o-")

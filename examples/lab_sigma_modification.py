@@ -41,12 +41,13 @@ def main(fast=False, out="out/examples"):
                                     gamma_psi=((0.5, 1e-4, 1e-4), (0.5, 1e-4, 1e-4)))
         loop = anc.closed_loop(plant, ctrl)
         X0 = anc.closed_loop_initial_state(loop, [0.5, -0.5])
-        resp, _ = anc.simulate(loop, t, np.vstack([xd, xd_dot]), X0)
+        resp, info = anc.simulate(loop, t, np.vstack([xd, xd_dot]), X0)
         xc = np.asarray(resp.states)[2:]
         runs[sigma] = (np.linalg.norm(ctrl.psi(xc).reshape(6, -1), axis=0),
                        np.linalg.norm(xc[ctrl.law.sl_theta], axis=0))
         print(f"sigma = {sigma:4.2f}: |psi| at the end {runs[sigma][0][-1]:.3f}, "
-              f"|theta| at the end {runs[sigma][1][-1]:.3f}")
+              f"|theta| at the end {runs[sigma][1][-1]:.3f} ({info['engine']} engine: "
+              f"{info['engine_reason']})")
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     for sigma, (psi, th) in runs.items():
         axes[0].plot(t, psi, label=f"sigma = {sigma:g}")

@@ -21,7 +21,7 @@ import numpy as np
 
 from .._checks import checked_value
 from ..bases.base import kernel_factors
-from . import kernel
+from . import kernel, packed
 from .gains import check_bounds, find_pairing
 from .networks import Network
 
@@ -345,6 +345,7 @@ class NeuralSMCLaw:
             u_max=_floats([] if u_max is None else u_max), freeze=bool(freeze),
             aw_layer=float(aw_layer), diagnostics=bool(diagnostics),
             domain_lower=_floats(self.domain_lower), domain_upper=_floats(self.domain_upper))
+        self.packed = packed.pack(self.feature_map, self.spec)   # for cheap calls
         self.n_outputs = kernel.n_outputs(n, diagnostics, u_max is not None)
         self._zeros_f = np.zeros(n)
         self._zeros_G = np.zeros((n, n))
@@ -451,6 +452,7 @@ class NeuralSMCLaw:
         out["kernel"] = kernel.Tunables(
             c=out["c"], k=out["k"], eps=out["eps"], sigma=out["sigma"], delta=out["delta"],
             gamma_psi=out["gamma_psi"], psi0=out["psi0"], rate=out["rate_theta"])
+        out["packed"] = packed.pack(out["kernel"])
         self._cache = (params, out)
         return out
 
@@ -474,16 +476,17 @@ class NeuralSMCLaw:
             xi_ext = self._zeros_f[:0]
         return f0x, G0x, xi_ext
 
-    def step(self, xc, x, xd, xd_dot, params, trace=None):
-        """``(dxc, y)``: the controller state's derivative and the block's outputs."""
-        P = self.parse_params(params)["kernel"]
-        # one compiled specialization: python-control passes views of its vectors
-        xc, x, xd, xd_dot = (np.ascontiguousarray(a) for a in (xc, x, xd, xd_dot))
+    def step(self, xc, x, r, params):
+        """``(dxc, y)``: the controller state's derivative and the block's outputs.
+
+        ``x``: the plant state; ``r``: ``(x_d, xdot_d)``. One call of the
+        compiled law (:func:`adaptive_nn_control.law.packed.step`).
+        """
+        P = self.parse_params(params)["packed"]
         f0x, G0x, xi_ext = self.python_parts(x)
         dxc = np.empty(self.nstates)
         y = np.empty(self.n_outputs)
-        kernel.law_fresh(self.feature_map, self.spec, P, xc, x, xd, xd_dot, f0x, G0x, xi_ext, dxc, y,
-                   self._no_trace if trace is None else trace)
+        packed.step(*self.packed, *P, xc, x, r, f0x, G0x, xi_ext, dxc, y)
         return dxc, y
 
     def evaluate(self, xc, x, xd, xd_dot, P):

@@ -223,11 +223,11 @@ class NeuralSMCController(ct.NonlinearIOSystem):
     # keeps what python-control asked for. Nothing is cached or mutated.
     def _updfcn(self, t, xc, u, params):
         n = self._n
-        return self.law.step(xc, u[:n], u[n:2 * n], u[2 * n:], params)[0]
+        return self.law.step(xc, u[:n], u[n:], params)[0]
 
     def _outfcn(self, t, xc, u, params):
         n = self._n
-        return self.law.step(xc, u[:n], u[n:2 * n], u[2 * n:], params)[1]
+        return self.law.step(xc, u[:n], u[n:], params)[1]
 
     # -- conveniences ------------------------------------------------------
     @property

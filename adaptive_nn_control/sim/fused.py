@@ -78,7 +78,7 @@ class FusedClosedLoop(ct.NonlinearIOSystem):
     def _updfcn(self, t, x, u, params):
         n = self.plant.nstates
         xp, xc = x[:n], x[n:]
-        dxc, y = self.ctrl.law.step(xc, xp, u[:n], u[n:], params)    # the law, once
+        dxc, y = self.ctrl.law.step(xc, xp, u, params)              # the law, once
         out = np.empty(x.shape[0])
         out[:n] = self.plant.updfcn(t, xp, y[:n], params)
         out[n:] = dxc
@@ -87,4 +87,4 @@ class FusedClosedLoop(ct.NonlinearIOSystem):
     def _outfcn(self, t, x, u, params):
         n = self.plant.nstates
         xp, xc = x[:n], x[n:]
-        return np.concatenate([xp, self.ctrl.law.step(xc, xp, u[:n], u[n:], params)[1]])
+        return np.concatenate([xp, self.ctrl.law.step(xc, xp, u, params)[1]])

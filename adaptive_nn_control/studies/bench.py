@@ -1,23 +1,29 @@
 """Benchmark: ``python -m adaptive_nn_control bench [--json FILE] [--quick]``.
 
 Prints, and writes as JSON, the figures that decide how fast the method
-runs (medians of repeats, all measured in one run on this machine):
+runs, all measured in one run on this machine (medians of repeats):
 
-- ``rhs_us``: microseconds per closed-loop right-hand-side evaluation of
-  the paper's example, through ``ct.interconnect`` and fused
-  (:func:`fused_closed_loop`); python-control's own cost of the same
-  interconnection with trivial blocks of the same sizes; and the floor,
-  scipy's ``solve_ivp`` overhead per evaluation with a trivial right-hand
-  side of the same state size;
-- ``paper_run``: evaluations per simulated second and wall time of the
-  60 s paper run, paper-exact and smooth, with the documented solver;
+- ``rhs_us``: microseconds per closed-loop right-hand side of the paper's
+  example: through ``ct.interconnect``; fused (:func:`fused_closed_loop`);
+  compiled (the engine's loop); a plain hand-written numpy version of the
+  same closed loop; python-control's own cost of the same interconnection
+  with trivial blocks; and scipy's ``solve_ivp`` floor (a trivial
+  right-hand side of the same size);
+- ``paper_run``: the 60 s paper run on every path (``ct.input_output_response``
+  on the interconnection and on the fused loop, the compiled engine on
+  both), with wall time, evaluations, microseconds per evaluation and the
+  ratio of each to the fused python-control path;
+- ``startup``: the engine's cold compile (a new process, an empty cache)
+  and a second process's time to its first result (the cache on disk);
 - ``solvers``: evaluations and accuracy of candidate solver settings
-  against a tight reference (how :data:`DEFAULT_SOLVER` was chosen);
+  against a tight reference (how :data:`DEFAULT_SOLVER` was chosen), on the
+  compiled engine;
 - ``scaling``: cost per evaluation for n in {1, 2, 4, 8} and k in
-  {32, 128, 512} basis functions per network, with the fitted exponent of
-  cost against the number of weights;
+  {32, 128, 512} basis functions per network, with the fitted exponent;
 - ``memory``: peak Python allocations of a run, and the process's peak RSS;
-- ``sweep``: 8 runs one after another against the default process pool.
+- ``sweep``: a Monte Carlo sweep of the paper's example (seeded
+  perturbations of x0 and of the plant), one run after another and on the
+  default process pool, with a check that the two tables are identical.
 
 The benchmark measures; it asserts nothing. Timed tests are flaky on shared
 machines, so targets are checked by reading these figures.
@@ -28,14 +34,20 @@ import json
 import os
 import platform
 import resource
+import subprocess
 import sys
+import tempfile
 import time
 import tracemalloc
 
 import control as ct
 import numpy as np
 import scipy
+from numba import njit
 from scipy.integrate import solve_ivp
+
+from .._numba import borrowed
+from ..sim.loop import rhs as loop_rhs
 
 __all__ = ["run_benchmark", "main"]
 
@@ -43,11 +55,8 @@ __all__ = ["run_benchmark", "main"]
 def _median_us(fun, number, repeat):
     """Median over ``repeat`` batches of ``number`` calls, in microseconds per call.
 
-    ``fun(i)`` gets the call's index: callers use it to vary the time
-    argument, so that no evaluation is a repeat of the previous one (the
-    controller reuses an evaluation whose arguments match bit for bit, as
-    they do within one python-control step, and a benchmark must not
-    measure that cache).
+    ``fun(i)`` gets the call's index, to vary the time argument so that no
+    two evaluations are the same.
     """
     times = []
     for _ in range(repeat):
@@ -59,7 +68,6 @@ def _median_us(fun, number, repeat):
 
 
 def _times(t, number):
-    """Distinct time arguments for ``number`` calls."""
     return t + 1e-9 * np.arange(number)
 
 
@@ -69,8 +77,6 @@ def _representative_point(ex, t_end=5.0):
     k = int(np.searchsorted(ex.timepts, t_end))
     resp, _ = simulate(ex.clsys, ex.timepts[:k + 1], ex.inputs[:, :k + 1], ex.X0,
                        solver=ex.solver)
-    # plain ndarrays, as the solver passes them (resp.states is a NamedSignal,
-    # whose slicing alone costs more than the law)
     return (float(ex.timepts[k]), np.array(resp.states[:, -1], dtype=float),
             np.array(ex.inputs[:, k], dtype=float))
 
@@ -89,6 +95,54 @@ def _trivial_interconnect(clsys):
                            check_unused=False)
 
 
+def numpy_closed_loop(ex):
+    """The paper's closed loop written by hand with numpy: ``rhs(t, X, U)``.
+
+    What a user would write without the package's kernel: every network's
+    features from its basis, the sums (7), the clipped G_hat, the solve of
+    (19)-(20), the sliding term of :func:`~adaptive_nn_control.sliding_control`,
+    and the updates (27)-(28), array by array. It is the yardstick of the
+    ``rhs_us`` figures (and equals the kernel, which tests check elsewhere).
+    """
+    from ..law.gains import sliding_control
+    ctrl, plant = ex.ctrl, ex.plant
+    law = ctrl.law
+    P = law.parse_params(ctrl.params)
+    n = law.n
+    nets = [(d["network"].basis, list(d["inputs"]), d["row"], d["channel"], d["theta"])
+            for d in law.networks]
+    rate = P["rate_theta"]
+
+    def rhs(t, X, U):
+        x, xc = X[:n], X[n:]
+        xd, xd_dot = U[:n], U[n:]
+        theta = xc[law.sl_theta]
+        psi = xc[law.sl_psi].reshape(n, n + 1)
+        f_hat, G_hat = np.zeros(n), np.zeros((n, n))
+        xis = []
+        for basis, inputs, j, m, sl in nets:
+            xi = basis._evaluate_point(x[inputs])
+            xis.append(xi)
+            if m == 0:
+                f_hat[j] += theta[sl] @ xi
+            else:
+                G_hat[j, m - 1] += theta[sl] @ xi
+        G_hat = np.clip(G_hat, law.G_lower, law.G_upper)
+        e = x - xd
+        s = e + P["c"] * xc[law.sl_eta]
+        u = np.linalg.solve(G_hat, xd_dot - f_hat - P["c"] * e - P["k"] * s)
+        q = np.concatenate([[1.0], u])
+        u_s = sliding_control(s, q, psi, P["eps"], law.Minv, law.pairing, law.diag_sign)
+        sq = np.outer(s, q)
+        dtheta = np.concatenate([xi * sq[j, m] for (_, _, j, m, _), xi in zip(nets, xis)])
+        dtheta = rate * (dtheta - P["sigma"] * (theta - law.theta0))
+        dpsi = P["gamma_psi"] * (sq * np.tanh(sq / P["eps"]) - P["sigma"] * (psi - P["psi0"]))
+        dx = plant.f(t, x, {}) + plant.G(t, x, {}) @ (u + u_s)
+        return np.concatenate([dx, e, dtheta, dpsi.ravel()])
+
+    return rhs
+
+
 def _floor_us(nstates, solver, repeat):
     """solve_ivp's own cost per evaluation with a trivial right-hand side."""
     count = [0]
@@ -98,8 +152,6 @@ def _floor_us(nstates, solver, repeat):
         return -y
 
     kw = {k: v for k, v in solver.items() if k != "method"}
-    if np.ndim(kw.get("atol", 0)) and np.size(kw["atol"]) != nstates:
-        kw["atol"] = float(np.min(kw["atol"]))
     out = []
     for _ in range(repeat):
         count[0] = 0
@@ -107,65 +159,152 @@ def _floor_us(nstates, solver, repeat):
         solve_ivp(rhs, (0.0, 400.0), np.ones(nstates), method=solver.get("method", "RK45"),
                   **kw)
         out.append((time.perf_counter() - t0) / count[0] * 1e6)
-    return float(np.median(out)), count[0]
+    return float(np.median(out))
 
 
-def _scaling(ns, ks, number, repeat):
-    """Fused right-hand-side cost for n states and k basis functions per network."""
-    from ..bases import GaussianRBF
-    from ..law.controller import NeuralSMCController
+def _compiled_rhs_us(sys, t, X, U, number, repeat):
+    """The engine's right-hand side, called from compiled code: us per evaluation."""
+    from ..sim import engine, loop
+    p = engine.plan(sys)
+    law = p.ctrl.law
+    Pk = law.parse_params(p.ctrl.params)["kernel"]
+    o = p.offsets
+    T = np.array([0.0, 1e9])
+    L = loop.Loop(plant_x=o["plant_x"], n_plant=p.plant.nstates, ctrl_x=o["ctrl_x"],
+                  n_ctrl=p.ctrl.nstates, plant_y=o["plant_y"], ctrl_y=o["ctrl_y"],
+                  n_ctrl_y=p.ctrl.noutputs, plant_v=o["plant_v"], ctrl_v=o["ctrl_v"],
+                  connect=p.connect, feed=p.feed, output=p.output, T=T,
+                  U=np.repeat(U[:, None], 2, axis=1), plant_p=p.compiled.params,
+                  f_zero=np.zeros(law.n), G_zero=np.zeros((law.n, law.n)), xi_none=np.zeros(0))
+    W = loop.loop_work(L, law.feature_map, law.spec)
+    return _timed_loop(_loop_calls, (L, law.feature_map, law.spec, Pk, p.compiled.callback, W,
+                                     t, X), number * 10, repeat)
+
+
+@njit
+def _loop_calls(L, F, S, P, fn, W, t, X, N):
+    """N evaluations of the loop, as the engine makes them (records borrowed)."""
+    L, F, S, P, W = borrowed(L), borrowed(F), borrowed(S), borrowed(P), borrowed(W)
+    dX = np.empty(X.shape[0])
+    for i in range(N):
+        loop_rhs(L, F, S, P, fn, W, t + 1e-9 * i, X, dX)
+
+
+def _timed_loop(fn, args, number, repeat):
+    fn(*args, 2)
+    out = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn(*args, number)
+        out.append((time.perf_counter() - t0) / number * 1e6)
+    return float(np.median(out))
+
+
+def _rhs_section(ex, number, repeat, echo):
     from ..sim.fused import fused_closed_loop
-    from ..law.networks import Network
-    from ..plants import control_affine_plant
-    rows = []
-    for n in ns:
-        A = -np.eye(n)
-        B = np.eye(n) + 0.1 / n * (np.ones((n, n)) - np.eye(n))
-        plant = control_affine_plant(lambda x, A=A: A @ x, lambda x, B=B: B, n, name="p")
-        lower = np.where(np.eye(n) > 0, 0.5, -0.2 / n)
-        upper = np.where(np.eye(n) > 0, 1.5, 0.2 / n)
-        for k in ks:
-            basis = GaussianRBF(np.linspace(-4, 4, k)[:, None], 8.0 / k, lower=[-4], upper=[4])
-            f_nets = [Network(basis, [j], rate=1.0) for j in range(n)]
-            G_nets = [[Network(basis, [j], theta0=np.full(k, B[j, m] / k), rate=1e-3)
-                       for m in range(n)] for j in range(n)]
-            ctrl = NeuralSMCController(plant, f_nets, G_nets, lower, upper, eps=0.5,
-                                       pairing=list(range(n)), name="nsmc")
-            fused = fused_closed_loop(plant, ctrl)
-            rng = np.random.default_rng(n * 1000 + k)
-            x = np.concatenate([rng.uniform(-1, 1, n), ctrl.initial_state()])
-            u = rng.uniform(-1, 1, 2 * n)
-            fused._update_params({})
-            ts = _times(0.0, number)
-            us = _median_us(lambda i: fused._rhs(ts[i], x, u), number, repeat)
-            rows.append({"n": n, "k": k, "weights": ctrl.law.n_theta,
-                         "states": fused.nstates, "rhs_us": us})
-    w = np.log([r["weights"] for r in rows])
-    c = np.log([r["rhs_us"] for r in rows])
-    slope = float(np.polyfit(w, c, 1)[0])
-    # the marginal exponent, over the largest sizes, where fixed costs no longer dominate
-    big = [r for r in rows if r["weights"] >= np.median([q["weights"] for q in rows])]
-    slope_big = float(np.polyfit(np.log([r["weights"] for r in big]),
-                                 np.log([r["rhs_us"] for r in big]), 1)[0])
-    return {"rows": rows, "exponent_all": slope, "exponent_large": slope_big}
+    t, x, u = _representative_point(ex, t_end=min(5.0, float(ex.timepts[-1]) / 2))
+    fused = fused_closed_loop(ex.plant, ex.ctrl)
+    ex.clsys._update_params({})
+    fused._update_params({})
+    trivial = _trivial_interconnect(ex.clsys)
+    trivial._update_params({})
+    by_hand = numpy_closed_loop(ex)
+    ts = _times(t, number)
+    floor = _floor_us(ex.clsys.nstates, ex.solver, repeat)
+    rhs = {"interconnect_us": _median_us(lambda i: ex.clsys._rhs(ts[i], x, u), number, repeat),
+           "fused_us": _median_us(lambda i: fused._rhs(ts[i], x, u), number, repeat),
+           "compiled_us": _compiled_rhs_us(ex.clsys, t, x, u, number, repeat),
+           "numpy_by_hand_us": _median_us(lambda i: by_hand(ts[i], x, u), number, repeat),
+           "interconnect_trivial_blocks_us":
+               _median_us(lambda i: trivial._rhs(ts[i], x, u), number, repeat),
+           "solve_ivp_floor_us": floor, "solve_ivp_floor_method": ex.solver["method"],
+           "nstates": ex.clsys.nstates}
+    rhs["interconnect_over_numpy"] = rhs["interconnect_us"] / rhs["numpy_by_hand_us"]
+    rhs["fused_over_floor"] = rhs["fused_us"] / floor
+    echo(f"right-hand side (paper example, {rhs['nstates']} states), median us/eval:")
+    echo(f"  through ct.interconnect         {rhs['interconnect_us']:9.1f}   "
+         f"({rhs['interconnect_over_numpy']:.2f}x the numpy version)")
+    echo(f"  fused_closed_loop               {rhs['fused_us']:9.1f}   "
+         f"({rhs['fused_over_floor']:.2f}x the solve_ivp floor)")
+    echo(f"  compiled engine's loop          {rhs['compiled_us']:9.2f}")
+    echo(f"  plain numpy, written by hand    {rhs['numpy_by_hand_us']:9.1f}")
+    echo(f"  ct.interconnect, trivial blocks {rhs['interconnect_trivial_blocks_us']:9.1f}   "
+         "(python-control's own cost)")
+    echo(f"  solve_ivp floor (trivial rhs)   {floor:9.1f}   ({ex.solver['method']})")
+    return rhs
 
 
-def _paper_run(ex, sliding, fused):
+def _paper_runs(T, sliding, echo):
+    """The paper run on every path; rows with wall time and evaluations."""
     from ..sim.fused import fused_closed_loop
     from ..sim.simulate import simulate
-    sys_ = ex.clsys
-    X0 = ex.X0
-    if fused:
-        sys_ = fused_closed_loop(ex.plant, ex.ctrl)
-    resp, info = simulate(sys_, ex.timepts, ex.inputs, X0, solver=ex.solver)
-    T = float(ex.timepts[-1])
-    e = resp.states[:2] - ex.inputs[:2]
-    third = ex.timepts >= 2 * T / 3
-    return {"sliding": sliding, "fused": fused, "T": T,
-            "rhs_evaluations": info["rhs_evaluations"],
-            "evals_per_sim_second": info["rhs_evaluations"] / T,
-            "wall_time_s": info["wall_time_s"],
-            "rms_error_last_third": float(np.sqrt(np.mean(np.sum(e[:, third] ** 2, 0))))}
+    from .paper import paper_example
+    ex = paper_example(T=T, sliding=sliding)
+    fused = fused_closed_loop(ex.plant, ex.ctrl)
+    rows = []
+    for label, sys_, eng in (("ct.input_output_response, ct.interconnect", ex.clsys,
+                              "python-control"),
+                             ("ct.input_output_response, fused_closed_loop", fused,
+                              "python-control"),
+                             ("compiled engine, ct.interconnect", ex.clsys, "compiled"),
+                             ("compiled engine, fused_closed_loop", fused, "compiled")):
+        simulate(sys_, ex.timepts[:3], ex.inputs[:, :3], ex.X0, engine=eng)   # warm up
+        walls = []
+        for _ in range(1 if eng == "python-control" else 5):
+            resp, info = simulate(sys_, ex.timepts, ex.inputs, ex.X0, solver=ex.solver,
+                                  engine=eng)
+            walls.append(info["wall_time_s"])
+        e = resp.states[:2] - ex.inputs[:2]
+        third = ex.timepts >= 2 * T / 3
+        rows.append({"path": label, "engine": eng, "sliding": sliding, "T": T,
+                     "wall_time_s": float(min(walls)),
+                     "rhs_evaluations": info["rhs_evaluations"],
+                     "evals_per_sim_second": info["rhs_evaluations"] / T,
+                     "us_per_evaluation": float(min(walls)) / info["rhs_evaluations"] * 1e6,
+                     "rms_error_last_third":
+                         float(np.sqrt(np.mean(np.sum(e[:, third] ** 2, 0))))})
+    ref = rows[1]["wall_time_s"]
+    for r in rows:
+        r["speedup_over_fused_python_control"] = ref / r["wall_time_s"]
+    echo(f"\npaper run, T = {T:g} s, {sliding} sliding term, solver {ex.solver} "
+         "(compiled: best of 5):")
+    echo("  path                                           wall s   evals  us/eval  "
+         "x fused-pc  rms(last third)")
+    for r in rows:
+        echo(f"  {r['path']:45s} {r['wall_time_s']:7.3f}  {r['rhs_evaluations']:6d}  "
+             f"{r['us_per_evaluation']:7.2f}  {r['speedup_over_fused_python_control']:9.1f}"
+             f"  {r['rms_error_last_third']:.4g}")
+    return rows
+
+
+_STARTUP_SCRIPT = """
+import time
+t0 = time.perf_counter()
+import adaptive_nn_control as anc
+ex = anc.paper_example(T=1.0)
+resp, info = anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+print(time.perf_counter() - t0)
+"""
+
+
+def _startup(echo):
+    """Cold compile (empty cache) and a second process's first result (cache on disk)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        out = []
+        for _ in range(2):
+            t0 = time.perf_counter()
+            res = subprocess.run([sys.executable, "-c", _STARTUP_SCRIPT], env=env,
+                                 capture_output=True, text=True, check=True)
+            out.append({"process_s": time.perf_counter() - t0,
+                        "to_first_result_s": float(res.stdout.strip().splitlines()[-1])})
+    st = {"cold_compile_s": out[0]["to_first_result_s"],
+          "cached_first_result_s": out[1]["to_first_result_s"],
+          "cold_process_s": out[0]["process_s"], "cached_process_s": out[1]["process_s"]}
+    echo(f"\nstart-up: a new process with an empty cache reaches its first compiled result in "
+         f"{st['cold_compile_s']:.1f} s (cold compile); a second process, with the cache on "
+         f"disk, in {st['cached_first_result_s']:.2f} s")
+    return st
 
 
 def solver_candidates(quick=False):
@@ -180,9 +319,7 @@ def solver_candidates(quick=False):
             ("RK23 rtol 1e-2 atol 1e-5", {"method": "RK23", "rtol": 1e-2, "atol": 1e-5}),
             ("RK45 rtol 1e-4 atol 1e-7", {"method": "RK45", "rtol": 1e-4, "atol": 1e-7})]
     if not quick:
-        rows += [("RK23 rtol 1e-4 atol 1e-7", {"method": "RK23", "rtol": 1e-4, "atol": 1e-7}),
-                 ("DOP853 rtol 1e-3 atol 1e-6", {"method": "DOP853", "rtol": 1e-3,
-                                                 "atol": 1e-6})]
+        rows += [("RK23 rtol 1e-4 atol 1e-7", {"method": "RK23", "rtol": 1e-4, "atol": 1e-7})]
     return rows
 
 
@@ -191,12 +328,11 @@ def _solver_study(T, candidates, reference):
 
     Accuracy: the largest deviation of the plant state from a tight
     reference run, the RMS tracking error over the last third against the
-    reference's, and the smallest psi, which the exact solution keeps >= 0
-    (a solver that drives it negative has misintegrated the small states).
+    reference's, and the smallest psi, which the exact solution keeps >= 0.
     """
-    from .paper import paper_example
     from ..sim.fused import fused_closed_loop
     from ..sim.simulate import simulate
+    from .paper import paper_example
     ex = paper_example(T=T)
     fused = fused_closed_loop(ex.plant, ex.ctrl)
     n = 2
@@ -217,169 +353,176 @@ def _solver_study(T, candidates, reference):
             continue
         rows.append({"setting": name, "rhs_evaluations": info["rhs_evaluations"],
                      "evals_per_sim_second": info["rhs_evaluations"] / T,
-                     "wall_time_s": info["wall_time_s"],
+                     "wall_time_s": info["wall_time_s"], "engine": info["engine"],
                      "max_state_error": float(np.abs(resp.states[:n] - ref.states[:n]).max()),
                      "rms_last_third": rms,
                      "min_psi": float(ex.ctrl.psi(resp.states[n:]).min())})
     return {"T": T, "reference": dict(reference),
             "reference_evaluations": ref_info["rhs_evaluations"],
-            "reference_rms_last_third": ref_rms,
+            "reference_rms_last_third": ref_rms, "reference_engine": ref_info["engine"],
             "reference_min_psi": float(ex.ctrl.psi(ref.states[n:]).min()), "rows": rows}
 
 
+def _solver_section(quick, echo):
+    from ..sim.simulate import DEFAULT_SOLVER
+    reference = {"method": "RK45", "rtol": 1e-5, "atol": 1e-8}
+    Ts = 2.0 if quick else 150.0
+    study = _solver_study(Ts, solver_candidates(quick), reference)
+    echo(f"\nsolver settings, paper example T = {Ts:g} s, against RK45 rtol 1e-5 atol 1e-8 "
+         f"({study['reference_evaluations']} evals, rms(last third) "
+         f"{study['reference_rms_last_third']:.4g}, min psi {study['reference_min_psi']:.3g}; "
+         f"{study['reference_engine']} engine):")
+    echo("  setting                      evals/sim-s  wall s  max|dx|   rms(last third)  min psi")
+    for r in study["rows"]:
+        if "error" in r:
+            echo(f"  {r['setting']:28s} failed: {r['error'][:60]}")
+            continue
+        echo(f"  {r['setting']:28s} {r['evals_per_sim_second']:10.0f}  {r['wall_time_s']:6.2f}"
+             f"  {r['max_state_error']:.2e}  {r['rms_last_third']:.4g}           "
+             f"{r['min_psi']:.3g}")
+    echo(f"  default: {DEFAULT_SOLVER}")
+    return study
+
+
+def _linear(A, B):
+    """``f(x) = A x``, ``G(x) = B`` (closures numba compiles)."""
+    def f(x):
+        return A @ x
+
+    def G(x):
+        return B
+
+    return f, G
+
+
+def _scaling(ns, ks, number, repeat):
+    """Right-hand-side cost for n states and k basis functions per network."""
+    from ..bases import GaussianRBF
+    from ..law.controller import NeuralSMCController
+    from ..law.networks import Network
+    from ..plants import control_affine_plant
+    from ..sim.fused import fused_closed_loop
+    rows = []
+    for n in ns:
+        A = -np.eye(n)
+        B = np.eye(n) + 0.1 / n * (np.ones((n, n)) - np.eye(n))
+        plant = control_affine_plant(*_linear(A, B), n, name="p")
+        lower = np.where(np.eye(n) > 0, 0.5, -0.2 / n)
+        upper = np.where(np.eye(n) > 0, 1.5, 0.2 / n)
+        for k in ks:
+            basis = GaussianRBF(np.linspace(-4, 4, k)[:, None], 8.0 / k, lower=[-4], upper=[4])
+            f_nets = [Network(basis, [j], rate=1.0) for j in range(n)]
+            G_nets = [[Network(basis, [j], theta0=np.full(k, B[j, m] / k), rate=1e-3)
+                       for m in range(n)] for j in range(n)]
+            ctrl = NeuralSMCController(plant, f_nets, G_nets, lower, upper, eps=0.5,
+                                       pairing=list(range(n)), name="nsmc")
+            fused = fused_closed_loop(plant, ctrl)
+            rng = np.random.default_rng(n * 1000 + k)
+            x = np.concatenate([rng.uniform(-1, 1, n), ctrl.initial_state()])
+            u = rng.uniform(-1, 1, 2 * n)
+            fused._update_params({})
+            ts = _times(0.0, number)
+            rows.append({"n": n, "k": k, "weights": ctrl.law.n_theta, "states": fused.nstates,
+                         "fused_us": _median_us(lambda i: fused._rhs(ts[i], x, u), number,
+                                                repeat),
+                         "compiled_us": _compiled_rhs_us(fused, 0.0, x, u, number, repeat)})
+    out = {"rows": rows}
+    for key in ("fused_us", "compiled_us"):
+        w = np.log([r["weights"] for r in rows])
+        out[f"exponent_{key[:-3]}"] = float(np.polyfit(w, np.log([r[key] for r in rows]), 1)[0])
+    return out
+
+
+def _scaling_section(quick, number, repeat, echo):
+    ns, ks = ((1, 2), (32, 128)) if quick else ((1, 2, 4, 8), (32, 128, 512))
+    sc = _scaling(ns, ks, max(20, number // 10), repeat)
+    echo("\nscaling, right-hand side, us/eval:")
+    echo("  n    k   weights   fused (python-control)   compiled")
+    for r in sc["rows"]:
+        echo(f"  {r['n']:<3d}{r['k']:4d}  {r['weights']:8d}  {r['fused_us']:14.1f}"
+             f"  {r['compiled_us']:16.2f}")
+    echo(f"  fitted exponent of cost in weights: fused {sc['exponent_fused']:.2f}, "
+         f"compiled {sc['exponent_compiled']:.2f}")
+    return sc
+
+
 def _memory(T):
-    from .paper import paper_example
     from ..sim.fused import fused_closed_loop
     from ..sim.simulate import simulate
+    from .paper import paper_example
     ex = paper_example(T=T)
     fused = fused_closed_loop(ex.plant, ex.ctrl)
-    tracemalloc.start()
-    simulate(fused, ex.timepts, ex.inputs, ex.X0, solver=ex.solver)
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    return {"T": T, "tracemalloc_peak_MiB": peak / 2 ** 20,
-            "max_rss_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2 ** 10}
+    out = {"T": T}
+    for eng in ("python-control", "compiled"):
+        tracemalloc.start()
+        simulate(fused, ex.timepts, ex.inputs, ex.X0, solver=ex.solver, engine=eng)
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        out[f"tracemalloc_peak_MiB_{eng}"] = peak / 2 ** 20
+    out["max_rss_MiB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2 ** 10
+    return out
+
+
+def _memory_section(T, echo):
+    m = _memory(T)
+    echo(f"\nmemory: peak Python allocations of a {T:g} s fused run: python-control "
+         f"{m['tracemalloc_peak_MiB_python-control']:.1f} MiB, compiled "
+         f"{m['tracemalloc_peak_MiB_compiled']:.1f} MiB; process peak RSS "
+         f"{m['max_rss_MiB']:.0f} MiB")
+    return m
 
 
 def _sweep(n_runs, T):
-    try:
-        from ..sim.sweep import grid, run_sweep
-        from .paper_sweep import paper_scenario
-    except ImportError:                       # pragma: no cover - older trees
-        return {"skipped": "no sweep module"}
-    sets = grid(seed=list(range(n_runs)), T=[T])
+    from ..sim.sweep import grid, run_sweep
+    from .paper_sweep import paper_scenario
+    sets = grid(seed=list(range(n_runs)), T=[T], x0_spread=[0.1], plant_spread=[0.05])
     t0 = time.perf_counter()
     serial = run_sweep(paper_scenario, sets, executor="serial", progress=False)
     t_serial = time.perf_counter() - t0
     t0 = time.perf_counter()
     pool = run_sweep(paper_scenario, sets, progress=False)
     t_pool = time.perf_counter() - t0
-    same = serial.to_json() == pool.to_json()
-    return {"runs": n_runs, "T": T, "serial_s": t_serial, "process_pool_s": t_pool,
-            "ratio": t_pool / t_serial, "workers": os.cpu_count(), "identical": same}
+    engines = sorted({r.get("engine") for r in pool.rows})
+    return {"runs": n_runs, "T": T, "x0_spread": 0.1, "plant_spread": 0.05,
+            "serial_s": t_serial, "process_pool_s": t_pool, "ratio": t_pool / t_serial,
+            "workers": os.cpu_count(), "identical": serial.to_json() == pool.to_json(),
+            "failed": len(pool.failures), "engines": engines}
 
 
-def run_benchmark(quick=False, echo=print, solvers=True, sweep=True):
+def _sweep_section(quick, echo):
+    s = _sweep(8 if quick else 1000, 2.0 if quick else 60.0)
+    echo(f"\nsweep of {s['runs']} paper runs (T = {s['T']:g} s, x0 and plant perturbed, "
+         f"engine {', '.join(map(str, s['engines']))}): serial {s['serial_s']:.1f} s, process "
+         f"pool ({s['workers']} workers) {s['process_pool_s']:.1f} s; identical results: "
+         f"{s['identical']}; failed runs: {s['failed']}")
+    return s
+
+
+def run_benchmark(quick=False, echo=print, solvers=True, sweep=True, startup=True):
     """Run every measurement; returns a JSON-ready dict.
 
-    ``quick`` shrinks every size (a smoke test); ``solvers=False`` and
-    ``sweep=False`` skip the solver study and the sweep timing.
+    ``quick`` shrinks every size (a smoke test); ``solvers``, ``sweep`` and
+    ``startup`` False skip the solver study, the sweep and the start-up
+    timing.
     """
     from .paper import paper_example
-    from ..sim.fused import fused_closed_loop
     number, repeat = (200, 3) if quick else (2000, 7)
     T = 2.0 if quick else 60.0
     res = {"machine": {"python": platform.python_version(), "numpy": np.__version__,
                        "scipy": scipy.__version__, "control": ct.__version__,
                        "cpus": os.cpu_count(), "platform": platform.platform()},
            "quick": bool(quick)}
-
-    ex = paper_example(T=T)
-    t, x, u = _representative_point(ex, t_end=min(5.0, T / 2))
-    fused = fused_closed_loop(ex.plant, ex.ctrl)
-    ex.clsys._update_params({})
-    fused._update_params({})
-    trivial = _trivial_interconnect(ex.clsys)
-    trivial._update_params({})
-    floor, _ = _floor_us(ex.clsys.nstates, ex.solver, repeat)
-    floor45, _ = _floor_us(ex.clsys.nstates, {"method": "RK45", "rtol": 1e-3, "atol": 1e-6},
-                           repeat)
-    ts = _times(t, number)
-    rhs = {"interconnect_us": _median_us(lambda i: ex.clsys._rhs(ts[i], x, u), number, repeat),
-           "fused_us": _median_us(lambda i: fused._rhs(ts[i], x, u), number, repeat),
-           "interconnect_trivial_blocks_us":
-               _median_us(lambda i: trivial._rhs(ts[i], x, u), number, repeat),
-           "solve_ivp_floor_us": floor,
-           "solve_ivp_floor_method": ex.solver["method"],
-           "solve_ivp_floor_rk45_us": floor45,
-           "nstates": ex.clsys.nstates}
-    rhs["fused_over_floor"] = rhs["fused_us"] / floor
-    res["rhs_us"] = rhs
-    echo(f"right-hand side (paper example, {rhs['nstates']} states), median us/eval:")
-    echo(f"  through ct.interconnect        {rhs['interconnect_us']:9.1f}")
-    echo(f"  fused_closed_loop              {rhs['fused_us']:9.1f}   "
-         f"({rhs['fused_over_floor']:.2f}x the solve_ivp floor)")
-    echo(f"  ct.interconnect, trivial blocks{rhs['interconnect_trivial_blocks_us']:9.1f}   "
-         "(python-control's own cost)")
-    echo(f"  solve_ivp floor (trivial rhs)  {floor:9.1f}   ({ex.solver['method']}, the default; "
-         f"RK45: {floor45:.1f})")
-
-    runs = []
-    for sliding in ("exact", "smooth"):
-        exs = ex if sliding == "exact" else paper_example(T=T, sliding="smooth")
-        runs.append(_paper_run(exs, sliding, fused=False))
-    runs.append(_paper_run(ex, "exact", fused=True))
-    res["paper_run"] = runs
-    echo(f"\npaper run, T = {T:g} s, solver {ex.solver}:")
-    echo("  sliding  block         evals  evals/sim-s  wall s  rms(last third)")
-    for r in runs:
-        echo(f"  {r['sliding']:7s}  {'fused' if r['fused'] else 'interconnect':12s}"
-             f"{r['rhs_evaluations']:7d}  {r['evals_per_sim_second']:11.0f}"
-             f"  {r['wall_time_s']:6.2f}  {r['rms_error_last_third']:.4g}")
-
+    res["rhs_us"] = _rhs_section(paper_example(T=T), number, repeat, echo)
+    res["paper_run"] = _paper_runs(T, "exact", echo) + _paper_runs(T, "smooth", echo)
+    if startup:
+        res["startup"] = _startup(echo)
     if solvers:
-        _solver_section(res, quick, echo)
-    _scaling_section(res, quick, number, repeat, echo)
-    _memory_section(res, T, echo)
+        res["solvers"] = _solver_section(quick, echo)
+    res["scaling"] = _scaling_section(quick, number, repeat, echo)
+    res["memory"] = _memory_section(T, echo)
     if sweep:
-        _sweep_section(res, quick, echo)
+        res["sweep"] = _sweep_section(quick, echo)
     return res
-
-
-def _solver_section(res, quick, echo):
-    from ..sim.simulate import DEFAULT_SOLVER
-    # the paper-exact sliding term switches with sgn(s): a high-order method at
-    # tight tolerances crawls through every switch (DOP853 at rtol 1e-8 needs
-    # about 500,000 evaluations per simulated second), so the reference is RK45
-    # at rtol 1e-5. psi drifts below 0 under RK45 at rtol 1e-3 only after about
-    # 100 s, so the study runs 150 s.
-    reference = {"method": "RK45", "rtol": 1e-5, "atol": 1e-8}
-    Ts = 2.0 if quick else 150.0
-    study = _solver_study(Ts, solver_candidates(quick), reference)
-    res["solvers"] = study
-    echo(f"\nsolver settings, paper example T = {Ts:g} s, against RK45 rtol 1e-5 atol 1e-8 "
-         f"({study['reference_evaluations']} evals, rms(last third) "
-         f"{study['reference_rms_last_third']:.4g}, min psi {study['reference_min_psi']:.3g}):")
-    echo("  setting                      evals/sim-s  wall s  max|dx|   rms(last third)  min psi")
-    for r in study["rows"]:
-        if "error" in r:
-            echo(f"  {r['setting']:28s} failed: {r['error'][:60]}")
-            continue
-        echo(f"  {r['setting']:28s} {r['evals_per_sim_second']:10.0f}  {r['wall_time_s']:6.1f}"
-             f"  {r['max_state_error']:.2e}  {r['rms_last_third']:.4g}           "
-             f"{r['min_psi']:.3g}")
-    echo(f"  default: {DEFAULT_SOLVER}")
-
-
-
-def _scaling_section(res, quick, number, repeat, echo):
-    ns, ks = ((1, 2), (32, 128)) if quick else ((1, 2, 4, 8), (32, 128, 512))
-    sc = _scaling(ns, ks, max(20, number // 10), repeat)
-    res["scaling"] = sc
-    echo("\nscaling, fused right-hand side, us/eval:")
-    echo("  n    k   weights   us/eval")
-    for r in sc["rows"]:
-        echo(f"  {r['n']:<3d}{r['k']:4d}  {r['weights']:8d}  {r['rhs_us']:8.1f}")
-    echo(f"  fitted exponent of cost in weights: {sc['exponent_all']:.2f} over all sizes, "
-         f"{sc['exponent_large']:.2f} over the larger half")
-
-
-
-def _memory_section(res, T, echo):
-    res["memory"] = _memory(T)
-    echo(f"\nmemory: peak Python allocations of a {T:g} s fused run "
-         f"{res['memory']['tracemalloc_peak_MiB']:.1f} MiB; process peak RSS "
-         f"{res['memory']['max_rss_MiB']:.0f} MiB")
-
-
-
-def _sweep_section(res, quick, echo):
-    res["sweep"] = _sweep(2 if quick else 8, 1.0 if quick else 10.0)
-    if "ratio" in res["sweep"]:
-        s = res["sweep"]
-        echo(f"\nsweep of {s['runs']} paper runs (T = {s['T']:g} s): serial {s['serial_s']:.1f} s, "
-             f"process pool ({s['workers']} workers) {s['process_pool_s']:.1f} s, "
-             f"ratio {s['ratio']:.2f}; identical results: {s['identical']}")
 
 
 def main(argv=None):
@@ -388,9 +531,11 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="small sizes (smoke test)")
     parser.add_argument("--no-solvers", action="store_true", help="skip the solver study")
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweep timing")
+    parser.add_argument("--no-startup", action="store_true",
+                        help="skip the start-up timing (cold compile, cached start)")
     args = parser.parse_args(argv)
     res = run_benchmark(quick=args.quick, solvers=not args.no_solvers,
-                        sweep=not args.no_sweep)
+                        sweep=not args.no_sweep, startup=not args.no_startup)
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(res, fh, indent=2, default=float)

@@ -35,7 +35,7 @@ __all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison",
            "paper_controller_specs", "compare_main", "verdict", "COMPARE_NEURAL"]
 
 #: Columns of a table that are not metrics.
-LABEL_COLUMNS = ("scenario", "controller", "success", "message")
+LABEL_COLUMNS = ("scenario", "controller", "success", "engine", "message")
 
 #: The labels used in tables and files.
 LABELS = ("neural", "lqr", "gainsched-lqr", "fixed-smc", "neural-no-sliding")
@@ -324,7 +324,7 @@ class ComparisonTable(list):
 
     columns = ("scenario", "controller", "success", "rms_error_last_third", "rms_error",
                "iae", "ise", "itae", "peak_error", "control_energy", "chattering_index",
-               "settling_time", "rhs_evaluations", "wall_time_s", "message")
+               "settling_time", "rhs_evaluations", "engine", "wall_time_s", "message")
 
     def to_markdown(self):
         cols = [c for c in self.columns if c != "message"]
@@ -467,7 +467,7 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
                 m = tracking_metrics(timepts, e, u)
                 rec.update(m.as_dict())
                 rec.update(success=True, rhs_evaluations=info["rhs_evaluations"],
-                           _time=timepts, _error=e)
+                           engine=info["engine"], _time=timepts, _error=e)
             except (SimulationError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
                 rec["message"] = f"{type(exc).__name__}: {exc}"
             rec["wall_time_s"] = time.perf_counter() - t0
@@ -476,7 +476,7 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
                 status = (f"rms_last_third={rec['rms_error_last_third']:.4g}"
                           if rec["success"] else "FAILED")
                 progress(f"{sc.name:>20s} {spec.label:>18s}: {status} "
-                         f"({rec['wall_time_s']:.1f} s)")
+                         f"({rec['wall_time_s']:.1f} s, {rec.get('engine', 'no')} engine)")
     return table
 
 

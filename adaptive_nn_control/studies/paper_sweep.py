@@ -5,7 +5,6 @@ import numpy as np
 from ..plants import PAPER_A, paper_plant
 from ..sim import DEFAULT_SOLVER, fused_closed_loop, simulate
 from ..sim.sweep import _describe
-from .compare import scaled_model
 from .metrics import tracking_metrics
 from .paper import paper_controller, paper_reference
 
@@ -22,7 +21,7 @@ def _factor(value, name):
 
 def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_scale=1.0,
                    G_scale=1.0, plant_spread=0.0, bound_margin=0.2, sliding="exact",
-                   **params):
+                   engine="auto", max_evaluations=None, **params):
     """The paper's example as a sweep scenario: build, simulate, return metrics.
 
     The controller is :func:`~adaptive_nn_control.paper_controller`, designed
@@ -57,6 +56,12 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
         Margin of the controller's bounds on G (see :func:`paper_bounds`).
     sliding : {'exact', 'smooth', 'off'}
         The controller's sliding term (see :class:`NeuralSMCController`).
+    engine : {'auto', 'compiled', 'python-control'}
+        As for :func:`~adaptive_nn_control.simulate`; every truth plant here
+        is compiled, so 'auto' runs on the compiled engine.
+    max_evaluations : int, optional
+        A budget of right-hand-side evaluations (a diverging run, e.g.
+        ``G_scale=-1``, then fails as an error row instead of running on).
     **params
         Controller tunables, as in ``ct.input_output_response(..., params=...)``:
         ``nsmc_c``, ``nsmc_k``, ``nsmc_eps``, ``nsmc_sigma``, ``nsmc_gamma_psi``,
@@ -68,15 +73,16 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
         ``rms_error_last_third``, ``rms_error``, ``peak_error``, ``iae``,
         ``control_energy``, ``chattering_index``, ``settling_time`` (as in
         :func:`~adaptive_nn_control.tracking_metrics`, on
-        ``e = (x - x_d, z - z_d)``), ``max_abs_u`` and ``rhs_evaluations``.
+        ``e = (x - x_d, z - z_d)``), ``max_abs_u``, ``rhs_evaluations`` and
+        ``engine`` (the engine that ran).
         A diverging run raises :class:`~adaptive_nn_control.SimulationError`
         (an ``error`` row in a sweep).
 
     Examples
     --------
     >>> m = paper_scenario(T=0.5, nsmc_eps=1.0)
-    >>> sorted(m)[:3], m["rhs_evaluations"] > 0
-    (['chattering_index', 'control_energy', 'iae'], True)
+    >>> sorted(m)[:3], m["rhs_evaluations"] > 0, m["engine"]
+    (['chattering_index', 'control_energy', 'engine'], True, 'compiled')
     """
     if not (np.isfinite(T) and T > 0):
         raise ValueError(f"T: expected a final time > 0; received {T!r}")
@@ -89,7 +95,7 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
     if unknown:
         raise TypeError(f"paper_scenario: unknown parameters {unknown}; expected the "
                         f"scenario's own (T, dt, seed, x0, x0_spread, A_scale, G_scale, "
-                        f"plant_spread, bound_margin, sliding) or controller params "
+                        f"plant_spread, bound_margin, sliding, engine, max_evaluations) or controller params "
                         f"{sorted(ctrl.params)}")
     A_f, G_f = _factor(A_scale, "A_scale"), _factor(G_scale, "G_scale")
     for name, v in (("x0_spread", x0_spread), ("plant_spread", plant_spread)):
@@ -107,13 +113,13 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
     if np.all(A_f == 1.0) and np.all(G_f == 1.0):
         truth = nominal
     else:
-        truth = scaled_model(nominal, A=PAPER_A * A_f, G_scale=G_f, name=nominal.name)
+        truth = paper_plant(nominal.name, A=PAPER_A * A_f, G_scale=G_f)   # compiled too
     loop = fused_closed_loop(truth, ctrl)
     timepts = np.linspace(0.0, T, int(round(T / dt)) + 1)
     xd, xd_dot = paper_reference(timepts)
     X0 = np.concatenate([x_init, ctrl.initial_state(params)])
     resp, info = simulate(loop, timepts, np.vstack([xd, xd_dot]), X0, params=params,
-                          solver=DEFAULT_SOLVER)
+                          solver=DEFAULT_SOLVER, engine=engine, max_evaluations=max_evaluations)
     y = np.asarray(resp.outputs)
     rows = [loop.output_index[lab] for lab in list(truth.output_labels) + ctrl.control_labels]
     e, u = y[rows[:2]] - xd, y[rows[2:]]
@@ -128,4 +134,5 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
         "settling_time": m.settling_time,
         "max_abs_u": float(np.abs(u).max()),
         "rhs_evaluations": int(info["rhs_evaluations"]),
+        "engine": info["engine"],
     }

@@ -47,6 +47,8 @@ def summarize(ex, resp, info, w3_interval=(-3.0, 3.0)):
         "rhs_evaluations_per_simulated_second": info["rhs_evaluations"] / T,
         "wall_time_s": float(info["wall_time_s"]),
         "solver": info["solver"],
+        "engine": info["engine"],
+        "engine_reason": info["engine_reason"],
         "final_time_s": float(T),
         "success": bool(resp.success),
         "params": {k: (np.asarray(v).tolist()) for k, v in ex.ctrl.params.items()},
@@ -89,5 +91,6 @@ def reproduce(out="out", T=60.0, quiet=False):
                     "w3_max_error_final", "rhs_evaluations", "wall_time_s"):
             print(f"{key:>24s}: {summary[key]:.6g}")
         print(f"{'solver':>24s}: {summary['solver']}")
+        print(f"{'engine':>24s}: {summary['engine']} ({summary['engine_reason']})")
         print(f"wrote {out}/fig1_tracking.png, fig2_w3_approximation.png, summary.json")
     return summary
