@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out
 
-.PHONY: demo test test-slow clean
+.PHONY: demo test test-slow bench clean clean-cache
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,5 +27,13 @@ test: $(VENV)/.installed-test
 test-slow: $(VENV)/.installed-test
 	MPLBACKEND=Agg $(PY) -m pytest -q -m slow
 
-clean:
+bench: $(VENV)/.installed
+	MPLBACKEND=Agg $(PY) -m adaptive_nn_control bench --json docs/results/bench.json
+
+# numba keys a cached function on its own file only: after editing the kernel,
+# drop the compiled code so nothing stale is loaded
+clean-cache:
+	find adaptive_nn_control -name '*.nbi' -delete -o -name '*.nbc' -delete
+
+clean: clean-cache
 	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info

@@ -292,12 +292,7 @@ def test_the_ported_integrator_takes_scipys_steps(method):
     law = ex.ctrl.law
     F, S = law.feature_map, law.spec
     P = law.parse_params(ex.ctrl.params)["kernel"]
-    o = p.offsets
-    L = loop.Loop(plant_x=o["plant_x"], n_plant=2, ctrl_x=o["ctrl_x"], n_ctrl=ex.ctrl.nstates,
-                  plant_y=o["plant_y"], ctrl_y=o["ctrl_y"], n_ctrl_y=ex.ctrl.noutputs,
-                  plant_v=o["plant_v"], ctrl_v=o["ctrl_v"], connect=p.connect, feed=p.feed,
-                  output=p.output, T=ex.timepts, U=ex.inputs, plant_p=p.compiled.params,
-                  f_zero=np.zeros(2), G_zero=np.zeros((2, 2)), xi_none=np.zeros(0))
+    L = engine.make_loop(p, ex.timepts, ex.inputs)
     W = loop.loop_work(L, F, S)
     cb = p.compiled.callback
 

@@ -350,6 +350,10 @@ class NeuralSMCLaw:
         self._zeros_f = np.zeros(n)
         self._zeros_G = np.zeros((n, n))
         self._no_trace = np.zeros(0)
+        # what python_parts gives when the kernel computes everything itself
+        self._no_python_parts = ((self._zeros_f, self._zeros_G, self._zeros_f[:0])
+                                 if self.f0 is None and self.G0 is None and not self.external
+                                 else None)
 
         # 4. default tunables, validated through the same parser as overrides
         self.defaults = {prefix + key: tunables[key] for key in PARAM_NAMES}
@@ -483,11 +487,8 @@ class NeuralSMCLaw:
         compiled law (:func:`adaptive_nn_control.law.packed.step`).
         """
         P = self.parse_params(params)["packed"]
-        f0x, G0x, xi_ext = self.python_parts(x)
-        dxc = np.empty(self.nstates)
-        y = np.empty(self.n_outputs)
-        packed.step(*self.packed, *P, xc, x, r, f0x, G0x, xi_ext, dxc, y)
-        return dxc, y
+        parts = self._no_python_parts or self.python_parts(x)
+        return packed.step(*self.packed, *P, xc, x, r, *parts, self.n_outputs)
 
     def evaluate(self, xc, x, xd, xd_dot, P):
         """Everything the law computes at one instant, as a dict of arrays (for tests).

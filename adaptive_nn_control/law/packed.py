@@ -97,8 +97,8 @@ def unpack_tunables(I, X, H):
 
 
 @njit(cache=True, error_model="numpy")
-def step(LI, LX, LH, PI, PX, PH, xc, x, r, f_nominal, G_nominal, xi_external, dxc, y):
-    """The law at one instant from packed records: fills ``dxc`` and ``y``.
+def step(LI, LX, LH, PI, PX, PH, xc, x, r, f_nominal, G_nominal, xi_external, n_outputs):
+    """The law at one instant from packed records: ``(dxc, y)``.
 
     ``r`` = ``(x_d, xdot_d)``. This is what the python-control blocks call.
     """
@@ -107,5 +107,8 @@ def step(LI, LX, LH, PI, PX, PH, xc, x, r, f_nominal, G_nominal, xi_external, dx
     F, S = unpack_law(LI, LX, LH)
     P = unpack_tunables(PI, PX, PH)
     n = S.n
+    dxc = np.empty(xc.shape[0])
+    y = np.empty(n_outputs)
     law(F, S, P, xc, x, r[:n], r[n:], f_nominal, G_nominal, xi_external, work(F, S), dxc, y,
         xi_external[:0])
+    return dxc, y

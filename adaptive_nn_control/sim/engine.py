@@ -34,7 +34,7 @@ from . import loop as loop_kernel
 from . import rk
 from .fused import FusedClosedLoop
 
-__all__ = ["ENGINES", "EnginePlan", "plan", "run"]
+__all__ = ["ENGINES", "EnginePlan", "plan", "check_solver", "make_loop", "run"]
 
 #: The values of ``simulate(..., engine=...)``.
 ENGINES = ("auto", "compiled", "python-control")
@@ -144,6 +144,26 @@ def _merged_params(sys, ctrl, params):
     return {**ctrl.params, **sys.params, **(params or {})}
 
 
+def make_loop(p, T, U):
+    """The :class:`~adaptive_nn_control.sim.loop.Loop` of a plan, for inputs U at times T."""
+    o, ctrl, n = p.offsets, p.ctrl, p.ctrl.law.n
+    ctrl_links, ctrl_gains = loop_kernel.links(p.connect, p.feed,
+                                               slice(o["ctrl_v"], o["ctrl_v"] + 3 * n))
+    plant_links, plant_gains = loop_kernel.links(p.connect, p.feed,
+                                                 slice(o["plant_v"], o["plant_v"] + n))
+    T = np.ascontiguousarray(T, dtype=float)
+    return loop_kernel.Loop(
+        plant_x=o["plant_x"], n_plant=p.plant.nstates, ctrl_x=o["ctrl_x"],
+        n_ctrl=ctrl.nstates, plant_y=o["plant_y"], ctrl_y=o["ctrl_y"],
+        n_ctrl_y=ctrl.noutputs, plant_v=o["plant_v"], ctrl_v=o["ctrl_v"],
+        connect=np.ascontiguousarray(p.connect), feed=np.ascontiguousarray(p.feed),
+        output=np.ascontiguousarray(p.output), ctrl_links=ctrl_links, ctrl_gains=ctrl_gains,
+        plant_links=plant_links, plant_gains=plant_gains, T=T,
+        U=np.ascontiguousarray(U, dtype=float).reshape(-1, T.size),
+        plant_p=p.compiled.params, f_zero=np.zeros(n), G_zero=np.zeros((n, n)),
+        xi_none=np.zeros(0))
+
+
 def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
     """Integrate the plan's loop; ``(resp, rhs_evaluations, status, message)``.
 
@@ -169,17 +189,7 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
     if np.any(t_eval < T[0]) or np.any(t_eval > T[-1]) or np.any(np.diff(t_eval) <= 0):
         raise ValueError("t_eval: expected increasing times within [timepts[0], timepts[-1]]")
     P = law.parse_params(_merged_params(sys, ctrl, params))["kernel"]
-    o = p.offsets
-    n = law.n
-    L = loop_kernel.Loop(
-        plant_x=o["plant_x"], n_plant=p.plant.nstates, ctrl_x=o["ctrl_x"],
-        n_ctrl=ctrl.nstates, plant_y=o["plant_y"], ctrl_y=o["ctrl_y"],
-        n_ctrl_y=ctrl.noutputs, plant_v=o["plant_v"], ctrl_v=o["ctrl_v"],
-        connect=np.ascontiguousarray(p.connect), feed=np.ascontiguousarray(p.feed),
-        output=np.ascontiguousarray(p.output), T=T,
-        U=np.ascontiguousarray(U, dtype=float).reshape(-1, T.size),
-        plant_p=p.compiled.params, f_zero=np.zeros(n), G_zero=np.zeros((n, n)),
-        xi_none=np.zeros(0))
+    L = make_loop(p, T, U)
     F, S = law.feature_map, law.spec
     y0 = np.ascontiguousarray(X0, dtype=float)
     status, X, n_eval, nfev, _ = rk.solve(

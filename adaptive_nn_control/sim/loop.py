@@ -22,7 +22,7 @@ from numba import njit
 from .._numba import borrowed
 from ..law.kernel import law, work
 
-__all__ = ["Loop", "LoopWork", "loop_work", "inputs_at", "rhs", "outputs_at"]
+__all__ = ["Loop", "LoopWork", "links", "loop_work", "inputs_at", "rhs", "outputs_at"]
 
 
 class Loop(NamedTuple):
@@ -40,6 +40,10 @@ class Loop(NamedTuple):
     connect: np.ndarray            # (len V, len Y)
     feed: np.ndarray               # (len V, number of external inputs)
     output: np.ndarray             # (outputs, len Y + len V)
+    ctrl_links: np.ndarray         # (k, 2): V[dst] += gain * [Y, u][src], controller inputs
+    ctrl_gains: np.ndarray         # (k,)
+    plant_links: np.ndarray        # the same for the plant's inputs
+    plant_gains: np.ndarray
     T: np.ndarray                  # time points of the external inputs
     U: np.ndarray                  # (inputs, len T)
     plant_p: np.ndarray            # the compiled plant's constants
@@ -48,11 +52,23 @@ class Loop(NamedTuple):
     xi_none: np.ndarray            # (0,) no external features
 
 
+def links(connect, feed, rows):
+    """The nonzero entries of ``[connect, feed]`` in ``rows``: ``(dst, src)`` pairs and gains.
+
+    ``src`` indexes ``[Y, u]``: the block outputs, then the external inputs.
+    """
+    M = np.hstack([connect, feed])[rows]
+    r, c = np.nonzero(M)
+    return (np.stack([r + rows.start, c], axis=1).astype(np.int64).reshape(-1, 2),
+            M[r, c].astype(float))
+
+
 class LoopWork(NamedTuple):
     """Scratch of one pass through the loop (one set per integration)."""
 
     u: np.ndarray                  # external inputs at t
     Y: np.ndarray                  # all block outputs
+    Z: np.ndarray                  # [Y, u], the sources of the links
     V: np.ndarray                  # all block inputs
     law: object                    # the law's scratch (kernel.Work)
 
@@ -60,7 +76,8 @@ class LoopWork(NamedTuple):
 @njit(cache=True, error_model="numpy")
 def loop_work(L, F, S):
     """Fresh scratch for :func:`rhs` and :func:`outputs`."""
-    return LoopWork(np.empty(L.U.shape[0]), np.empty(L.connect.shape[1]),
+    nY = L.connect.shape[1]
+    return LoopWork(np.zeros(L.U.shape[0]), np.zeros(nY), np.zeros(nY + L.U.shape[0]),
                     np.empty(L.connect.shape[0]), work(F, S))
 
 
@@ -75,35 +92,34 @@ def inputs_at(L, t, u):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _rows(M, lo, hi, vec, out):
-    """``out[i] += sum_j M[i, j] vec[j]`` for the rows lo .. hi - 1."""
+def _links(links, gains, Z, V, lo, hi):
+    """V[lo:hi] = the sum of gain * Z[src] over the links into those entries."""
     for i in range(lo, hi):
-        acc = 0.0
-        for j in range(vec.shape[0]):
-            acc += M[i, j] * vec[j]
-        out[i] += acc
+        V[i] = 0.0
+    for k in range(links.shape[0]):
+        V[links[k, 0]] += gains[k] * Z[links[k, 1]]
 
 
 @njit(cache=True, error_model="numpy")
 def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
-    """One pass through the loop at (t, X), filling ``W.Y``, ``W.V`` and ``dX``."""
+    """One pass through the loop at (t, X), filling ``W.Z`` (Y, u), ``W.V`` and ``dX``."""
     n = S.n
-    u, Y, V = W.u, W.Y, W.V
+    Y, Z, V, u = W.Y, W.Z, W.V, W.u
+    nY = Y.shape[0]
     inputs_at(L, t, u)
-    Y[:] = 0.0
-    V[:] = 0.0
     xp = X[L.plant_x:L.plant_x + L.n_plant]
-    Y[L.plant_y:L.plant_y + L.n_plant] = xp                  # plant outputs: its states
+    for i in range(L.n_plant):                               # plant outputs: its states
+        Z[L.plant_y + i] = xp[i]
+    for i in range(u.shape[0]):
+        Z[nY + i] = u[i]
     # the controller's inputs (x, xd, xd_dot): plant outputs and references
     c = L.ctrl_v
-    _rows(L.connect, c, c + 3 * n, Y, V)
-    _rows(L.feed, c, c + 3 * n, u, V)
+    _links(L.ctrl_links, L.ctrl_gains, Z, V, c, c + 3 * n)
     law(F, S, P, X[L.ctrl_x:L.ctrl_x + L.n_ctrl], V[c:c + n], V[c + n:c + 2 * n],
         V[c + 2 * n:c + 3 * n], L.f_zero, L.G_zero, L.xi_none, W.law,
-        dX[L.ctrl_x:L.ctrl_x + L.n_ctrl], Y[L.ctrl_y:L.ctrl_y + L.n_ctrl_y], L.xi_none)
+        dX[L.ctrl_x:L.ctrl_x + L.n_ctrl], Z[L.ctrl_y:L.ctrl_y + L.n_ctrl_y], L.xi_none)
     # the plant's inputs: the controller's outputs (and anything else wired in)
-    _rows(L.connect, L.plant_v, L.plant_v + n, Y, V)
-    _rows(L.feed, L.plant_v, L.plant_v + n, u, V)
+    _links(L.plant_links, L.plant_gains, Z, V, L.plant_v, L.plant_v + n)
     plant_fn(t, xp.ctypes, V[L.plant_v:L.plant_v + n].ctypes, L.plant_p.ctypes,
              dX[L.plant_x:L.plant_x + L.n_plant].ctypes)
 
@@ -127,12 +143,13 @@ def outputs_at(L, F, S, P, plant_fn, W, times, X, dX):
     Yo = np.zeros((L.output.shape[0], times.shape[0]))
     Uo = np.empty((L.U.shape[0], times.shape[0]))
     nY = W.Y.shape[0]
+    Z = W.Z
     for k in range(times.shape[0]):
         _evaluate(L, F, S, P, plant_fn, W, times[k], X[k], dX)
         for i in range(Yo.shape[0]):
             acc = 0.0
             for j in range(nY):
-                acc += L.output[i, j] * W.Y[j]
+                acc += L.output[i, j] * Z[j]
             for j in range(W.V.shape[0]):
                 acc += L.output[i, nY + j] * W.V[j]
             Yo[i, k] = acc

@@ -168,14 +168,7 @@ def _compiled_rhs_us(sys, t, X, U, number, repeat):
     p = engine.plan(sys)
     law = p.ctrl.law
     Pk = law.parse_params(p.ctrl.params)["kernel"]
-    o = p.offsets
-    T = np.array([0.0, 1e9])
-    L = loop.Loop(plant_x=o["plant_x"], n_plant=p.plant.nstates, ctrl_x=o["ctrl_x"],
-                  n_ctrl=p.ctrl.nstates, plant_y=o["plant_y"], ctrl_y=o["ctrl_y"],
-                  n_ctrl_y=p.ctrl.noutputs, plant_v=o["plant_v"], ctrl_v=o["ctrl_v"],
-                  connect=p.connect, feed=p.feed, output=p.output, T=T,
-                  U=np.repeat(U[:, None], 2, axis=1), plant_p=p.compiled.params,
-                  f_zero=np.zeros(law.n), G_zero=np.zeros((law.n, law.n)), xi_none=np.zeros(0))
+    L = engine.make_loop(p, np.array([0.0, 1e9]), np.repeat(U[:, None], 2, axis=1))
     W = loop.loop_work(L, law.feature_map, law.spec)
     return _timed_loop(_loop_calls, (L, law.feature_map, law.spec, Pk, p.compiled.callback, W,
                                      t, X), number * 10, repeat)
