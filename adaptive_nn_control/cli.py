@@ -26,6 +26,8 @@ def main(argv=None):
     ben.add_argument("--no-sweep", action="store_true", help="skip the sweep timing")
     ben.add_argument("--no-startup", action="store_true",
                      help="skip the start-up timing (cold compile, cached start)")
+    ben.add_argument("--table", action="store_true",
+                     help="write the README's performance table from docs/results/")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command in (None, "reproduce"):
         from .studies.reproduce import reproduce
@@ -41,7 +43,8 @@ def main(argv=None):
                           + (["--quick"] if args.quick else [])
                           + (["--no-solvers"] if args.no_solvers else [])
                           + (["--no-sweep"] if args.no_sweep else [])
-                          + (["--no-startup"] if args.no_startup else []))
+                          + (["--no-startup"] if args.no_startup else [])
+                          + (["--table"] if args.table else []))
     parser.error(f"unknown command {args.command!r}")
     return 2
 

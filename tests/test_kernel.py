@@ -197,3 +197,27 @@ def test_nominal_model_without_networks(rng):
     np.testing.assert_allclose(ev["f_hat"], -x)
     np.testing.assert_allclose(ev["G_raw"], B)
     assert law.derivatives(ev, P).shape == (law.nstates,)
+
+
+def test_packed_records_unpack_to_the_same_records(rng):
+    """law/packed.py: every field survives the trip through the three buffers."""
+    from numba import njit
+
+    from adaptive_nn_control.law import packed
+
+    @njit
+    def round_trip(LI, LX, LH, PI, PX, PH):
+        F, S = packed.unpack_law(LI, LX, LH)
+        return F, S, packed.unpack_tunables(PI, PX, PH)
+
+    for kind in ("mixed", "product"):
+        ctrl = _controller(3, kind, rng)
+        law = ctrl.law
+        P = law.parse_params(ctrl.params)
+        F, S, T = round_trip(*law.packed, *P["packed"])
+        for want, got in ((law.feature_map, F), (law.spec, S), (P["kernel"], T)):
+            assert type(got) is type(want)
+            for name in want._fields:
+                a, b = getattr(want, name), getattr(got, name)
+                assert np.shape(a) == np.shape(b), name
+                np.testing.assert_array_equal(np.asarray(a), np.asarray(b), err_msg=name)

@@ -15,3 +15,17 @@ def test_readme_usage_example_runs():
         warnings.simplefilter("error", UserWarning)
         exec(compile(code, "README.md", "exec"), scope)
     assert scope["resp"].success
+
+
+def test_readme_performance_table_is_the_committed_results():
+    """The table is generated from docs/results/ (`bench --table`), never typed by hand."""
+    import json
+
+    from adaptive_nn_control.studies.bench import TABLE_END, TABLE_START, performance_table
+    root = pathlib.Path(__file__).parent.parent
+    text = (root / "README.md").read_text()
+    now = json.loads((root / "docs/results/bench.json").read_text())
+    before = json.loads((root / "docs/results/bench_before.json").read_text())
+    block = text.split(TABLE_START, 1)[1].split(TABLE_END, 1)[0]
+    assert block.strip() == performance_table(now, before).strip()
+    assert now["quick"] is False and before["quick"] is False

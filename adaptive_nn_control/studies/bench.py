@@ -49,7 +49,12 @@ from scipy.integrate import solve_ivp
 from .._numba import borrowed
 from ..sim.loop import rhs as loop_rhs
 
-__all__ = ["run_benchmark", "main"]
+__all__ = ["run_benchmark", "main", "performance_table", "update_readme"]
+
+#: The committed figures (``make bench`` writes the first; the second is the
+#: same command run on the code before the compiled kernel, commit 259fde0).
+RESULTS_NOW = "docs/results/bench.json"
+RESULTS_BEFORE = "docs/results/bench_before.json"
 
 
 def _median_us(fun, number, repeat):
@@ -518,6 +523,88 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True, startup=Tru
     return res
 
 
+#: Markers around the generated performance table in the README.
+TABLE_START = "<!-- performance table: written by `python -m adaptive_nn_control bench --table` -->"
+TABLE_END = "<!-- end of performance table -->"
+
+
+def _f(v, fmt):
+    return "-" if v is None else format(v, fmt)
+
+
+def performance_table(now, before=None):
+    """The README's performance table (markdown) from two ``bench --json`` files.
+
+    ``now``: this code's figures; ``before``: the same benchmark's figures
+    of the code before the compiled kernel (their keys are a subset).
+    """
+    b = before or {}
+    rb, rn = b.get("rhs_us", {}), now["rhs_us"]
+    runs = {r["path"]: r for r in now["paper_run"] if r["sliding"] == "exact"}
+    old = {("fused" if r["fused"] else "interconnect"): r for r in b.get("paper_run", [])
+           if r.get("sliding") == "exact"}
+    pc_ic = runs["ct.input_output_response, ct.interconnect"]
+    pc_fu = runs["ct.input_output_response, fused_closed_loop"]
+    cc_ic = runs["compiled engine, ct.interconnect"]
+    cc_fu = runs["compiled engine, fused_closed_loop"]
+    old_fused = old.get("fused", {}).get("wall_time_s")
+    rows = [
+        ("right-hand side through `ct.interconnect` (us)", rb.get("interconnect_us"),
+         rn["interconnect_us"], ".1f"),
+        ("right-hand side, `fused_closed_loop` (us)", rb.get("fused_us"), rn["fused_us"], ".1f"),
+        ("right-hand side, compiled engine's loop (us)", None, rn["compiled_us"], ".2f"),
+        ("the same closed loop in plain numpy, written by hand (us)", None,
+         rn["numpy_by_hand_us"], ".1f"),
+        ("python-control's interconnection alone, trivial blocks (us)",
+         rb.get("interconnect_trivial_blocks_us"), rn["interconnect_trivial_blocks_us"], ".1f"),
+        ("`solve_ivp` floor, RK23, trivial right-hand side (us)", rb.get("solve_ivp_floor_us"),
+         rn["solve_ivp_floor_us"], ".1f"),
+        ("`ct.interconnect` / plain numpy", None, rn["interconnect_over_numpy"], ".2f"),
+        ("`fused_closed_loop` / `solve_ivp` floor", rb.get("fused_over_floor"),
+         rn["fused_over_floor"], ".2f"),
+        ("60 s paper run, `ct.input_output_response` on `ct.interconnect` (s)",
+         old.get("interconnect", {}).get("wall_time_s"), pc_ic["wall_time_s"], ".2f"),
+        ("60 s paper run, `ct.input_output_response` on `fused_closed_loop` (s)", old_fused,
+         pc_fu["wall_time_s"], ".2f"),
+        ("60 s paper run, compiled engine on `ct.interconnect` (s)", None,
+         cc_ic["wall_time_s"], ".3f"),
+        ("60 s paper run, compiled engine on `fused_closed_loop` (s)", None,
+         cc_fu["wall_time_s"], ".3f"),
+        ("compiled engine: microseconds per evaluation", None, cc_fu["us_per_evaluation"], ".2f"),
+        ("compiled engine against `fused_closed_loop` of the same code (x)", None,
+         pc_fu["wall_time_s"] / cc_fu["wall_time_s"], ".1f"),
+        ("compiled engine against `fused_closed_loop` before (x)", None,
+         None if old_fused is None else old_fused / cc_fu["wall_time_s"], ".1f"),
+        ("60 s paper run: right-hand-side evaluations (python-control / compiled)", None,
+         None, ""),
+    ]
+    out = ["| figure | before | now |", "|---|---|---|"]
+    for label, vb, vn, fmt in rows:
+        if label.startswith("60 s paper run: right-hand-side"):
+            out.append(f"| {label} | {old.get('fused', {}).get('rhs_evaluations', '-')} | "
+                       f"{pc_fu['rhs_evaluations']} / {cc_fu['rhs_evaluations']} |")
+            continue
+        out.append(f"| {label} | {_f(vb, fmt)} | {_f(vn, fmt)} |")
+    st = now.get("startup")
+    if st:
+        out.append(f"| engine start-up: cold compile / a second process's first result (s) | - | "
+                   f"{st['cold_compile_s']:.1f} / {st['cached_first_result_s']:.2f} |")
+    sw = now.get("sweep")
+    if sw:
+        out.append(f"| Monte Carlo sweep, {sw['runs']} paper runs of {sw['T']:g} s: serial / "
+                   f"process pool (s) | - | {sw['serial_s']:.1f} / {sw['process_pool_s']:.1f} |")
+    return "\n".join(out) + "\n"
+
+
+def update_readme(readme, now, before=None):
+    """``readme``'s text with the performance table between the markers replaced."""
+    if TABLE_START not in readme or TABLE_END not in readme:
+        raise ValueError(f"readme: expected the markers {TABLE_START!r} and {TABLE_END!r}")
+    head, rest = readme.split(TABLE_START, 1)
+    _, tail = rest.split(TABLE_END, 1)
+    return head + TABLE_START + "\n" + performance_table(now, before) + TABLE_END + tail
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m adaptive_nn_control bench")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
@@ -526,7 +613,21 @@ def main(argv=None):
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweep timing")
     parser.add_argument("--no-startup", action="store_true",
                         help="skip the start-up timing (cold compile, cached start)")
+    parser.add_argument("--table", action="store_true",
+                        help="measure nothing: write the README's performance table from "
+                             "docs/results/bench.json and bench_before.json")
     args = parser.parse_args(argv)
+    if args.table:
+        with open(RESULTS_NOW) as fh:
+            now = json.load(fh)
+        with open(RESULTS_BEFORE) as fh:
+            before = json.load(fh)
+        with open("README.md") as fh:
+            text = fh.read()
+        with open("README.md", "w") as fh:
+            fh.write(update_readme(text, now, before))
+        print("wrote the performance table of README.md")
+        return 0
     res = run_benchmark(quick=args.quick, solvers=not args.no_solvers,
                         sweep=not args.no_sweep, startup=not args.no_startup)
     if args.json:
