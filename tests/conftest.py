@@ -1,3 +1,5 @@
+import itertools
+
 import matplotlib
 import numpy as np
 import pytest
@@ -50,6 +52,33 @@ def diagonally_dominant_bounds(n, rng):
                 m = rng.uniform(0.0, 0.9 * dmin[j] / max(n - 1, 1))
                 L[j, k], U[j, k] = np.sort(rng.uniform(-m, m, size=2))
     return L, U, p
+
+
+def rigid_body_controller(plant, G_lower, G_upper, **kwargs):
+    """A neural controller for the rigid body: f a quadratic form, G constant."""
+    n = 3
+    hat = anc.HatBasis(-1.0, 1.0, 5)
+    pair = anc.TensorProductBasis(hat, hat)          # f is a quadratic form in omega
+    const = anc.HatBasis(-1.0, 1.0, 2)
+    f_nets = [[anc.Network(pair, (a, b), rate=2.0) for a, b in itertools.combinations(range(3), 2)]
+              for _ in range(n)]
+    mid = 0.5 * (G_lower + G_upper)
+    G_nets = [[anc.Network(const, k, theta0=mid[j, k] * (1.2 if j == k else 0.75), rate=1e-6)
+               for k in range(n)] for j in range(n)]
+    return anc.create_neural_smc_iosystem(
+        plant, f_nets, G_nets, G_lower, G_upper, eps=5.0, sigma=0.05,
+        gamma_psi=[[0.5] + [1e-7] * 3] * 3, psi0=1e-3, **kwargs)
+
+
+def short_period_networks(G_lower, G_upper):
+    """Hat-function networks for the short-period plant: ``(f_nets, G_nets)``."""
+    basis = anc.HatBasis(-0.3, 0.5, 17)
+    mid = 0.5 * (G_lower + G_upper)
+    f_nets = [[anc.Network(basis, "alpha", rate=50.0), anc.Network(basis, "q", rate=50.0)]
+              for _ in range(2)]
+    G_nets = [[anc.Network(basis, "alpha", theta0=mid[j, k], rate=1e-2) for k in range(2)]
+              for j in range(2)]
+    return f_nets, G_nets
 
 
 @pytest.fixture

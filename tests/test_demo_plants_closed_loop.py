@@ -1,29 +1,11 @@
 """The issue-3 plants through the same builder: bounded in the sense of control-law.md."""
 
-import itertools
-
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
 import adaptive_nn_control as anc
 
-EPS = 5.0
-
-
-def rigid_body_controller(plant, G_lower, G_upper):
-    n = 3
-    hat = anc.HatBasis(-1.0, 1.0, 5)
-    pair = anc.TensorProductBasis(hat, hat)          # f is a quadratic form in omega
-    const = anc.HatBasis(-1.0, 1.0, 2)
-    f_nets = [[anc.Network(pair, (a, b), rate=2.0) for a, b in itertools.combinations(range(3), 2)]
-              for _ in range(n)]
-    mid = 0.5 * (G_lower + G_upper)
-    G_nets = [[anc.Network(const, k, theta0=mid[j, k] * (1.2 if j == k else 0.75), rate=1e-6)
-               for k in range(n)] for j in range(n)]
-    return anc.create_neural_smc_iosystem(
-        plant, f_nets, G_nets, G_lower, G_upper, eps=EPS, sigma=0.05,
-        gamma_psi=[[0.5] + [1e-7] * 3] * 3, psi0=1e-3)
-
+from conftest import rigid_body_controller, short_period_networks
 
 def test_rigid_body_tracks_within_the_lyapunov_bound():
     plant = anc.rigid_body_plant()
@@ -59,12 +41,7 @@ def test_rigid_body_tracks_within_the_lyapunov_bound():
 def test_short_period_runs_through_the_builder_and_the_runner():
     plant = anc.short_period_plant()
     L, U = anc.short_period_bounds()
-    basis = anc.HatBasis(-0.3, 0.5, 17)
-    mid = 0.5 * (L + U)
-    f_nets = [[anc.Network(basis, "alpha", rate=50.0), anc.Network(basis, "q", rate=50.0)]
-              for _ in range(2)]
-    G_nets = [[anc.Network(basis, "alpha", theta0=mid[j, k], rate=1e-2) for k in range(2)]
-              for j in range(2)]
+    f_nets, G_nets = short_period_networks(L, U)
 
     def neural(sc):
         ctrl, _ = anc.create_neural_smc_iosystem(sc.plant, f_nets, G_nets, L, U, eps=0.05,

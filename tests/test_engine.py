@@ -21,7 +21,6 @@ Two choices, measured on the paper's example over 10 s:
   compared at the default solver.
 """
 
-import itertools
 import warnings
 
 import control as ct
@@ -34,7 +33,7 @@ from adaptive_nn_control.plants.compiled import NotCompilable
 from adaptive_nn_control.sim import engine, loop, rk
 from adaptive_nn_control.studies.reproduce import summarize
 
-from conftest import three_state_plant
+from conftest import rigid_body_controller, short_period_networks, three_state_plant
 
 TIGHT = {"method": "RK45", "rtol": 1e-10, "atol": 1e-12}
 BUDGET = 400_000          # a wrong law fails in seconds, not at CI's limit
@@ -48,12 +47,7 @@ def _paper(sliding, T):
 def _short_period(sliding, T):
     plant = anc.short_period_plant()
     L, U = anc.short_period_bounds()
-    basis = anc.HatBasis(-0.3, 0.5, 17)
-    mid = 0.5 * (L + U)
-    f_nets = [[anc.Network(basis, "alpha", rate=50.0), anc.Network(basis, "q", rate=50.0)]
-              for _ in range(2)]
-    G_nets = [[anc.Network(basis, "alpha", theta0=mid[j, k], rate=1e-2) for k in range(2)]
-              for j in range(2)]
+    f_nets, G_nets = short_period_networks(L, U)
     ctrl, clsys = anc.create_neural_smc_iosystem(plant, f_nets, G_nets, L, U, eps=0.05,
                                                  gamma_psi=[[0.5, 1e-3, 1e-3]] * 2,
                                                  sliding=sliding)
@@ -66,17 +60,7 @@ def _short_period(sliding, T):
 def _rigid_body(sliding, T):
     plant = anc.rigid_body_plant()
     L, U = anc.rigid_body_bounds(margin=0.3)
-    hat = anc.HatBasis(-1.0, 1.0, 5)
-    pair = anc.TensorProductBasis(hat, hat)
-    const = anc.HatBasis(-1.0, 1.0, 2)
-    f_nets = [[anc.Network(pair, (a, b), rate=2.0) for a, b in itertools.combinations(range(3), 2)]
-              for _ in range(3)]
-    mid = 0.5 * (L + U)
-    G_nets = [[anc.Network(const, k, theta0=mid[j, k] * (1.2 if j == k else 0.75), rate=1e-6)
-               for k in range(3)] for j in range(3)]
-    ctrl, clsys = anc.create_neural_smc_iosystem(
-        plant, f_nets, G_nets, L, U, eps=5.0, sigma=0.05, gamma_psi=[[0.5] + [1e-7] * 3] * 3,
-        psi0=1e-3, sliding=sliding)
+    ctrl, clsys = rigid_body_controller(plant, L, U, sliding=sliding)
     t = np.linspace(0, T, int(round(100 * T)) + 1)
     w = np.array([0.5, 0.7, 0.9])
     refs = np.vstack([0.4 * np.sin(w[:, None] * t), 0.4 * w[:, None] * np.cos(w[:, None] * t)])
