@@ -32,7 +32,7 @@ NAMES_BEFORE_THE_SPLIT = {
 }
 
 #: Layer of each top-level part of the package (lower imports nothing higher).
-LAYERS = {"_checks": 0, "bases": 1, "plants": 1, "law": 2, "sim": 3, "studies": 4,
+LAYERS = {"_checks": 0, "_numba": 0, "bases": 1, "plants": 1, "law": 2, "sim": 3, "studies": 4,
           "cli": 5, "__main__": 5, "__init__": 5}
 
 ROOT = pathlib.Path(anc.__file__).parent

@@ -273,7 +273,7 @@ def _solve(M, v, u):
         u[r] = acc / M[r, r]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y, trace):
     """One instant of the law: the controller state's derivative ``dxc`` and the outputs ``y``.
 
