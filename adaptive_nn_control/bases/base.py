@@ -25,8 +25,21 @@ Optional
     box projection of theta keeps the network's output inside an interval
     (used to keep the estimate of G inside its known bounds).
 ``_evaluate_point(z)``
-    A fast path for a single point (shape (n_inputs,)), used in the
-    simulation's right-hand side. The default calls ``_evaluate``.
+    A fast path for a single point (shape (n_inputs,)). The default calls
+    ``_evaluate``.
+
+How the controller evaluates a basis
+------------------------------------
+The shipped bases (:class:`GaussianRBF`, :class:`MultiResolutionRBF`,
+:class:`NormalizedGaussianRBF`, :class:`HatBasis` and tensor products of
+them) describe themselves to the compiled law (``_kernel_factors``), which
+evaluates them in machine code. Any other basis, a :class:`FunctionBasis`
+or a subclass of your own (even of a shipped class, since it may change
+the features), is evaluated in Python by ``_evaluate_point`` at every
+evaluation of the law, and its features are handed to the compiled law.
+That works everywhere python-control runs, at a cost per evaluation, and a
+controller with such a basis runs on the python-control engine of
+:func:`~adaptive_nn_control.simulate`, not the compiled one.
 """
 
 from abc import ABC, abstractmethod
