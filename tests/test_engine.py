@@ -314,3 +314,17 @@ def test_bad_engine_arguments_are_refused():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+
+
+def test_a_plant_that_returns_nan_fails_with_a_simulation_error():
+    """A non-finite derivative at the start ends the run (scipy's loop would never end)."""
+    def f(x):
+        return np.array([np.sqrt(x[0] - 1.0), -x[1]])          # NaN for x[0] < 1
+
+    plant = anc.control_affine_plant(f, lambda x: np.eye(2), 2, x_probe=[2.0, 0.0])
+    ctrl, cl = anc.create_neural_smc_iosystem(plant, G_lower=np.eye(2) * 0.5,
+                                              G_upper=np.eye(2) * 2.0, diagnostics=False)
+    t = np.linspace(0, 1, 11)
+    X0 = anc.closed_loop_initial_state(cl, [0.5, 0.0])
+    with np.errstate(invalid="ignore"), pytest.raises(anc.SimulationError, match="solver failed"):
+        anc.simulate(cl, t, np.zeros((4, t.size)), X0, engine="compiled", max_evaluations=BUDGET)

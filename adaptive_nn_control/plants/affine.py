@@ -129,17 +129,24 @@ class ControlAffinePlant(ct.NonlinearIOSystem):
             except comp.NotCompilable as exc:
                 raise comp.NotCompilable(f"plant {self.name!r}: {exc}") from None
         rng = np.random.default_rng(1)
+        with np.errstate(all="ignore"):
+            self._check_compiled(cp, rng)
+        self._compiled = cp
+        return cp
+
+    def _check_compiled(self, cp, rng):
+        """The compiled right-hand side against ``f(x) + G(x) u`` at seeded points."""
+        from . import compiled as comp
+        n = self.nstates
         for _ in range(3):
             x, u = rng.normal(0.0, 1.0, n), rng.normal(0.0, 1.0, n)
             want = self.f(0.0, x, self.params) + self.G(0.0, x, self.params) @ u
             got = cp(0.0, x, u)
-            if not np.allclose(got, want, rtol=1e-9, atol=1e-12):
+            if not np.allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True):
                 raise comp.NotCompilable(
                     f"plant {self.name!r}: the compiled right-hand side gives {got.tolist()} "
                     f"where f(x) + G(x) u is {want.tolist()} at x = {x.tolist()}, "
                     f"u = {u.tolist()}")
-        self._compiled = cp
-        return cp
 
     def __getstate__(self):
         state = self.__dict__.copy()

@@ -157,9 +157,9 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
         accepted, rejected = False, False
         t_new, h = t, 0.0
         while not accepted:
-            if h_abs < min_step:
-                status = -1
-                break
+            if not h_abs >= min_step:            # (scipy's h_abs < min_step, and NaN:
+                status = -1                      # a non-finite first derivative would
+                break                            # otherwise loop for ever)
             if max_evaluations > 0 and nfev + n_stages > max_evaluations:
                 status = -2
                 break
