@@ -299,10 +299,68 @@ def test_the_ported_integrator_takes_scipys_steps(method):
 def test_simulate_leaves_the_system_alone():
     ex = anc.paper_example(T=0.5)
     before = dict(ex.clsys.__dict__)
+    ex.clsys._update_params({})
+    kept = [dict(b._current_params) for b in ex.clsys.syslist]
     for eng in ("compiled", "python-control"):
-        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine=eng)
+        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine=eng,
+                     params={"nsmc_eps": 3.0})
     assert "_rhs" not in ex.clsys.__dict__
     assert set(ex.clsys.__dict__) == set(before)
+    # python-control writes a run's params into every block: on copies only
+    assert [b._current_params for b in ex.clsys.syslist] == kept
+
+
+def test_a_changed_global_of_the_plant_is_seen_by_the_engine():
+    """numba freezes the arrays f reads at compile time; the engine notices a change."""
+    K = np.array([1.0])
+
+    def f(x):
+        return np.array([-K[0] * x[0] + x[1], -K[0] * x[1]])
+
+    plant = anc.control_affine_plant(f, lambda x: np.eye(2), 2)
+    x, u = np.array([1.0, 0.5]), np.zeros(2)
+    np.testing.assert_allclose(plant.compiled()(0.0, x, u), [-0.5, -0.5])
+    K[0] = 5.0                                       # the user changes the model
+    np.testing.assert_allclose(plant.compiled()(0.0, x, u), [-4.5, -2.5])
+
+
+def test_a_non_finite_stage_ends_the_run_as_python_control_does():
+    def f(x):
+        return np.array([-x[0] + np.log(2.0 - x[0]) + x[1], -x[1]])   # NaN past x = 2
+
+    plant = anc.control_affine_plant(f, lambda x: np.eye(2), 2)
+    ctrl, cl = anc.create_neural_smc_iosystem(plant, G_lower=np.eye(2) * 0.5,
+                                              G_upper=np.eye(2) * 2.0, diagnostics=False,
+                                              k=20.0)
+    t = np.linspace(0, 2, 201)
+    refs = np.vstack([3.0 * np.ones(t.size), np.zeros(t.size), np.zeros((2, t.size))])
+    X0 = anc.closed_loop_initial_state(cl, [0.0, 0.0])
+    for eng in ("python-control", "compiled"):
+        with np.errstate(invalid="ignore"), pytest.raises(anc.SimulationError,
+                                                           match="non-finite|NaN"):
+            anc.simulate(cl, t, refs, X0, engine=eng, max_evaluations=BUDGET)
+
+
+@pytest.mark.parametrize("bad, match", [
+    ({"atol": -1e-6}, "atol.*>= 0"),
+    ({"atol": [1e-6, 1e-6]}, "atol.*shape"),
+    ({"max_step": 0.0}, "max_step.*> 0"),
+    ({"first_step": 0.0}, "first_step"),
+    ({"first_step": 5.0}, "first_step"),
+])
+def test_bad_solver_values_are_refused_like_scipy(bad, match):
+    ex = anc.paper_example(T=0.5)
+    with pytest.raises(ValueError, match=match):
+        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled",
+                     solver=dict(anc.DEFAULT_SOLVER, **bad))
+
+
+def test_an_array_rtol_runs_on_python_control():
+    ex = anc.paper_example(T=0.3)
+    rtol = np.full(ex.clsys.nstates, 1e-3)
+    _, info = anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0,
+                           solver=dict(anc.DEFAULT_SOLVER, rtol=rtol))
+    assert info["engine"] == "python-control" and "rtol" in info["engine_reason"]
 
 
 def test_bad_engine_arguments_are_refused():

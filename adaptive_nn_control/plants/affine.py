@@ -108,13 +108,23 @@ class ControlAffinePlant(ct.NonlinearIOSystem):
     def compiled(self):
         """The right-hand side as a :class:`~adaptive_nn_control.plants.compiled.CompiledPlant`.
 
-        Made on first use and checked against ``f(x) + G(x) u`` at seeded
-        points. Raises :class:`~adaptive_nn_control.plants.compiled.NotCompilable`
-        with the reason when the plant cannot be compiled.
+        Made on first use, and checked against ``f(x) + G(x) u`` at seeded
+        points at every call (numba freezes the globals and closure values
+        that ``f`` and ``G`` read when it compiles them; if one has changed
+        since, the plant is compiled again). Raises
+        :class:`~adaptive_nn_control.plants.compiled.NotCompilable` with the
+        reason when the plant cannot be compiled.
         """
         from . import compiled as comp
         if self._compiled is not None:
-            return self._compiled
+            try:
+                with np.errstate(all="ignore"):
+                    self._check_compiled(self._compiled, np.random.default_rng(2))
+                return self._compiled
+            except comp.NotCompilable:
+                # numba froze the globals and closure values f and G read when it
+                # compiled them; they have changed since: compile again
+                self._compiled = None
         kind = self._compile[0]
         if kind == "no":
             raise comp.NotCompilable(f"plant {self.name!r}: {self._compile[1]}")

@@ -134,7 +134,37 @@ def check_solver(solver):
     if extra:
         raise NotCompilable(f"solver option(s) {extra}: the compiled engine has "
                             f"{list(_OPTIONS)}")
+    if "rtol" in solver and np.ndim(solver["rtol"]) != 0:
+        raise NotCompilable("solver['rtol'] is an array: the compiled engine has one rtol")
     return _METHODS[method], {k: v for k, v in solver.items() if k != "method"}
+
+
+def _tolerances(opts, n, interval):
+    """rtol, atol (n,), max_step, first_step, checked as scipy checks them."""
+    try:
+        rtol = float(opts.get("rtol", 1e-3))
+        atol = np.asarray(opts.get("atol", 1e-6), dtype=float)
+        max_step = float(opts.get("max_step", np.inf))
+        first = opts.get("first_step")
+        first_step = None if first is None else float(first)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"solver: expected numbers for rtol, atol, max_step and first_step; "
+                        f"{exc}") from None
+    if not rtol >= 100 * np.finfo(float).eps:                # scipy's validate_tol
+        warnings.warn("At least one element of `rtol` is too small. Setting `rtol = "
+                      f"np.maximum(rtol, {100 * np.finfo(float).eps})`.", stacklevel=4)
+        rtol = 100 * np.finfo(float).eps
+    if atol.ndim > 0 and atol.shape != (n,):
+        raise ValueError(f"solver['atol']: expected a number or shape ({n},) (one per state); "
+                         f"received shape {atol.shape}")
+    if not np.all(atol >= 0):
+        raise ValueError(f"solver['atol']: expected values >= 0; received {opts['atol']!r}")
+    if not max_step > 0:
+        raise ValueError(f"solver['max_step']: expected a value > 0; received {max_step!r}")
+    if first_step is not None and not 0 < first_step <= interval:
+        raise ValueError(f"solver['first_step']: expected 0 < first_step <= {interval:g} (the "
+                         f"length of the run); received {first_step!r}")
+    return rtol, np.broadcast_to(atol, (n,)).copy(), max_step, first_step or 0.0
 
 
 def _merged_params(sys, ctrl, params):
@@ -165,7 +195,9 @@ def make_loop(p, T, U):
 
 
 def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
-    """Integrate the plan's loop; ``(resp, rhs_evaluations, status, message)``.
+    """Integrate the plan's loop; ``(resp, rhs_evaluations, status, message, t_last)``.
+
+    ``t_last``: the end of the last accepted step (where a failed run stopped).
 
     ``timepts``, ``U`` (inputs x time points) and ``X0`` are checked
     already. The response is what :func:`control.input_output_response`
@@ -174,16 +206,8 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
     sys, ctrl, law = p.sys, p.ctrl, p.ctrl.law
     method, opts = check_solver(solver)
     n_states = sys.nstates
-    rtol = float(opts.get("rtol", 1e-3))
-    if rtol < 100 * np.finfo(float).eps:
-        warnings.warn("At least one element of `rtol` is too small. Setting `rtol = "
-                      f"np.maximum(rtol, {100 * np.finfo(float).eps})`.", stacklevel=3)
-        rtol = 100 * np.finfo(float).eps
-    atol = np.broadcast_to(np.asarray(opts.get("atol", 1e-6), dtype=float),
-                           (n_states,)).copy()
-    max_step = float(opts.get("max_step", np.inf))
-    first = opts.get("first_step")
-    first_step = 0.0 if first is None else float(first)
+    rtol, atol, max_step, first_step = _tolerances(
+        opts, n_states, float(timepts[-1]) - float(timepts[0]))
     T = np.ascontiguousarray(timepts, dtype=float)
     t_eval = T if t_eval is None else np.ascontiguousarray(t_eval, dtype=float)
     if np.any(t_eval < T[0]) or np.any(t_eval > T[-1]) or np.any(np.diff(t_eval) <= 0):
@@ -192,7 +216,7 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
     L = make_loop(p, T, U)
     F, S = law.feature_map, law.spec
     y0 = np.ascontiguousarray(X0, dtype=float)
-    status, X, n_eval, nfev, _ = rk.solve(
+    status, X, n_eval, nfev, steps = rk.solve(
         method, L, F, S, P, p.compiled.callback, loop_kernel.loop_work(L, F, S),
         rk.work(method, y0.size), float(T[0]),
         float(T[-1]), y0, t_eval, rtol, atol, max_step,
@@ -209,4 +233,5 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
         state_labels=sys.state_labels, sysname=sys.name,
         title="Input/output response for " + sys.name, transpose=False, return_x=False,
         squeeze=None, success=status == 0, message=message)
-    return resp, int(nfev), status, message
+    t_last = float(steps[-1]) if steps.size else float(T[0])
+    return resp, int(nfev), status, message, t_last

@@ -64,7 +64,8 @@ SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 #: ``status`` of :func:`solve`, as solve_ivp words it (and the budget).
 STATUS_MESSAGES = {0: "The solver successfully reached the end of the integration interval.",
                    -1: "Required step size is less than spacing between numbers.",
-                   -2: "The budget of right-hand-side evaluations (max_evaluations) is spent."}
+                   -2: "The budget of right-hand-side evaluations (max_evaluations) is spent.",
+                   -3: "The right-hand side became non-finite (NaN or inf)."}
 
 
 @njit(cache=True, error_model="numpy")
@@ -116,7 +117,9 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
     ``W``: the loop's scratch (:func:`~adaptive_nn_control.sim.loop.loop_work`),
     ``R``: the integrator's (:func:`work`), both owned by the caller.
     ``atol``: one per state. ``first_step`` <= 0: chosen as scipy does.
-    ``max_evaluations`` <= 0: no budget. Returns ``(status, Y, n_eval, nfev,
+    ``max_evaluations`` <= 0: no budget. A stage with a non-finite value ends
+    the run (status -3), where scipy would shrink the step and try again
+    (python-control, through its NaN check, stops at once). Returns ``(status, Y, n_eval, nfev,
     step_times)``: status as :data:`STATUS_MESSAGES`, ``Y`` (len(t_eval),
     states) of which the first ``n_eval`` rows are filled, the number of
     right-hand-side evaluations, and the end of every accepted step.
@@ -201,6 +204,9 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
             for i in range(n):
                 total += dy[i] * dy[i]
             error_norm = np.sqrt(total / n)
+            if not np.isfinite(error_norm):      # a non-finite stage: python-control
+                status = -3                      # stops there too (its NaN check)
+                break
             if error_norm < 1.0:
                 factor = MAX_FACTOR if error_norm == 0.0 else \
                     min(MAX_FACTOR, SAFETY * error_norm ** exponent)

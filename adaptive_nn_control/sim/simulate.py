@@ -162,6 +162,18 @@ def _check_signals(sys, timepts, inputs, X0, params, solver):
     return T, (U if sys.ninputs else np.zeros((0, T.size))), X
 
 
+def _tree_copy(sys):
+    """A shallow copy of ``sys`` and of every block inside it.
+
+    python-control writes each run's params into every block
+    (``_update_params``); on copies, the caller's system keeps its own.
+    """
+    clone = copy.copy(sys)
+    if hasattr(sys, "syslist"):
+        clone.syslist = [_tree_copy(b) for b in sys.syslist]
+    return clone
+
+
 class _BudgetSpent(Exception):
     """Raised inside python-control's run when max_evaluations is reached."""
 
@@ -169,7 +181,7 @@ class _BudgetSpent(Exception):
 def _python_control(sys, T, inputs, X0, params, method, solver, t_eval, max_evaluations):
     """``ct.input_output_response`` on a copy of ``sys`` that counts its right-hand sides."""
     count = [0]
-    clone = copy.copy(sys)              # the caller's system is never touched
+    clone = _tree_copy(sys)             # the caller's blocks are never touched
     rhs = type(clone)._rhs
 
     def counted(t, x, u):
@@ -287,8 +299,13 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
     method = solver.pop("method", "RK45")
     t0 = time.perf_counter()
     if plan is not None:
-        resp, count, status, message = eng.run(plan, T, U, X, params, {"method": method, **solver},
-                                               t_eval, max_evaluations)
+        resp, count, status, message, t_last = eng.run(
+            plan, T, U, X, params, {"method": method, **solver}, t_eval, max_evaluations)
+        if status == -3:
+            raise SimulationError(
+                f"a non-finite value (NaN or inf) in the closed loop's right-hand side in the "
+                f"step after t = {t_last:.6g} s; the closed loop diverged or a block returned "
+                "NaN (check the bounds on G, eps and the rates, and the plant's domain)")
         if status == -2:
             raise SimulationError(
                 f"the budget of {max_evaluations} right-hand-side evaluations (max_evaluations) "
