@@ -67,8 +67,7 @@ class LoopWork(NamedTuple):
     """Scratch of one pass through the loop (one set per integration)."""
 
     u: np.ndarray                  # external inputs at t
-    Y: np.ndarray                  # all block outputs
-    Z: np.ndarray                  # [Y, u], the sources of the links
+    Z: np.ndarray                  # [Y, u]: all block outputs, then u (the links' sources)
     V: np.ndarray                  # all block inputs
     law: object                    # the law's scratch (kernel.Work)
 
@@ -76,8 +75,7 @@ class LoopWork(NamedTuple):
 @njit(cache=True, error_model="numpy")
 def loop_work(L, F, S):
     """Fresh scratch for :func:`rhs` and :func:`outputs`."""
-    nY = L.connect.shape[1]
-    return LoopWork(np.zeros(L.U.shape[0]), np.zeros(nY), np.zeros(nY + L.U.shape[0]),
+    return LoopWork(np.zeros(L.U.shape[0]), np.zeros(L.connect.shape[1] + L.U.shape[0]),
                     np.empty(L.connect.shape[0]), work(F, S))
 
 
@@ -104,8 +102,8 @@ def _links(links, gains, Z, V, lo, hi):
 def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
     """One pass through the loop at (t, X), filling ``W.Z`` (Y, u), ``W.V`` and ``dX``."""
     n = S.n
-    Y, Z, V, u = W.Y, W.Z, W.V, W.u
-    nY = Y.shape[0]
+    Z, V, u = W.Z, W.V, W.u
+    nY = L.connect.shape[1]
     inputs_at(L, t, u)
     xp = X[L.plant_x:L.plant_x + L.n_plant]
     for i in range(L.n_plant):                               # plant outputs: its states
@@ -142,7 +140,7 @@ def outputs_at(L, F, S, P, plant_fn, W, times, X, dX):
         borrowed(X), borrowed(dX)
     Yo = np.zeros((L.output.shape[0], times.shape[0]))
     Uo = np.empty((L.U.shape[0], times.shape[0]))
-    nY = W.Y.shape[0]
+    nY = L.connect.shape[1]
     Z = W.Z
     for k in range(times.shape[0]):
         _evaluate(L, F, S, P, plant_fn, W, times[k], X[k], dX)
