@@ -45,7 +45,8 @@ class NeuralSMCController(ct.NonlinearIOSystem):
     r"""Stable local neural sliding-mode controller for ``xdot = f(x) + G(x) u*``.
 
     The law of "Stable Local Neural Control of Uncertain Systems", in the
-    general n x n form of ``shared/design/control-law.md``:
+    general n x n form (the gains and the M-matrix condition are derived in
+    :mod:`adaptive_nn_control.law.gains`):
 
     - integral sliding surface ``s = e + C eta``, ``eta' = e``, ``e = x - x_d`` (15);
     - certainty-equivalent control: solve

@@ -1,7 +1,7 @@
 """Sliding-mode gains for any n: bounds on G, pairing, and the M-matrix.
 
 The paper solves the gain inequalities (37)-(45) for n = 2 only. The
-general form (see ``shared/design/control-law.md``) is:
+general form, for any n, is:
 
 - choose a pairing ``p``: row j of the plant is driven primarily by input
   ``p[j]``;

@@ -1,4 +1,11 @@
-"""Run ``ct.input_output_response`` with the settings the law needs, and check it."""
+"""Simulate a closed loop, on python-control or the compiled engine, and check the result.
+
+:func:`simulate` checks its arguments before either engine sees them, runs
+:func:`control.input_output_response` (the reference) or the compiled
+engine (:mod:`adaptive_nn_control.sim.engine`), counts right-hand-side
+evaluations, and turns every failure into a :class:`SimulationError` that
+says when and why.
+"""
 
 import copy
 import numbers
