@@ -5,6 +5,7 @@ import os
 
 import numpy as np
 
+from ..sim.simulate import simulate
 from .paper import paper_example
 from .plotting import plot_approximation, plot_tracking, save_figure
 
@@ -69,6 +70,10 @@ def reproduce(out="out", T=60.0, quiet=False):
 
     os.makedirs(out, exist_ok=True)
     ex = paper_example(T=T)
+    # a two-step run first: in a new process the compiled engine compiles (or
+    # loads its cache) on first use, and that is not the run's wall time
+    simulate(ex.clsys, ex.timepts[:2], ex.inputs[:, :2], ex.X0, solver=ex.solver,
+             domain="ignore")
     resp, info = ex.simulate()
     summary = summarize(ex, resp, info)
 
