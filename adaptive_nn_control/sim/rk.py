@@ -68,6 +68,16 @@ STATUS_MESSAGES = {0: "The solver successfully reached the end of the integratio
                    -3: "The right-hand side became non-finite (NaN or inf)."}
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _combine(K, w, m, out):
+    """``out = sum_j w[j] K[j]`` over the first m stages: K^T w, as scipy's np.dot sums it."""
+    out[:] = 0.0
+    for j in range(m):
+        wj = w[j]
+        for i in range(out.shape[0]):
+            out[i] += K[j, i] * wj
+
+
 @njit(cache=True, error_model="numpy")
 def _initial_step(L, F, S, P, plant_fn, W, t0, y0, t_bound, max_step, f0, order, rtol, atol):
     """scipy's ``select_initial_step`` (Hairer, Norsett and Wanner, II.4); one evaluation."""
@@ -170,22 +180,13 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
             h = t_new - t
             h_abs = abs(h)
             for s in range(1, n_stages + 1):
-                # the stage's sum over j, K^T a (the same order of operations as
-                # scipy's np.dot, laid out so that the loops over states vectorize)
-                dy[:] = 0.0
                 if s < n_stages:                 # K[s] = f(t + c_s h, y + h sum_j a_sj K[j])
-                    for j in range(s):
-                        a = A[s, j]
-                        for i in range(n):
-                            dy[i] += K[j, i] * a
+                    _combine(K, A[s], s, dy)
                     for i in range(n):
                         y_stage[i] = y[i] + dy[i] * h
                     t_stage = t + C[s] * h
                 else:                            # y_new = y + h sum_j b_j K[j]; K[-1] = f(t + h, y_new)
-                    for j in range(n_stages):
-                        b = B[j]
-                        for i in range(n):
-                            dy[i] += K[j, i] * b
+                    _combine(K, B, n_stages, dy)
                     for i in range(n):
                         y_new[i] = y[i] + h * dy[i]
                         y_stage[i] = y_new[i]
@@ -193,11 +194,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
                 _evaluate(L, F, S, P, plant_fn, W, t_stage, y_stage, K[s])
             nfev += n_stages
             # error estimate h E^T K, RMS over atol + rtol max(|y|, |y_new|)
-            dy[:] = 0.0
-            for j in range(n_stages + 1):
-                e = E[j]
-                for i in range(n):
-                    dy[i] += K[j, i] * e
+            _combine(K, E, n_stages + 1, dy)
             for i in range(n):
                 dy[i] = dy[i] * h / (atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol)
             total = 0.0
@@ -229,11 +226,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
                     acc += Pd[j, k] * p
                     p *= x
                 bx[j] = acc
-            dy[:] = 0.0
-            for j in range(n_stages + 1):
-                b = bx[j]
-                for i in range(n):
-                    dy[i] += K[j, i] * b
+            _combine(K, bx, n_stages + 1, dy)
             for i in range(n):
                 Y[i_eval, i] = h * dy[i] + y[i]
             i_eval += 1
