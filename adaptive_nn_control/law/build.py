@@ -349,7 +349,6 @@ class NeuralSMCLaw:
         self.n_outputs = kernel.n_outputs(n, diagnostics, u_max is not None)
         self._zeros_f = np.zeros(n)
         self._zeros_G = np.zeros((n, n))
-        self._no_trace = np.zeros(0)
         # what python_parts gives when the kernel computes everything itself
         self._no_python_parts = ((self._zeros_f, self._zeros_G, self._zeros_f[:0])
                                  if self.f0 is None and self.G0 is None and not self.external
