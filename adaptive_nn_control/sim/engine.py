@@ -186,7 +186,7 @@ def make_loop(p, T, U):
         plant_x=o["plant_x"], n_plant=p.plant.nstates, ctrl_x=o["ctrl_x"],
         n_ctrl=ctrl.nstates, plant_y=o["plant_y"], ctrl_y=o["ctrl_y"],
         n_ctrl_y=ctrl.noutputs, plant_v=o["plant_v"], ctrl_v=o["ctrl_v"],
-        connect=np.ascontiguousarray(p.connect), feed=np.ascontiguousarray(p.feed),
+        n_y=p.connect.shape[1], n_v=p.connect.shape[0],
         output=np.ascontiguousarray(p.output), ctrl_links=ctrl_links, ctrl_gains=ctrl_gains,
         plant_links=plant_links, plant_gains=plant_gains, T=T,
         U=np.ascontiguousarray(U, dtype=float).reshape(-1, T.size),

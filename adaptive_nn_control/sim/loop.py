@@ -6,6 +6,8 @@ vector ``Y`` of all block outputs, a vector ``V`` of all block inputs, and
     V = connect @ Y + feed @ u(t)          (python-control's connect_map, input_map)
     y = output @ [Y, V]                    (its output_map)
 
+The first is kept as its nonzero entries (:func:`links`); the second whole.
+
 with ``u(t)`` the external inputs, interpolated linearly between the
 time points as :func:`control.input_output_response` does. The plant has
 no direct feedthrough (its outputs are its states), and the controller's
@@ -37,8 +39,8 @@ class Loop(NamedTuple):
     n_ctrl_y: int                  # controller outputs
     plant_v: int                   # first plant input in V
     ctrl_v: int                    # first controller input in V (x, xd, xd_dot)
-    connect: np.ndarray            # (len V, len Y)
-    feed: np.ndarray               # (len V, number of external inputs)
+    n_y: int                       # len Y: all block outputs
+    n_v: int                       # len V: all block inputs
     output: np.ndarray             # (outputs, len Y + len V)
     ctrl_links: np.ndarray         # (k, 2): V[dst] += gain * [Y, u][src], controller inputs
     ctrl_gains: np.ndarray         # (k,)
@@ -75,8 +77,8 @@ class LoopWork(NamedTuple):
 @njit(cache=True, error_model="numpy")
 def loop_work(L, F, S):
     """Fresh scratch for :func:`rhs` and :func:`outputs`."""
-    return LoopWork(np.zeros(L.U.shape[0]), np.zeros(L.connect.shape[1] + L.U.shape[0]),
-                    np.empty(L.connect.shape[0]), work(F, S))
+    return LoopWork(np.zeros(L.U.shape[0]), np.zeros(L.n_y + L.U.shape[0]), np.empty(L.n_v),
+                    work(F, S))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -103,7 +105,7 @@ def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
     """One pass through the loop at (t, X), filling ``W.Z`` (Y, u), ``W.V`` and ``dX``."""
     n = S.n
     Z, V, u = W.Z, W.V, W.u
-    nY = L.connect.shape[1]
+    nY = L.n_y
     inputs_at(L, t, u)
     xp = X[L.plant_x:L.plant_x + L.n_plant]
     for i in range(L.n_plant):                               # plant outputs: its states
@@ -140,7 +142,7 @@ def outputs_at(L, F, S, P, plant_fn, W, times, X, dX):
         borrowed(X), borrowed(dX)
     Yo = np.zeros((L.output.shape[0], times.shape[0]))
     Uo = np.empty((L.U.shape[0], times.shape[0]))
-    nY = L.connect.shape[1]
+    nY = L.n_y
     Z = W.Z
     for k in range(times.shape[0]):
         _evaluate(L, F, S, P, plant_fn, W, times[k], X[k], dX)
