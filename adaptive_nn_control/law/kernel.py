@@ -273,6 +273,28 @@ def _solve(M, v, u):
         u[r] = acc / M[r, r]
 
 
+@njit(cache=True, error_model="numpy", fastmath={"reassoc"})
+def _dot(a, b):
+    """sum_v a_v b_v, summed in whatever order the compiler vectorizes best."""
+    out = 0.0
+    for v in range(a.shape[0]):
+        out += a[v] * b[v]
+    return out
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _of(S, i, weights):
+    """Network i's slice of a per-weight array (theta, its rates, ...): a zero-based view,
+    so that the compiler vectorizes the network's loops."""
+    return weights[S.net_weights[i]:S.net_weights[i] + S.net_size[i]]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _features_of(S, i, xi):
+    """Network i's features: its group's slice of xi."""
+    return xi[S.net_features[i]:S.net_features[i] + S.net_size[i]]
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y, trace):
     """One instant of the law: the controller state's derivative ``dxc`` and the outputs ``y``.
@@ -299,9 +321,7 @@ def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y
         for k in range(n):
             G_raw[j, k] = G_nominal[j, k]
     for i in range(S.net_row.shape[0]):
-        out = 0.0
-        for v in range(S.net_size[i]):
-            out += theta[S.net_weights[i] + v] * xi[S.net_features[i] + v]
+        out = _dot(_of(S, i, theta), _features_of(S, i, xi))
         if S.net_channel[i] == 0:
             f_hat[S.net_row[i]] += out
         else:
@@ -371,11 +391,11 @@ def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y
     # (27): theta' = Gamma (xi s_j q_m - sigma (theta - theta_0))
     dtheta = dxc[n:n + nw]
     for i in range(S.net_row.shape[0]):
+        theta_i, xi_i = _of(S, i, theta), _features_of(S, i, xi)
+        dtheta_i, theta0_i, rate_i = _of(S, i, dtheta), _of(S, i, S.theta0), _of(S, i, P.rate)
         sq = s[S.net_row[i]] * q[S.net_channel[i]]
-        w0, f0 = S.net_weights[i], S.net_features[i]
-        for v in range(S.net_size[i]):
-            dtheta[w0 + v] = hold * P.rate[w0 + v] * (
-                xi[f0 + v] * sq - P.sigma * (theta[w0 + v] - S.theta0[w0 + v]))
+        for v in range(theta_i.shape[0]):
+            dtheta_i[v] = hold * rate_i[v] * (xi_i[v] * sq - P.sigma * (theta_i[v] - theta0_i[v]))
     # smooth box projection (Lavretsky-Wise) of the projected weights: the
     # outward part of the update fades from 1 to 0 across a layer inside the box
     for wi in S.projected:

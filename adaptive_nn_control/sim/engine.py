@@ -216,16 +216,12 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
     L = make_loop(p, T, U)
     F, S = law.feature_map, law.spec
     y0 = np.ascontiguousarray(X0, dtype=float)
-    status, X, n_eval, nfev, steps = rk.solve(
+    status, X, Y, Uo, n_eval, nfev, steps = rk.solve(
         method, L, F, S, P, p.compiled.callback, loop_kernel.loop_work(L, F, S),
-        rk.work(method, y0.size), float(T[0]),
-        float(T[-1]), y0, t_eval, rtol, atol, max_step,
-        first_step, int(max_evaluations or 0))
+        rk.work(method, y0.size), float(T[0]), float(T[-1]), y0, t_eval, rtol, atol,
+        max_step, first_step, int(max_evaluations or 0))
     t_out = t_eval[:n_eval]
-    X = X[:n_eval]                                   # one row per time
-    Y, Uo = loop_kernel.outputs_at(L, F, S, P, p.compiled.callback,
-                                   loop_kernel.loop_work(L, F, S), t_out, X, np.empty(n_states))
-    X = np.ascontiguousarray(X.T)
+    X, Y, Uo = X[:, :n_eval], Y[:, :n_eval], Uo[:, :n_eval]
     message = None if status == 0 else rk.STATUS_MESSAGES[status]
     resp = ct.TimeResponseData(
         t_out, Y, X, Uo, params=params, issiso=sys.issiso(),

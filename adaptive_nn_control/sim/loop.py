@@ -21,10 +21,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .._numba import borrowed
 from ..law.kernel import law, work
 
-__all__ = ["Loop", "LoopWork", "links", "loop_work", "inputs_at", "rhs", "outputs_at"]
+__all__ = ["Loop", "LoopWork", "links", "loop_work", "inputs_at", "rhs", "outputs_into"]
 
 
 class Loop(NamedTuple):
@@ -74,9 +73,8 @@ class LoopWork(NamedTuple):
     law: object                    # the law's scratch (kernel.Work)
 
 
-@njit(cache=True, error_model="numpy")
 def loop_work(L, F, S):
-    """Fresh scratch for :func:`rhs` and :func:`outputs`."""
+    """Fresh scratch for :func:`rhs` (made in Python: nothing to compile)."""
     return LoopWork(np.zeros(L.U.shape[0]), np.zeros(L.n_y + L.U.shape[0]), np.empty(L.n_v),
                     work(F, S))
 
@@ -100,7 +98,7 @@ def _links(links, gains, Z, V, lo, hi):
         V[links[k, 0]] += gains[k] * Z[links[k, 1]]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
     """One pass through the loop at (t, X), filling ``W.Z`` (Y, u), ``W.V`` and ``dX``."""
     n = S.n
@@ -130,28 +128,14 @@ def rhs(L, F, S, P, plant_fn, W, t, X, dX):
     _evaluate(L, F, S, P, plant_fn, W, t, X, dX)
 
 
-@njit(cache=True, error_model="numpy")
-def outputs_at(L, F, S, P, plant_fn, W, times, X, dX):
-    """Outputs and inputs at each time: ``(y (outputs, len times), u (inputs, len times))``.
-
-    The outputs are ``output @ [Y, V]``, as python-control computes them.
-    ``X`` has one row per time. ``W`` (:func:`loop_work`) and ``dX`` (one
-    state vector) are scratch owned by the caller.
-    """
-    L, F, S, P, W, X, dX = borrowed(L), borrowed(F), borrowed(S), borrowed(P), borrowed(W), \
-        borrowed(X), borrowed(dX)
-    Yo = np.zeros((L.output.shape[0], times.shape[0]))
-    Uo = np.empty((L.U.shape[0], times.shape[0]))
+@njit(cache=True, error_model="numpy", inline="always")
+def outputs_into(L, W, y):
+    """The loop's outputs ``y = output @ [Y, V]`` after a pass (:func:`rhs`), as python-control's."""
     nY = L.n_y
-    Z = W.Z
-    for k in range(times.shape[0]):
-        _evaluate(L, F, S, P, plant_fn, W, times[k], X[k], dX)
-        for i in range(Yo.shape[0]):
-            acc = 0.0
-            for j in range(nY):
-                acc += L.output[i, j] * Z[j]
-            for j in range(W.V.shape[0]):
-                acc += L.output[i, nY + j] * W.V[j]
-            Yo[i, k] = acc
-        Uo[:, k] = W.u
-    return Yo, Uo
+    for i in range(y.shape[0]):
+        acc = 0.0
+        for j in range(nY):
+            acc += L.output[i, j] * W.Z[j]
+        for j in range(W.V.shape[0]):
+            acc += L.output[i, nY + j] * W.V[j]
+        y[i] = acc

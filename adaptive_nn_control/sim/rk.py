@@ -16,7 +16,8 @@ callback compiled anew for every controller, and its results do not give
 the right-hand-side count that ``simulate`` reports. The port is small, is
 compiled once for every loop, and matches scipy's choices exactly.
 
-The right-hand side is :func:`adaptive_nn_control.sim.loop.rhs`.
+The right-hand side is :func:`adaptive_nn_control.sim.loop.rhs`, inlined in the
+stage loop.
 """
 
 from typing import NamedTuple
@@ -25,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from .._numba import borrowed
-from .loop import _evaluate, rhs
+from .loop import _evaluate, outputs_into, rhs
 
 __all__ = ["RK23", "RK45", "RKWork", "work", "solve", "STATUS_MESSAGES"]
 
@@ -78,7 +79,7 @@ def _combine(K, w, m, out):
             out[i] += K[j, i] * wj
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _initial_step(L, F, S, P, plant_fn, W, t0, y0, t_bound, max_step, f0, order, rtol, atol):
     """scipy's ``select_initial_step`` (Hairer, Norsett and Wanner, II.4); one evaluation."""
     interval = abs(t_bound - t0)
@@ -109,6 +110,8 @@ class RKWork(NamedTuple):
     y_stage: np.ndarray
     dy: np.ndarray
     bx: np.ndarray                 # dense-output weights
+    x_out: np.ndarray              # the state at an output time
+    dx_out: np.ndarray             # its derivative (unused)
 
 
 @njit(cache=True)
@@ -116,23 +119,26 @@ def work(method, n):
     """Fresh :class:`RKWork` for ``n`` states."""
     n_stages = 3 if method == RK23 else 6
     return RKWork(np.empty((n_stages + 1, n)), np.empty(n), np.empty(n), np.empty(n),
-                  np.empty(n), np.empty(n_stages + 1))
+                  np.empty(n), np.empty(n_stages + 1), np.empty(n), np.empty(n))
 
 
 @njit(cache=True, error_model="numpy")
 def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, atol, max_step,
           first_step, max_evaluations):
-    """Integrate the loop from ``t0`` to ``t_bound``; the state at every ``t_eval``.
+    """Integrate the loop from ``t0`` to ``t_bound``; states, outputs and inputs at every ``t_eval``.
 
     ``W``: the loop's scratch (:func:`~adaptive_nn_control.sim.loop.loop_work`),
     ``R``: the integrator's (:func:`work`), both owned by the caller.
     ``atol``: one per state. ``first_step`` <= 0: chosen as scipy does.
     ``max_evaluations`` <= 0: no budget. A stage with a non-finite value ends
     the run (status -3), where scipy would shrink the step and try again
-    (python-control, through its NaN check, stops at once). Returns ``(status, Y, n_eval, nfev,
-    step_times)``: status as :data:`STATUS_MESSAGES`, ``Y`` (len(t_eval),
-    states) of which the first ``n_eval`` rows are filled, the number of
-    right-hand-side evaluations, and the end of every accepted step.
+    (python-control, through its NaN check, stops at once). Returns ``(status, X, Y, U, n_eval,
+    nfev, step_times)``: status as :data:`STATUS_MESSAGES`; the states ``X``,
+    the loop's outputs ``Y`` (as :func:`~adaptive_nn_control.sim.loop.outputs_into`)
+    and its external inputs ``U``, one column per time of ``t_eval``, of
+    which the first ``n_eval`` are filled; the number of right-hand-side
+    evaluations (the outputs' passes not counted, as python-control does not
+    count them); and the end of every accepted step.
     """
     if method == RK23:
         A, B, C, E, Pd, order = A23, B23, C23, E23, P23, 2
@@ -144,10 +150,12 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
     n_stages = B.shape[0]
     n = y0.shape[0]
     exponent = -1.0 / (order + 1)
-    Y = np.empty((t_eval.shape[0], n))          # one row per output time
+    X = np.empty((n, t_eval.shape[0]))          # one column per output time
+    Y = np.zeros((L.output.shape[0], t_eval.shape[0]))
+    U = np.empty((L.U.shape[0], t_eval.shape[0]))
     steps = np.empty(1024)
     n_steps = 0
-    K, y, y_new, y_stage, dy, bx = R.K, R.y, R.y_new, R.y_stage, R.dy, R.bx
+    K, y, y_new, y_stage, dy, bx, x_out = R.K, R.y, R.y_new, R.y_stage, R.dy, R.bx, R.x_out
     y[:] = y0
     t = t0
     rhs(L, F, S, P, plant_fn, W, t, y, K[0])     # f = fun(t0, y0)
@@ -217,7 +225,8 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
         if not accepted:
             break
         # -- dense output at the requested times in (t, t_new], solve_ivp's loop:
-        # y(t + x h) = y + h K^T P (x, x^2, ...) --
+        # y(t + x h) = y + h K^T P (x, x^2, ...); then the outputs there, as
+        # python-control evaluates them after solve_ivp --
         while i_eval < t_eval.shape[0] and t_eval[i_eval] <= t_new:
             x = (t_eval[i_eval] - t) / h
             for j in range(n_stages + 1):
@@ -228,7 +237,11 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
                 bx[j] = acc
             _combine(K, bx, n_stages + 1, dy)
             for i in range(n):
-                Y[i_eval, i] = h * dy[i] + y[i]
+                x_out[i] = h * dy[i] + y[i]
+                X[i, i_eval] = x_out[i]
+            rhs(L, F, S, P, plant_fn, W, t_eval[i_eval], x_out, R.dx_out)
+            outputs_into(L, W, Y[:, i_eval])
+            U[:, i_eval] = W.u
             i_eval += 1
         if n_steps == steps.shape[0]:
             grown = np.empty(2 * n_steps)
@@ -241,4 +254,4 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
         K[0] = K[n_stages]                       # f = f_new
         if t - t_bound >= 0:
             status = 0
-    return status, Y, i_eval, nfev, steps[:n_steps]
+    return status, X, Y, U, i_eval, nfev, steps[:n_steps]
