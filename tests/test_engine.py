@@ -15,10 +15,15 @@ Two choices, measured on the paper's example over 10 s:
   states and 5e-4 in u (|u| is about 100), for python-control and the
   compiled engine alike, so no two integrators agree to 1e-6 there; at
   1e-10 it is 1e-7 in the states;
+  (the two engines at rtol 1e-8 differ by up to 5.5e-6 in the states and
+  8e-4 in u: the same steps, until a round-off difference flips one step's
+  acceptance);
 - they use the smooth variant of the sliding term: with the paper-exact
-  sgn(s), RK45 at rtol 1e-8 already needs about 160,000 evaluations per
-  simulated second, and python-control would take minutes. The exact law is
-  compared at the default solver.
+  sgn(s), RK45 at rtol 1e-8 needs about 160,000 evaluations per simulated
+  second (python-control: 125 s for 10 s), and u itself jumps by 2 |u_s|
+  wherever s changes sign, so the two runs' u differ by about 10 at those
+  instants however tight the tolerance (measured: states within 2.6e-5, u
+  within 10.2). The exact law is compared at the default solver.
 """
 
 import warnings
