@@ -1,26 +1,116 @@
-"""Argument checks shared by the constructors: messages ``argname: expected ...; received ...``."""
+"""The one rule for numbers handed to the package, and messages ``argname: expected ...; received ...``.
+
+A *real number* is a Python or numpy integer or float, or an array of
+them. Not real numbers, and refused with a ``TypeError`` naming the
+argument: bools (``eps=True`` is a slip, not 1.0), complex numbers (their
+imaginary part would be dropped), strings (``u_max='10'`` is not
+converted), None, and objects. Every constructor and function of the
+package that takes numbers coerces them here:
+
+- :func:`real_array` and :func:`real_scalar` for arguments;
+- :func:`integer` for counts and indices (``2.0`` and ``True`` are refused);
+- :func:`real_values` for what a user's function returns (f(x), G(x), a
+  basis), and :func:`checked_value` to call it with clear errors.
+"""
+
+import numbers
 
 import numpy as np
 
+__all__ = ["real_array", "real_scalar", "integer", "real_values", "real_vector",
+           "checked_value"]
+
+
+def _kind_error(value, argname, what):
+    if isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray)
+                                                and value.dtype == bool):
+        why = " (a bool is not a number here)"
+    elif isinstance(value, (str, bytes)):
+        why = " (a string is not converted)"
+    elif isinstance(value, numbers.Complex) and not isinstance(value, numbers.Real) or (
+            isinstance(value, np.ndarray) and value.dtype.kind == "c"):
+        why = " (complex numbers are not accepted)"
+    else:
+        why = ""
+    shown = repr(value)
+    if len(shown) > 120:
+        shown = shown[:117] + "..."
+    return TypeError(f"{argname}: expected {what}; received {shown}{why}")
+
 
 def real_array(value, argname, what="a number or an array of numbers", finite=False,
-               allow_bool=True):
-    """``value`` as a float array; TypeError naming ``argname`` if it is not real numbers.
+               shape=None):
+    """``value`` as a new float array, if it is real numbers; else TypeError naming ``argname``.
 
-    ``finite``: also a ValueError for NaN or inf. ``allow_bool=False`` refuses
-    a boolean array.
+    ``finite``: also a ValueError for NaN or inf. ``shape``: the shape
+    required (ValueError otherwise). The caller's object is never kept or
+    changed: the result is a copy.
     """
+    if isinstance(value, (str, bytes)) or value is None:
+        raise _kind_error(value, argname, what)
     try:
-        arr = np.asarray(value)
+        arr = np.array(value)
     except Exception:           # ragged nested sequences, ...
-        raise TypeError(f"{argname}: expected {what}; received {value!r}") from None
-    if arr.dtype.kind not in "iuf" or (not allow_bool and arr.dtype == bool):
-        raise TypeError(f"{argname}: expected {what}; received {value!r} "
-                        f"(dtype {arr.dtype})")
+        raise _kind_error(value, argname, what) from None
+    if arr.dtype.kind not in "iuf":
+        raise _kind_error(value, argname, what) from None
     arr = arr.astype(float)
+    if shape is not None and arr.shape != tuple(shape):
+        raise ValueError(f"{argname}: expected shape {tuple(shape)} ({what}); received shape "
+                         f"{arr.shape}")
     if finite and not np.all(np.isfinite(arr)):
         raise ValueError(f"{argname}: expected finite values; received {arr.tolist()}")
     return arr
+
+
+def real_scalar(value, argname, what="a number", *, finite=True, low=None, strict=False,
+                high=None):
+    """``value`` as a float, if it is one real number; else TypeError naming ``argname``.
+
+    ``finite``: NaN and inf are a ValueError (with ``finite=False``, NaN
+    still is). ``low``/``high``: bounds, ``strict`` makes ``low`` exclusive;
+    ``what`` states them (``"a number > 0"``), for the messages.
+    """
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise _kind_error(value, argname, what)
+    v = float(value)
+    if np.isnan(v) or (finite and not np.isfinite(v)):
+        raise ValueError(f"{argname}: expected {what}; received {value!r}")
+    if (low is not None and (v <= low if strict else v < low)) or (high is not None
+                                                                and v > high):
+        raise ValueError(f"{argname}: expected {what}; received {value!r}")
+    return v
+
+
+def integer(value, argname, what="an integer", low=None):
+    """``value`` as an int, if it is an integer (not a bool, not a float); else TypeError."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise _kind_error(value, argname, what)
+    if low is not None and value < low:
+        raise ValueError(f"{argname}: expected {what}; received {value!r}")
+    return int(value)
+
+
+def real_values(value, name, at=""):
+    """What a user's function returned, as a float array; TypeError if it is not real numbers.
+
+    ``name`` names the function (``'f'``, ``'G'``, ``'basis'``), ``at``
+    where it was called (appended to the message).
+    """
+    try:
+        arr = np.asarray(value)
+    except Exception:
+        arr = None
+    if arr is None or arr.dtype.kind not in "iuf":
+        kind = "nothing" if value is None else (
+            "complex numbers" if arr is not None and arr.dtype.kind == "c" else
+            f"{type(value).__name__}" + (f" of dtype {arr.dtype}" if arr is not None else ""))
+        raise TypeError(f"{name}: expected real numbers; received {kind}{at}")
+    return arr.astype(float)
 
 
 def real_vector(value, n, argname, what, shape_what):
@@ -40,16 +130,18 @@ def real_vector(value, n, argname, what, shape_what):
 
 
 def checked_value(fun, args, x, shape, name, context=""):
-    """``fun(*args)`` as a float array of ``shape``, finite; clear errors naming ``name``.
+    """``fun(*args)`` as a float array of ``shape``, finite and real; clear errors naming ``name``.
 
     ``x`` is the state the call is made at (for the messages); ``context``
     is appended to the expected shape (e.g. ``" for n = 2"``).
     """
     at = f"x = {np.asarray(x).tolist()}"
     try:
-        val = np.asarray(fun(*args), dtype=float)
+        out = fun(*args)
     except Exception as exc:
-        raise ValueError(f"{name}: failed when called at {at}: {exc}") from exc
+        raise ValueError(f"{name}: failed when called at {at}: {type(exc).__name__}: "
+                         f"{exc}") from exc
+    val = real_values(out, name, f" at {at}")
     if val.shape != shape:
         raise ValueError(f"{name}: expected shape {shape}{context}; received {val.shape} "
                          f"at {at}")

@@ -103,7 +103,8 @@ def test_bounds_entries_keep_their_sign(case):
 @pytest.mark.parametrize("margin", [-0.1, 1.0, np.nan, "big"])
 def test_bad_margin_raises_naming_it(case, margin):
     _, bounds, _, _, _ = CASES[case]
-    with pytest.raises(ValueError, match="margin"):
+    # a string is not a number: TypeError (the package's one rule); bad numbers: ValueError
+    with pytest.raises(TypeError if isinstance(margin, str) else ValueError, match="margin"):
         bounds(margin=margin)
 
 

@@ -335,7 +335,7 @@ T10 = np.linspace(0.0, 1.0, 10)
     (lambda: chattering_index(T10, np.full(10, np.nan)), ValueError, "u: expected finite values"),
     (lambda: settling_time(T10, np.ones(10), tol=0.0), ValueError,
      "tol: expected a finite positive number; received 0.0"),
-    (lambda: settling_time(T10, np.ones(10), tol="0.1"), TypeError, "tol: expected a real number"),
+    (lambda: settling_time(T10, np.ones(10), tol="0.1"), TypeError, "tol: expected a finite positive number; received .0.1. \\(a string"),
     (lambda: settling_time(T10, np.ones(10), scale="final"), ValueError,
      "scale: expected None, a positive number, 'initial' or 'peak'; received 'final'"),
     (lambda: settling_time(T10, np.ones(10), scale=-1.0), ValueError, "scale: expected a finite"),

@@ -19,7 +19,7 @@ Controller state ``xc = [eta (n), theta (all weights), psi (n (n+1))]``.
 
 import numpy as np
 
-from .._checks import checked_value
+from .._checks import checked_value, real_array
 from ..bases.base import kernel_factors
 from . import kernel, packed
 from .gains import check_bounds, find_pairing
@@ -420,11 +420,7 @@ class NeuralSMCLaw:
 
         def arr(key, shape, lo, strict=False):
             raw = get(key)
-            try:
-                val = np.array(raw, dtype=float)
-            except (TypeError, ValueError):
-                raise TypeError(f"params[{pre + key!r}]: expected a number or array; "
-                                f"received {type(raw).__name__}") from None
+            val = real_array(raw, f"params[{pre + key!r}]", "a number or an array of numbers")
             try:
                 val = np.broadcast_to(val, shape).copy()
             except ValueError:

@@ -3,6 +3,7 @@
 import control as ct
 import numpy as np
 
+from .._checks import real_array, real_vector
 from .build import NeuralSMCLaw
 
 __all__ = [
@@ -25,11 +26,7 @@ ANTI_WINDUP_LAYER = 0.05
 def _check_u_max(u_max, n):
     if u_max is None:
         return None
-    try:
-        val = np.array(u_max, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"u_max: expected None, a number or an array of {n} numbers; "
-                        f"received {type(u_max).__name__}") from None
+    val = real_array(u_max, "u_max", f"None, a number or an array of {n} numbers")
     try:
         val = np.broadcast_to(val, (n,)).copy()
     except ValueError:
@@ -39,6 +36,53 @@ def _check_u_max(u_max, n):
         raise ValueError(f"u_max: expected finite limits > 0; received {val.tolist()}")
     val.setflags(write=False)
     return val
+
+
+def check_plant_outputs_are_states(plant, argname="plant"):
+    """The plant contract: its outputs are its states, in order (``y = x``).
+
+    The law reads the plant's outputs as its state x; a plant with another
+    output map would be controlled on the wrong signal (and the
+    interconnected and the fused loops would disagree), so it is refused.
+    """
+    outfcn = getattr(plant, "outfcn", None)
+    if plant.noutputs != plant.nstates or outfcn is not None:
+        what = ("an output function" if outfcn is not None else
+                f"{plant.noutputs} outputs for {plant.nstates} states")
+        raise ValueError(
+            f"{argname}: expected a plant whose outputs are its states (y = x, as "
+            f"control_affine_plant makes it); {plant.name!r} has {what}. Put a sensor "
+            "or observer outside the loop, or build the plant with outputs = states")
+
+
+def check_signal_clashes(plant, ctrl_name, ctrl_outputs, ref_labels):
+    """Refuse any label clash that would rewire a closed loop by name, naming both sides.
+
+    python-control connects signals by name: a plant input named like a
+    diagnostic output (``s[0]``) would be driven by it, a reference named
+    like a plant input (``ref='u'``) would close an algebraic loop, and a
+    block named like the other makes the connection ambiguous.
+    """
+    if plant.name == ctrl_name:
+        raise ValueError(f"name: the controller and the plant are both named {ctrl_name!r}; "
+                         "python-control tells blocks apart by name (choose another name)")
+    controls = list(plant.input_labels)
+    sides = [(f"plant {plant.name!r} state", [str(s) for s in plant.state_labels]),
+             (f"plant {plant.name!r} input", controls),
+             (f"plant {plant.name!r} output", list(plant.output_labels)),
+             (f"controller {ctrl_name!r} reference input", list(ref_labels)),
+             (f"controller {ctrl_name!r} output", list(ctrl_outputs)[len(controls):])]
+    seen = {}
+    for side, labels in sides:
+        for lab in labels:
+            other = seen.get(lab)
+            if other is not None and other != side and not (
+                    other.endswith("state") and side.endswith("output")):  # outputs = states
+                raise ValueError(
+                    f"signals: {side} {lab!r} clashes with {other} {lab!r}; python-control "
+                    "would connect them by name (rename one: the plant's labels, the "
+                    "controller's name or ref=...)")
+            seen.setdefault(lab, side)
 
 
 class NeuralSMCController(ct.NonlinearIOSystem):
@@ -173,6 +217,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                 f"{plant.ninputs} inputs, {plant.noutputs} outputs")
         if not plant.isctime():
             raise ValueError("plant: expected a continuous-time system (dt = 0)")
+        check_plant_outputs_are_states(plant)
         if G_lower is None or G_upper is None:
             raise ValueError("G_lower, G_upper: known bounds on G are required "
                              "(the sliding gains and the bounded estimates need them)")
@@ -211,9 +256,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
             if self.u_max is not None:
                 outputs.append("aw_hold")
         inputs = self.plant_outputs + self.ref_labels + self.ref_dot_labels
-        for lab in self.ref_labels + self.ref_dot_labels:
-            if lab in self.plant_outputs:
-                raise ValueError(f"ref: reference label {lab!r} clashes with a plant output")
+        check_signal_clashes(plant, name, outputs, self.ref_labels + self.ref_dot_labels)
         self._n = n
         super().__init__(self._updfcn, self._outfcn, inputs=inputs, outputs=outputs,
                          states=law.controller_state_labels, params=dict(law.defaults),
@@ -260,15 +303,66 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         """Controller initial state: eta = 0, theta = theta_0, psi = psi_0."""
         return self.law.initial_state(None if params is None else {**self.params, **params})
 
+    def controller_state(self, X, sys=None):
+        """This controller's state, cut out of a closed loop's state or a response.
+
+        ``controller_state(resp)``: from a :class:`control.TimeResponseData`
+        of a loop holding this controller (its states, by label), shape
+        ``(nstates, T)``. ``controller_state(X, sys)``: from a state ``X`` of
+        the system ``sys`` (``(sys.nstates,)`` or ``(sys.nstates, T)``). The
+        states are found by their labels (``<name>_eta[0]``, ...), so any
+        loop python-control or :func:`fused_closed_loop` made works.
+        """
+        if isinstance(X, ct.TimeResponseData):
+            if sys is not None:
+                raise TypeError("sys: not needed with a response (its state labels say where "
+                                "the controller's states are)")
+            labels, X = list(X.state_labels), np.asarray(X.states)
+        elif sys is None:
+            raise TypeError("sys: expected the system whose state X is (controller_state(X, "
+                            "sys)), or pass a response alone (controller_state(resp))")
+        else:
+            labels = list(getattr(sys, "state_labels", None) or [])
+            X = real_array(X, "X", f"a state of {getattr(sys, 'name', 'sys')!r}")
+            if X.ndim not in (1, 2) or X.shape[0] != len(labels):
+                raise ValueError(f"X: expected shape ({len(labels)},) or ({len(labels)}, T) "
+                                 f"(a state of {sys.name!r}); received shape {X.shape}")
+        delim = ct.config.defaults["iosys.state_name_delim"]
+        mine = [f"{self.name}{delim}{lab}" for lab in self.state_labels]
+        try:
+            start = labels.index(mine[0])
+        except ValueError:
+            raise ValueError(f"X: no states of controller {self.name!r} in this system or "
+                             f"response (looked for {mine[0]!r})") from None
+        if labels[start:start + len(mine)] != mine:
+            raise ValueError(f"X: the states of controller {self.name!r} are not in order "
+                             "in this system")
+        return X[start:start + len(mine)]
+
+    def _own_state(self, xc, argname="xc"):
+        """``xc`` checked as this controller's state (nstates,) or (nstates, T), or a response."""
+        if isinstance(xc, ct.TimeResponseData):
+            return self.controller_state(xc)
+        arr = real_array(xc, argname, "the controller's state (numbers)")
+        if arr.ndim not in (1, 2) or arr.shape[0] != self.nstates:
+            hint = (" (a closed loop's state? use ctrl.controller_state(X, clsys), or pass "
+                    "the response)" if arr.ndim in (1, 2) and arr.shape[0] > self.nstates
+                    else "")
+            raise ValueError(f"{argname}: expected the controller's state, shape "
+                             f"({self.nstates},) or ({self.nstates}, T); received shape "
+                             f"{arr.shape}{hint}")
+        return arr
+
     def weights(self, name, xc):
         """Weights of network ``name`` in controller state(s) ``xc``.
 
-        ``xc`` may be one state vector (nstates,) or a trajectory
-        (nstates, T); the result is (k,) or (k, T).
+        ``xc``: the controller's state (nstates,), a trajectory of it
+        (nstates, T), or a response of a loop holding this controller; the
+        result is (k,) or (k, T). For a closed loop's state use
+        :meth:`controller_state`.
         """
         sl = self.law.networks[self._net_index(name)]["theta"]
-        xc = np.asarray(xc, dtype=float)
-        return xc[self.law.sl_theta][sl]
+        return self._own_state(xc)[self.law.sl_theta][sl]
 
     def networks_with_weights(self, xc):
         """``(f_nets, G_nets)`` like this controller's, with the weights of ``xc`` as priors.
@@ -278,8 +372,15 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         ``xc`` may also be a weight vector alone (length ``law.n_theta``).
         """
         law = self.law
-        xc = np.asarray(xc, dtype=float)
-        theta = xc if xc.shape == (law.n_theta,) else xc[law.sl_theta]
+        if not isinstance(xc, ct.TimeResponseData) and np.shape(xc) == (law.n_theta,):
+            theta = real_array(xc, "xc", "a weight vector (numbers)")
+        else:
+            xc = self._own_state(xc)
+            if xc.ndim != 1:
+                raise ValueError(f"xc: expected one state ({self.nstates},) or a weight "
+                                 f"vector ({law.n_theta},); received shape {xc.shape} (take "
+                                 "one column, e.g. the last: xc[:, -1])")
+            theta = xc[law.sl_theta]
         n = self._n
         f_nets = [[] for _ in range(n)]
         G_nets = [[[] for _ in range(n)] for _ in range(n)]
@@ -302,15 +403,17 @@ class NeuralSMCController(ct.NonlinearIOSystem):
 
     def estimates(self, x, xc=None, clip=True):
         """``(f_hat, G_hat)`` at plant state x, from controller state xc (default: priors)."""
-        xc = self.initial_state() if xc is None else np.asarray(xc, float)
-        x = np.asarray(x, dtype=float)
+        xc = self.initial_state() if xc is None else self._own_state(xc)
+        if xc.ndim != 1:
+            raise ValueError(f"xc: expected one state ({self.nstates},); received shape "
+                             f"{xc.shape}")
+        x = real_vector(x, self._n, "x", "a plant state", "one value per plant state")
         f_hat, G_hat = self.law.estimates(x, xc[self.law.sl_theta])
         return f_hat, (self.law.clip_G(G_hat) if clip else G_hat)
 
     def psi(self, xc):
-        """The bounds psi, shape (n, n+1) (or (n, n+1, T) for a trajectory)."""
-        xc = np.asarray(xc, dtype=float)
-        v = xc[self.law.sl_psi]
+        """The bounds psi, shape (n, n+1) (or (n, n+1, T) for a trajectory or a response)."""
+        v = self._own_state(xc)[self.law.sl_psi]
         return v.reshape((self._n, self._n + 1) + v.shape[1:])
 
     def param(self, key):
@@ -393,6 +496,8 @@ def closed_loop(plant, ctrl, name=None):
     else:
         n = plant.nstates
         refs = [f"xd[{i}]" for i in range(n)] + [f"xd_dot[{i}]" for i in range(n)]
+        check_plant_outputs_are_states(plant)
+        check_signal_clashes(plant, ctrl.name, ctrl.output_labels, refs)
     outs = list(plant.output_labels) + list(ctrl.output_labels)
     return ct.interconnect([plant, ctrl], inplist=refs, inputs=refs,
                            outlist=outs, outputs=outs,
@@ -459,7 +564,7 @@ def check_in_domain(ctrl, x, argname="x0"):
     learned and no guarantee, so a run must start inside it.
     """
     law = ctrl.law
-    x = np.asarray(x, dtype=float)
+    x = real_vector(x, law.n, argname, "a plant state", "one value per plant state")
     bad = np.flatnonzero((x < law.domain_lower) | (x > law.domain_upper))
     if bad.size:
         i = int(bad[0])

@@ -24,6 +24,8 @@ import numbers
 import numpy as np
 from scipy.special import lambertw
 
+from .._checks import integer, real_array, real_scalar
+
 __all__ = [
     "KAPPA",
     "check_bounds",
@@ -73,15 +75,7 @@ def check_bounds(lower, upper, n=None, name="G"):
 
 def _real_matrix(value, argname):
     """``value`` as a float array (a copy), or TypeError naming ``argname``."""
-    try:
-        arr = np.array(value)
-    except Exception:             # ragged nested sequences, ...
-        raise TypeError(f"{argname}: expected an (n, n) array of numbers; received "
-                        f"{value!r}") from None
-    if arr.dtype.kind not in "iuf":
-        raise TypeError(f"{argname}: expected an (n, n) array of numbers; received "
-                        f"{value!r} (dtype {arr.dtype})")
-    return arr.astype(float)
+    return real_array(value, argname, "an (n, n) array of numbers")
 
 
 def _check_pairing(pairing, n):
@@ -89,10 +83,11 @@ def _check_pairing(pairing, n):
     if isinstance(pairing, str):
         raise ValueError(f"pairing: expected a permutation of 0..{n - 1}; received {pairing!r}")
     try:
-        p = tuple(int(i) for i in pairing)
-    except (TypeError, ValueError):
+        items = list(pairing)
+    except TypeError:
         raise TypeError(
             f"pairing: expected 'auto' or a sequence of ints; received {pairing!r}") from None
+    p = tuple(integer(i, f"pairing[{k}]", "an input index (an int)") for k, i in enumerate(items))
     if sorted(p) != list(range(n)):
         raise ValueError(
             f"pairing: expected a permutation of 0..{n - 1}; received {list(p)}")
@@ -313,10 +308,7 @@ def _check_sliding_args(s, q, psi, eps, Minv, pairing, diag_sign, delta):
     for val, nm in ((eps, "eps"), (delta, "delta")):
         if nm == "delta" and val is None:
             continue
-        if isinstance(val, (bool, np.bool_)) or not isinstance(val, numbers.Real):
-            raise TypeError(f"{nm}: expected a finite number > 0; received {val!r}")
-        if not (np.isfinite(val) and val > 0):
-            raise ValueError(f"{nm}: expected a finite number > 0; received {val!r}")
+        real_scalar(val, nm, "a finite number > 0", low=0.0, strict=True)
     p = np.asarray(_check_pairing(pairing, n), dtype=int)
     diag_sign = vec(diag_sign, "diag_sign", (n,))
     if not np.all(np.abs(diag_sign) == 1):

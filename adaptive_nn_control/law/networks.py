@@ -11,7 +11,7 @@ import numbers
 import numpy as np
 
 from ..bases import Basis
-from ..bases.base import _real_array
+from .._checks import real_array as _real_array, real_scalar
 
 __all__ = ["Network", "fit_weights"]
 
@@ -156,9 +156,7 @@ class Network:
                     f"{theta0.shape}")
         if not np.all(np.isfinite(theta0)):
             raise ValueError("theta0: every prior weight must be finite")
-        if (isinstance(rate, (bool, np.bool_)) or not isinstance(rate, numbers.Real)
-                or not np.isfinite(rate) or rate < 0):
-            raise ValueError(f"rate: expected a finite number >= 0; received {rate!r}")
+        rate = real_scalar(rate, "rate", "a finite number >= 0", low=0.0)
         if name is not None and (not isinstance(name, str) or not name.isidentifier()):
             raise ValueError(
                 f"name: expected an identifier-like string; received {name!r}")

@@ -20,6 +20,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.special import expit
 
+from .._checks import real_array, real_scalar
 from .affine import control_affine_plant
 
 __all__ = [
@@ -59,20 +60,11 @@ WIE_INERTIA = _readonly([[1200.0, 100.0, -200.0],
 # -- validation helpers ------------------------------------------------------
 
 def _finite(value, name):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a finite number; received {value!r}") from None
-    if not np.isfinite(v):
-        raise ValueError(f"{name}: expected a finite number; received {value!r}")
-    return v
+    return real_scalar(value, name, "a finite number")
 
 
 def _coeffs(value, name, size):
-    try:
-        c = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected {size} finite numbers; received {value!r}") from None
+    c = real_array(value, name, f"{size} finite numbers")
     if c.shape != (size,) or not np.all(np.isfinite(c)):
         raise ValueError(f"{name}: expected {size} finite numbers; received {value!r}")
     return c
@@ -92,11 +84,11 @@ def _check_margin(margin):
 def _check_domain(domain, n, name="domain"):
     try:
         lo, hi = domain
-        lo = np.array(lo, dtype=float).reshape(-1)
-        hi = np.array(hi, dtype=float).reshape(-1)
     except (TypeError, ValueError):
         raise ValueError(f"{name}: expected (lower, upper) arrays of length {n}; "
                          f"received {domain!r}") from None
+    lo = real_array(lo, name, f"(lower, upper) arrays of length {n}").reshape(-1)
+    hi = real_array(hi, name, f"(lower, upper) arrays of length {n}").reshape(-1)
     if lo.shape != (n,) or hi.shape != (n,):
         raise ValueError(f"{name}: expected (lower, upper) arrays of length {n}; "
                          f"received shapes {lo.shape} and {hi.shape}")

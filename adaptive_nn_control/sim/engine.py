@@ -194,10 +194,12 @@ def make_loop(p, T, U):
         xi_none=np.zeros(0))
 
 
-def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
-    """Integrate the plan's loop; ``(resp, rhs_evaluations, status, message, t_last)``.
+def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-1):
+    """Integrate the plan's loop; ``(resp, rhs_evaluations, status, message, t_last, fault)``.
 
-    ``t_last``: the end of the last accepted step (where a failed run stopped).
+    ``t_last``: the end of the last accepted step (where a failed run
+    stopped); ``fault``: after a non-finite value (status -3), ``(t, X)``
+    of the first stage whose derivative was not finite, else None.
 
     ``timepts``, ``U`` (inputs x time points) and ``X0`` are checked
     already. The response is what :func:`control.input_output_response`
@@ -216,10 +218,11 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
     L = make_loop(p, T, U)
     F, S = law.feature_map, law.spec
     y0 = np.ascontiguousarray(X0, dtype=float)
+    R = rk.work(method, y0.size)
     status, X, Y, Uo, n_eval, nfev, steps = rk.solve(
-        method, L, F, S, P, p.compiled.callback, loop_kernel.loop_work(L, F, S),
-        rk.work(method, y0.size), float(T[0]), float(T[-1]), y0, t_eval, rtol, atol,
-        max_step, first_step, int(max_evaluations or 0))
+        method, L, F, S, P, p.compiled.callback, loop_kernel.loop_work(L, F, S), R,
+        float(T[0]), float(T[-1]), y0, t_eval, rtol, atol, max_step, first_step,
+        int(max_evaluations or 0), token)
     t_out = t_eval[:n_eval]
     X, Y, Uo = X[:, :n_eval], Y[:, :n_eval], Uo[:, :n_eval]
     message = None if status == 0 else rk.STATUS_MESSAGES[status]
@@ -230,4 +233,5 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None):
         title="Input/output response for " + sys.name, transpose=False, return_x=False,
         squeeze=None, success=status == 0, message=message)
     t_last = float(steps[-1]) if steps.size else float(T[0])
-    return resp, int(nfev), status, message, t_last
+    fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
+    return resp, int(nfev), status, message, t_last, fault

@@ -23,10 +23,11 @@ stage loop.
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, objmode
 
 from .._numba import borrowed
 from .loop import _evaluate, outputs_into, rhs
+from .progress import report
 
 __all__ = ["RK23", "RK45", "RKWork", "work", "solve", "STATUS_MESSAGES"]
 
@@ -66,7 +67,11 @@ SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0
 STATUS_MESSAGES = {0: "The solver successfully reached the end of the integration interval.",
                    -1: "Required step size is less than spacing between numbers.",
                    -2: "The budget of right-hand-side evaluations (max_evaluations) is spent.",
-                   -3: "The right-hand side became non-finite (NaN or inf)."}
+                   -3: "The right-hand side became non-finite (NaN or inf).",
+                   -4: "The wall-time budget (max_wall_s) is spent."}
+
+#: Accepted steps between two reports to a progress watch (``token`` >= 0).
+REPORT_EVERY = 64
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -101,6 +106,25 @@ def _initial_step(L, F, S, P, plant_fn, W, t0, y0, t_bound, max_step, f0, order,
     return min(100 * h0, h1, interval, max_step)
 
 
+@njit(cache=True, error_model="numpy")
+def _locate_fault(K, A, C, y, y_new, t, h, n_stages, R):
+    """The first stage whose derivative is not finite: its time into R.fault, its state R.y_stage."""
+    for s in range(n_stages + 1):
+        if np.all(np.isfinite(K[s])):
+            continue
+        if s == 0:
+            R.y_stage[:] = y
+            R.fault[0] = t
+        elif s == n_stages:
+            R.y_stage[:] = y_new
+            R.fault[0] = t + h
+        else:
+            _combine(K, A[s], s, R.dy)
+            R.y_stage[:] = y + h * R.dy
+            R.fault[0] = t + C[s] * h
+        return
+
+
 class RKWork(NamedTuple):
     """Scratch of one integration (made by :func:`work`, owned by the caller)."""
 
@@ -112,6 +136,8 @@ class RKWork(NamedTuple):
     bx: np.ndarray                 # dense-output weights
     x_out: np.ndarray              # the state at an output time
     dx_out: np.ndarray             # its derivative (unused)
+    fault: np.ndarray              # (1,): after status -3, the time of the first non-finite
+                                   # stage, whose state is then in y_stage
 
 
 @njit(cache=True)
@@ -119,18 +145,22 @@ def work(method, n):
     """Fresh :class:`RKWork` for ``n`` states."""
     n_stages = 3 if method == RK23 else 6
     return RKWork(np.empty((n_stages + 1, n)), np.empty(n), np.empty(n), np.empty(n),
-                  np.empty(n), np.empty(n_stages + 1), np.empty(n), np.empty(n))
+                  np.empty(n), np.empty(n_stages + 1), np.empty(n), np.empty(n),
+                  np.full(1, np.nan))
 
 
 @njit(cache=True, error_model="numpy")
 def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, atol, max_step,
-          first_step, max_evaluations):
+          first_step, max_evaluations, token=-1):
     """Integrate the loop from ``t0`` to ``t_bound``; states, outputs and inputs at every ``t_eval``.
 
     ``W``: the loop's scratch (:func:`~adaptive_nn_control.sim.loop.loop_work`),
     ``R``: the integrator's (:func:`work`), both owned by the caller.
     ``atol``: one per state. ``first_step`` <= 0: chosen as scipy does.
-    ``max_evaluations`` <= 0: no budget. A stage with a non-finite value ends
+    ``max_evaluations`` <= 0: no budget. ``token`` >= 0: every
+    :data:`REPORT_EVERY` accepted steps, the time is reported to
+    :func:`~adaptive_nn_control.sim.progress.report` (in object mode), which
+    may end the run (status -4: its wall-time budget is spent). A stage with a non-finite value ends
     the run (status -3), where scipy would shrink the step and try again
     (python-control, through its NaN check, stops at once). Returns ``(status, X, Y, U, n_eval,
     nfev, step_times)``: status as :data:`STATUS_MESSAGES`; the states ``X``,
@@ -211,6 +241,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
             error_norm = np.sqrt(total / n)
             if not np.isfinite(error_norm):      # a non-finite stage: python-control
                 status = -3                      # stops there too (its NaN check)
+                _locate_fault(K, A, C, y, y_new, t, h, n_stages, R)
                 break
             if error_norm < 1.0:
                 factor = MAX_FACTOR if error_norm == 0.0 else \
@@ -249,6 +280,11 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
             steps = grown
         steps[n_steps] = t_new
         n_steps += 1
+        if token >= 0 and n_steps % REPORT_EVERY == 0:
+            with objmode(spent="boolean"):
+                spent = report(token, t_new, nfev)
+            if spent:
+                status = -4
         t = t_new
         y[:] = y_new
         K[0] = K[n_stages]                       # f = f_new

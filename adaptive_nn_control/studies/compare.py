@@ -13,14 +13,13 @@ import csv
 import io
 import json
 import os
-import numbers
 import time
 from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
 
-from .._checks import real_array
+from .._checks import real_array, real_scalar
 from .baselines import (fixed_smc_baseline, gainsched_lqr_baseline, lqr_baseline,
                         neural_no_sliding_baseline)
 from ..law.controller import NeuralSMCController, closed_loop
@@ -57,20 +56,12 @@ def _check_plant(plant, argname="plant"):
 
 
 def _finite_real(value, argname, what="a finite number"):
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{argname}: expected {what}; received {value!r}")
-    if not np.isfinite(value):
-        raise ValueError(f"{argname}: expected {what}; received {value!r}")
-    return float(value)
+    return real_scalar(value, argname, what)
 
 
 def _time(value, argname):
     """A real time (inf allowed: never); not NaN."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{argname}: expected a time (a number); received {value!r}")
-    if np.isnan(value):
-        raise ValueError(f"{argname}: expected a time (a number); received {value!r}")
-    return float(value)
+    return real_scalar(value, argname, "a time (a number)", finite=False)
 
 
 def _real_array(value, argname, what):

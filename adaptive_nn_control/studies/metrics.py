@@ -22,6 +22,8 @@ import numbers
 import numpy as np
 from scipy.integrate import trapezoid
 
+from .._checks import real_array, real_scalar
+
 __all__ = [
     "TrackingMetrics",
     "chattering_index",
@@ -39,21 +41,9 @@ __all__ = [
 
 # -- validation ------------------------------------------------------------
 
-def _describe(x):
-    """A short description of a received value, for error messages."""
-    arr = np.asarray(x) if not isinstance(x, (str, bytes)) else None
-    if arr is None or arr.dtype == object:
-        return f"a {type(x).__name__}"
-    return f"shape {arr.shape}"
-
-
 def _as_time(t, name="t"):
     """Return t as a finite, strictly increasing 1-D float array of >= 2 samples."""
-    try:
-        arr = np.asarray(t, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a strictly increasing 1-D array of times; "
-                        f"received {_describe(t)}") from None
+    arr = real_array(t, name, "a strictly increasing 1-D array of times")
     if arr.ndim != 1:
         raise ValueError(f"{name}: expected a strictly increasing 1-D array; "
                          f"received shape {arr.shape}")
@@ -72,11 +62,7 @@ def _as_time(t, name="t"):
 
 def _as_signal(x, t, name):
     """Return x as a finite 2-D float array (rows, len(t))."""
-    try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a real array of shape (T,) or (n, T); "
-                        f"received {_describe(x)}") from None
+    arr = real_array(x, name, "a real array of shape (T,) or (n, T)")
     if arr.ndim == 1:
         arr = arr[None, :]
     elif arr.ndim != 2:
@@ -104,25 +90,19 @@ def _error_norm(t, e, name="e"):
 
 def _positive(value, name, allow_zero=False):
     """Return value as a float, checking it is a finite positive real number."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name}: expected a real number; received {type(value).__name__}")
-    value = float(value)
-    ok = value >= 0 if allow_zero else value > 0
-    if not (ok and math.isfinite(value)):
-        kind = "non-negative" if allow_zero else "positive"
-        raise ValueError(f"{name}: expected a finite {kind} number; received {value!r}")
-    return value
+    kind = "non-negative" if allow_zero else "positive"
+    return real_scalar(value, name, f"a finite {kind} number", low=0.0, strict=not allow_zero)
 
 
 def _window_mask(t, window):
     """Boolean mask of the samples with t0 <= t <= t1, or all samples for None."""
     if window is None:
         return np.ones(t.size, dtype=bool)
-    try:
-        t0, t1 = (float(w) for w in window)
-    except (TypeError, ValueError):
-        raise TypeError(f"window: expected None or a pair (t0, t1) of times; "
-                        f"received {window!r}") from None
+    w = real_array(window, "window", "None or a pair (t0, t1) of times")
+    if w.shape != (2,):
+        raise TypeError(f"window: expected None or a pair (t0, t1) of times; received "
+                        f"{window!r}")
+    t0, t1 = float(w[0]), float(w[1])
     if math.isnan(t0) or math.isnan(t1) or not t0 < t1:
         raise ValueError(f"window: expected t0 < t1; received ({t0!r}, {t1!r})")
     mask = (t >= t0) & (t <= t1)
@@ -645,11 +625,7 @@ def response_metrics(resp, refs, outputs, controls=None, *, settle_tol=0.05,
                         f"{type(resp).__name__} (use tracking_metrics(t, e, u) for arrays)")
     t, groups = _response_arrays(resp)
     y = _select(groups, outputs, "outputs")
-    try:
-        r = np.asarray(refs, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"refs: expected a real array of shape ({y.shape[0]}, {t.size}); "
-                        f"received {_describe(refs)}") from None
+    r = real_array(refs, "refs", f"a real array of shape ({y.shape[0]}, {t.size})")
     if r.ndim == 1 and y.shape[0] == 1:
         r = r[None, :]
     if r.shape != y.shape:

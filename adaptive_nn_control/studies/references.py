@@ -54,7 +54,7 @@ def _check_label(value, argname):
 
 def _real_array(value, argname, what):
     """``value`` as a float array, or TypeError if it is not real numbers."""
-    return real_array(value, argname, what, allow_bool=False)
+    return real_array(value, argname, what)
 
 
 def _positive_channels(value, n, argname):

@@ -1,0 +1,132 @@
+"""Which block failed, where and why: the context of a fault during a run.
+
+A simulation calls every block's update and output functions thousands of
+times. When one of them raises, returns the wrong shape or returns NaN,
+the bare exception (a ``ZeroDivisionError`` from a plant's ``f``, a NaN
+that python-control reports as an "algebraic loop") says nothing of the
+time, the block or the signal. :func:`watched_copy` gives a copy of a
+system whose blocks report such faults as :class:`BlockFault`, naming the
+block and the call; :func:`diagnose` evaluates a loop's blocks one by one
+at a given time and state and names the first signal that is not finite.
+"""
+
+import copy
+
+import numpy as np
+
+__all__ = ["BlockFault", "watched_copy", "diagnose"]
+
+
+class BlockFault(Exception):
+    """A block's update or output function failed (raised or returned a wrong shape)."""
+
+    def __init__(self, block, call, t, message):
+        super().__init__(message)
+        self.block, self.call, self.t = block, call, t
+
+    def __str__(self):
+        what = {"update": "update function (the state derivative)",
+                "output": "output function", "input": "inputs"}.get(self.call, self.call)
+        return f"block {self.block!r}, its {what}, at t = {self.t:.6g} s: {self.args[0]}"
+
+
+def _watched(block, call, fn, size):
+    def watched(t, x, u):
+        try:
+            out = fn(t, x, u)
+        except BlockFault:
+            raise
+        except Exception as exc:
+            raise BlockFault(block, call, t, f"raised {type(exc).__name__}: {exc}") from exc
+        if np.shape(out) != (size,):
+            raise BlockFault(block, call, t, f"returned shape {np.shape(out)}, expected "
+                                             f"({size},)")
+        return out
+    return watched
+
+
+def watched_copy(sys):
+    """A shallow copy of ``sys`` and of every block in it, whose blocks report faults.
+
+    The caller's system and blocks are never touched: python-control also
+    writes each run's params into every block, on these copies only.
+    """
+    clone = copy.copy(sys)
+    blocks = getattr(sys, "syslist", None)
+    if blocks is not None:
+        clone.syslist = [watched_copy(b) for b in blocks]
+    else:
+        clone._rhs = _watched(sys.name, "update", clone._rhs, sys.nstates)
+        clone._out = _watched(sys.name, "output", clone._out, sys.noutputs)
+    return clone
+
+
+def _first_bad(values, labels):
+    bad = np.flatnonzero(~np.isfinite(np.asarray(values, dtype=float)))
+    return None if bad.size == 0 else labels[int(bad[0])]
+
+
+def _call(block, call, fn, *args):
+    try:
+        return fn(*args)
+    except BlockFault:
+        raise
+    except Exception as exc:
+        raise BlockFault(block, call, args[0], f"raised {type(exc).__name__}: {exc}") from exc
+
+
+def _check(block, what, values, labels, size, t):
+    if np.shape(values) != (size,):
+        raise BlockFault(block, what, t, f"returned shape {np.shape(values)}, expected ({size},)")
+    bad = _first_bad(values, list(labels))
+    if bad is not None:
+        raise BlockFault(block, what, t, f"{bad!r} is non-finite (NaN or inf): the closed "
+                         "loop diverged there, or the block returned it")
+
+
+def _fused(sys, t, x, u, params):
+    plant, ctrl = sys.plant, sys.ctrl
+    n = plant.nstates
+    xp, xc = x[:n], x[n:]
+    dxc, y = _call(ctrl.name, "update", ctrl.law.step, xc, xp, u, params)
+    _check(ctrl.name, "output", y, ctrl.output_labels, ctrl.noutputs, t)
+    _check(ctrl.name, "update", dxc, ctrl.state_labels, ctrl.nstates, t)
+    dxp = _call(plant.name, "update", plant.updfcn, t, xp, y[:n], params)
+    _check(plant.name, "update", dxp, plant.state_labels, n, t)
+
+
+def diagnose(sys, t, x, u, params=None):
+    """Evaluate ``sys``'s blocks at ``(t, x, u)``; the first fault found, in words (or None).
+
+    Every block's outputs, inputs (as python-control resolves them) and
+    state derivative are checked in turn: an exception names the block and
+    the call that raised it, a non-finite value the block and the signal.
+    """
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    bad = _first_bad(x, list(sys.state_labels))
+    if bad is not None:
+        return f"the state {bad!r} is non-finite at t = {t:.6g} s (the closed loop diverged)"
+    try:
+        if hasattr(sys, "plant") and hasattr(sys, "ctrl") and not hasattr(sys, "syslist"):
+            _fused(sys, t, x, u, {**sys.params, **(params or {})})
+            return None
+        w = watched_copy(sys)
+        w._update_params(params or {})
+        if not hasattr(w, "syslist"):
+            _check(w.name, "output", w._out(t, x, u), w.output_labels, w.noutputs, t)
+            _check(w.name, "update", w._rhs(t, x, u), w.state_labels, w.nstates, t)
+            return None
+        ulist, ylist = w._compute_static_io(t, x, u)
+        for i, block in enumerate(w.syslist):
+            s0, i0, o0 = w.state_offset[i], w.input_offset[i], w.output_offset[i]
+            _check(block.name, "output", ylist[o0:o0 + block.noutputs], block.output_labels,
+                   block.noutputs, t)
+            _check(block.name, "input", ulist[i0:i0 + block.ninputs], block.input_labels,
+                   block.ninputs, t)
+            _check(block.name, "update", block._rhs(t, x[s0:s0 + block.nstates],
+                                                    ulist[i0:i0 + block.ninputs]),
+                   block.state_labels, block.nstates, t)
+    except BlockFault as exc:
+        return str(exc)
+    return None
