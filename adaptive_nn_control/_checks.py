@@ -22,16 +22,13 @@ __all__ = ["real_array", "real_scalar", "integer", "real_values", "real_vector",
 
 
 def _kind_error(value, argname, what):
-    if isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray)
-                                                and value.dtype == bool):
-        why = " (a bool is not a number here)"
-    elif isinstance(value, (str, bytes)):
-        why = " (a string is not converted)"
-    elif isinstance(value, numbers.Complex) and not isinstance(value, numbers.Real) or (
-            isinstance(value, np.ndarray) and value.dtype.kind == "c"):
-        why = " (complex numbers are not accepted)"
-    else:
-        why = ""
+    try:
+        kind = "U" if isinstance(value, (str, bytes)) else np.asarray(value).dtype.kind
+    except Exception:           # ragged nested sequences, ...
+        kind = "O"
+    why = {"b": " (a bool is not a number here)", "U": " (a string is not converted)",
+           "S": " (a string is not converted)",
+           "c": " (complex numbers are not accepted)"}.get(kind, "")
     shown = repr(value)
     if len(shown) > 120:
         shown = shown[:117] + "..."

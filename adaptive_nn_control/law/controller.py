@@ -76,8 +76,8 @@ def check_signal_clashes(plant, ctrl_name, ctrl_outputs, ref_labels):
     for side, labels in sides:
         for lab in labels:
             other = seen.get(lab)
-            if other is not None and other != side and not (
-                    other.endswith("state") and side.endswith("output")):  # outputs = states
+            if other is not None and other != side and not (      # its outputs = its states
+                    other == sides[0][0] and side == sides[2][0]):
                 raise ValueError(
                     f"signals: {side} {lab!r} clashes with {other} {lab!r}; python-control "
                     "would connect them by name (rename one: the plant's labels, the "

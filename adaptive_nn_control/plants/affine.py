@@ -150,7 +150,12 @@ class ControlAffinePlant(ct.NonlinearIOSystem):
         n = self.nstates
         for _ in range(3):
             x, u = rng.normal(0.0, 1.0, n), rng.normal(0.0, 1.0, n)
-            want = self.f(0.0, x, self.params) + self.G(0.0, x, self.params) @ u
+            try:
+                want = self.f(0.0, x, self.params) + self.G(0.0, x, self.params) @ u
+            except Exception as exc:     # a Python f that raises cannot be matched
+                raise comp.NotCompilable(
+                    f"plant {self.name!r}: f(x) + G(x) u raised {type(exc).__name__} at the "
+                    f"check point x = {x.tolist()} ({exc})") from None
             got = cp(0.0, x, u)
             if not np.allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True):
                 raise comp.NotCompilable(

@@ -13,7 +13,7 @@ inputs, outputs and params.
 import control as ct
 import numpy as np
 
-from ..law.controller import NeuralSMCController
+from ..law.controller import NeuralSMCController, check_plant_outputs_are_states
 
 __all__ = ["fused_closed_loop", "FusedClosedLoop"]
 
@@ -51,12 +51,11 @@ def fused_closed_loop(plant, ctrl, name=None):
     if not isinstance(plant, ct.NonlinearIOSystem):
         raise TypeError(f"plant: expected a control.NonlinearIOSystem; received "
                         f"{type(plant).__name__}")
+    check_plant_outputs_are_states(plant)
     if list(plant.output_labels) != ctrl.plant_outputs or \
             list(plant.input_labels) != ctrl.control_labels:
         raise ValueError("plant: its signal labels differ from those the controller was "
                          f"built for ({ctrl.plant_outputs} -> {ctrl.control_labels})")
-    if plant.nstates != plant.noutputs:
-        raise ValueError("plant: expected outputs equal to the states (outfcn=None)")
     return FusedClosedLoop(plant, ctrl, name)
 
 

@@ -101,7 +101,15 @@ def _python_control(sys, T, inputs, X0, params, method, solver, t_eval, max_eval
             raise fault(t, x, u)
         return dx
 
-    clone._rhs = counted
+    out = type(clone)._out
+
+    def outputs(t, x, u):
+        try:
+            return out(clone, t, x, u)
+        except Exception as exc:        # the outputs python-control computes after the run
+            raise fault(t, x, u, exc) from exc
+
+    clone._rhs, clone._out = counted, outputs
     try:
         resp = ct.input_output_response(
             clone, T, inputs, X0, params=params, solve_ivp_method=method,
