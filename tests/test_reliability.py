@@ -243,12 +243,14 @@ def test_a_fault_mid_run_names_time_block_and_signal(f, pattern, engine):
     U = np.vstack([np.full(t.size, 0.5), np.zeros(t.size)])
     X0 = anc.closed_loop_initial_state(cl, [0.0])
     if engine == "compiled" and f is _raising_f:
-        pytest.skip("a Python exception cannot be raised inside compiled code: this plant "
-                    "runs on python-control")  # noqa: the engine falls back; checked below
+        # compiled code cannot raise a Python exception: the engine refuses such a plant
+        # (its f raised at the check point), and 'auto' runs it on python-control
+        with pytest.raises(ValueError, match=r"f\(x\) \+ G\(x\) u raised ZeroDivisionError"):
+            anc.simulate(cl, t, U, X0, engine="compiled", max_evaluations=BUDGET)
+        engine = "auto"
     with pytest.raises(anc.SimulationError, match=r"block 'plant'.*at t = \d.*" + pattern) \
             as info:
-        anc.simulate(cl, t, U, X0, engine="auto" if f is _raising_f else engine,
-                     max_evaluations=BUDGET)
+        anc.simulate(cl, t, U, X0, engine=engine, max_evaluations=BUDGET)
     if f is _raising_f:
         assert isinstance(info.value.__cause__, ZeroDivisionError)
 
