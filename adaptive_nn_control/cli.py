@@ -1,41 +1,106 @@
-"""Command line: ``python -m adaptive_nn_control reproduce|compare|bench``."""
+"""Command line: ``python -m adaptive_nn_control reproduce|compare|bench``.
+
+Exit status: 0 when the command is done; 2 for bad usage (an unknown command
+or option, or an argument the command refuses, such as ``--T 0`` or an
+``--out`` that is a file), checked before any simulation; 1 when the run
+fails (the simulation, or a file that cannot be written); 130 when
+interrupted (Ctrl-C). Each error is one line on stderr; a bug in the
+package still shows its traceback.
+"""
 
 import argparse
 import sys
 
+from .studies.output import GRID_DT, MAX_FINAL_TIME
+
 __all__ = ["main"]
 
+PROG = "python -m adaptive_nn_control"
 
-def main(argv=None):
+#: What an interrupted reproduce or compare leaves (see studies/output.py).
+INTERRUPTED = ("interrupted; a run moves its files into place only when all are written, "
+               "so the output folder keeps the files of the earlier run")
+
+
+def _parser():
+    t_help = f"final time in s, {GRID_DT:g} to {MAX_FINAL_TIME:g} (default 60)"
     parser = argparse.ArgumentParser(
-        prog="python -m adaptive_nn_control",
+        prog=PROG,
         description="Stable local neural control of uncertain systems (the paper's example).")
     sub = parser.add_subparsers(dest="command")
     rep = sub.add_parser("reproduce", help="reproduce the paper's example (default)")
     rep.add_argument("--out", default="out", help="output folder (default ./out)")
-    rep.add_argument("--T", type=float, default=60.0, help="final time in s (default 60)")
+    rep.add_argument("--T", type=float, default=60.0, help=t_help)
     cmp_ = sub.add_parser("compare", help="neural controller against LQR, gain scheduling "
                                           "and ablations, on three scenarios")
     cmp_.add_argument("--out", default="out/compare", help="output folder (default ./out/compare)")
-    cmp_.add_argument("--T", type=float, default=60.0, help="final time in s (default 60)")
+    cmp_.add_argument("--T", type=float, default=60.0, help=t_help)
     sub.add_parser("bench", add_help=False,
                    help="benchmark: every path's cost, start-up, solvers, scaling, memory, "
                         "sweeps (options: bench --help)")
+    return parser
+
+
+def _reproduce(args):
+    from .studies.reproduce import reproduce
+    reproduce(out=args.out, T=args.T)
+    return 0
+
+
+def _compare(args):
+    from .studies.compare import compare_main
+    compare_main(out=args.out, T=args.T)
+    return 0
+
+
+def _bench(argv):
+    from .studies.bench import main as bench_main
+    return bench_main(argv)
+
+
+def _exit_status(exc):
+    """The status of argparse's SystemExit (0 for --help, 2 for a bad option)."""
+    return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+
+
+def _fail(command, message, status):
+    """Print ``message`` as one line on stderr; return ``status``."""
+    print(f"{PROG} {command}: error: {' '.join(str(message).split())}", file=sys.stderr)
+    return status
+
+
+def _run(command, job):
+    """Run ``job()``; the errors a user can cause become one line and an exit status."""
+    from .sim.simulate import SimulationError
+    from .studies.output import UsageError
+    try:
+        status = job()
+    except SystemExit as exc:                  # the bench's own parser
+        return _exit_status(exc)
+    except UsageError as exc:
+        return _fail(command, exc, 2)
+    except SimulationError as exc:
+        return _fail(command, f"the simulation failed: {exc}", 1)
+    except OSError as exc:                     # a file that cannot be read or written
+        return _fail(command, exc, 1)
+    except KeyboardInterrupt:
+        return _fail(command, INTERRUPTED if command != "bench" else "interrupted", 130)
+    return 0 if status is None else status
+
+
+def main(argv=None):
+    """Run the command line on ``argv`` (default ``sys.argv[1:]``); return the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["bench"]:                  # the benchmark parses its own options
-        from .studies.bench import main as bench_main
-        return bench_main(argv[1:])
-    args = parser.parse_args(argv)
-    if args.command in (None, "reproduce"):
-        from .studies.reproduce import reproduce
-        reproduce(out=getattr(args, "out", "out"), T=getattr(args, "T", 60.0))
-        return 0
-    if args.command == "compare":
-        from .studies.compare import compare_main
-        compare_main(out=args.out, T=args.T)
-        return 0
-    parser.error(f"unknown command {args.command!r}")
-    return 2
+        return _run("bench", lambda: _bench(argv[1:]))
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:
+        return _exit_status(exc)
+    if args.command is None:                   # no command: reproduce, with its defaults
+        args = _parser().parse_args(["reproduce"])
+    job = {"reproduce": _reproduce, "compare": _compare}[args.command]
+    return _run(args.command, lambda: job(args))
 
 
 if __name__ == "__main__":

@@ -48,6 +48,7 @@ from scipy.integrate import solve_ivp
 
 from .._numba import borrowed
 from ..sim.loop import rhs as loop_rhs
+from .output import atomic_write_text, check_output_file
 
 __all__ = ["run_benchmark", "main", "performance_table", "update_readme"]
 
@@ -624,15 +625,15 @@ def main(argv=None):
             before = json.load(fh)
         with open("README.md") as fh:
             text = fh.read()
-        with open("README.md", "w") as fh:
-            fh.write(update_readme(text, now, before))
+        atomic_write_text("README.md", update_readme(text, now, before))
         print("wrote the performance table of README.md")
         return 0
+    if args.json:                                # before the benchmark's minutes, not after
+        check_output_file(args.json, "--json")
     res = run_benchmark(quick=args.quick, solvers=not args.no_solvers,
                         sweep=not args.no_sweep, startup=not args.no_startup)
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(res, fh, indent=2, default=float)
+        atomic_write_text(args.json, json.dumps(res, indent=2, default=float))
         print(f"\nwrote {args.json}")
     return 0
 

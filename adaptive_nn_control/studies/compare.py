@@ -518,36 +518,77 @@ def plot_overlay(table, scenario, ax=None):
 
 
 def compare_main(out="out/compare", T=60.0, quiet=False):
-    """``python -m adaptive_nn_control compare``: the paper's comparison, files into ``out``."""
+    """``python -m adaptive_nn_control compare``: the paper's comparison, files into ``out``.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        Output folder, checked (and created if missing) before the runs.
+    T : float
+        Final time in s (the effectiveness loss happens at ``T / 2``), from
+        one step of the 0.01 s grid to
+        :data:`~adaptive_nn_control.studies.output.MAX_FINAL_TIME`.
+    quiet : bool
+        Print nothing.
+
+    Returns
+    -------
+    table : ComparisonTable
+        The exported records (as in ``comparison.json``).
+
+    Notes
+    -----
+    Writes ``comparison.md``, ``.csv``, ``.json``, one ``overlay_<scenario>.png``
+    per scenario, then ``summary.json`` (the verdict and the record of the run:
+    run id, arguments, versions, engines, times, and every file with its
+    SHA-256). The files are moved into place only when all are written (see
+    :mod:`~adaptive_nn_control.studies.output`): a run that fails or is
+    interrupted leaves the folder as it was.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    os.makedirs(out, exist_ok=True)
-    t = np.linspace(0.0, T, int(round(100 * T)) + 1)
-    xd, xd_dot = paper_reference(t)
-    table = run_comparison(paper_scenarios(t_loss=T / 2), paper_controller_specs(), t,
-                           np.vstack([xd, xd_dot]), [0.5, -0.5],
-                           progress=None if quiet else print)
-    clean = _export(table)
-    with open(os.path.join(out, "comparison.md"), "w") as fh:
-        fh.write(f"# Comparison on the paper's example (T = {T:g} s)\n\n")
-        fh.write("## Verdict (RMS of |e| over the last third)\n\n")
-        fh.write("Against the model-based baselines (lqr, gainsched-lqr):\n\n")
-        fh.write("\n".join(verdict(clean, rivals=("lqr", "gainsched-lqr"))) + "\n\n")
-        fh.write("Against every controller, ablations included:\n\n")
-        fh.write("\n".join(verdict(clean)) + "\n\n## All metrics\n\n")
-        fh.write(clean.to_markdown())
-    with open(os.path.join(out, "comparison.csv"), "w") as fh:
-        fh.write(clean.to_csv())
-    with open(os.path.join(out, "comparison.json"), "w") as fh:
-        fh.write(clean.to_json())
-    for sc in dict.fromkeys(r["scenario"] for r in table):
-        fig, ax = plt.subplots(figsize=(8, 4))
-        plot_overlay(table, sc, ax=ax)
-        save_figure(fig, out, f"overlay_{sc}.png", dpi=110, echo=None)
+    from .output import GRID_DT, RunOutput, check_final_time
+
+    T = check_final_time(T)
+    scenarios = paper_scenarios(t_loss=T / 2)
+    overlays = {sc.name: f"overlay_{sc.name}.png" for sc in scenarios}
+    names = ("comparison.md", "comparison.csv", "comparison.json", *overlays.values())
+    with RunOutput(out, "compare", {"T": T, "quiet": bool(quiet)}, names=names) as run:
+        t = np.linspace(0.0, T, int(round(T / GRID_DT)) + 1)
+        xd, xd_dot = paper_reference(t)
+        table = run_comparison(scenarios, paper_controller_specs(), t,
+                               np.vstack([xd, xd_dot]), [0.5, -0.5],
+                               progress=None if quiet else print)
+        clean = _export(table)
+        run.write_text("comparison.md", _comparison_markdown(clean, T, run.run_id))
+        run.write_text("comparison.csv", clean.to_csv())
+        run.write_text("comparison.json", clean.to_json())
+        for sc, name in overlays.items():
+            fig, ax = plt.subplots(figsize=(8, 4))
+            plot_overlay(table, sc, ax=ax)
+            run.write_figure(fig, name, dpi=110)
+        engines = sorted({r["engine"] for r in clean if r.get("engine")})
+        run.commit({"final_time_s": T, "verdict": verdict(clean),
+                    "failed": [f"{r['controller']} / {r['scenario']}: {r['message']}"
+                               for r in clean if not r["success"]]}, engine=engines)
     if not quiet:
         print(clean.to_markdown())
         print("\n".join(verdict(clean)))
-        print(f"wrote {out}/comparison.md, comparison.csv, comparison.json, overlay_*.png")
+        print(f"wrote {run.path}/{', '.join(names[:3])}, overlay_*.png, summary.json "
+              f"(run {run.run_id})")
     return clean
+
+
+def _comparison_markdown(clean, T, run_id):
+    """The text of ``comparison.md``: verdicts, then every metric."""
+    return "".join([
+        f"# Comparison on the paper's example (T = {T:g} s)\n\n",
+        f"Run `{run_id}` (summary.json lists the files of this run).\n\n",
+        "## Verdict (RMS of |e| over the last third)\n\n",
+        "Against the model-based baselines (lqr, gainsched-lqr):\n\n",
+        "\n".join(verdict(clean, rivals=("lqr", "gainsched-lqr"))) + "\n\n",
+        "Against every controller, ablations included:\n\n",
+        "\n".join(verdict(clean)) + "\n\n## All metrics\n\n",
+        clean.to_markdown()])

@@ -1,13 +1,11 @@
 """The main job: reproduce the paper's example and write its figures and summary."""
 
-import json
-import os
-
 import numpy as np
 
 from ..sim.simulate import simulate
 from .paper import paper_example
-from .plotting import plot_approximation, plot_tracking, save_figure
+from .output import GRID_DT, RunOutput, check_final_time
+from .plotting import plot_approximation, plot_tracking
 
 __all__ = ["reproduce", "summarize"]
 
@@ -57,45 +55,73 @@ def summarize(ex, resp, info, w3_interval=(-3.0, 3.0)):
     }
 
 
+#: The files :func:`reproduce` writes, besides ``summary.json``.
+FILES = ("fig1_tracking.png", "fig2_w3_approximation.png")
+
+
 def reproduce(out="out", T=60.0, quiet=False):
     """Run the paper's example, write the figures and ``summary.json`` into ``out``.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        Output folder, checked (and created if missing) before the run.
+    T : float
+        Final time in s, from one step of the 0.01 s grid to
+        :data:`~adaptive_nn_control.studies.output.MAX_FINAL_TIME`.
+    quiet : bool
+        Print nothing.
 
     Returns
     -------
     summary : dict
+        What :func:`summarize` returns, and ``run``: the record of this run
+        (run id, arguments, versions, engine, times, and the files written
+        with their SHA-256), as in ``summary.json``.
+
+    Raises
+    ------
+    UsageError
+        ``T`` is out of range, or ``out`` cannot be written; raised before
+        the run.
+
+    Notes
+    -----
+    The files are written whole and moved into place at the end,
+    ``summary.json`` last (see :mod:`~adaptive_nn_control.studies.output`):
+    a run that fails or is interrupted leaves the folder as it was.
     """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    os.makedirs(out, exist_ok=True)
-    ex = paper_example(T=T)
-    # a two-step run first: in a new process the compiled engine compiles (or
-    # loads its cache) on first use, and that is not the run's wall time
-    simulate(ex.clsys, ex.timepts[:2], ex.inputs[:, :2], ex.X0, solver=ex.solver,
-             domain="ignore")
-    resp, info = ex.simulate()
-    summary = summarize(ex, resp, info)
+    T = check_final_time(T)
+    with RunOutput(out, "reproduce", {"T": T, "quiet": bool(quiet)}, names=FILES) as run:
+        ex = paper_example(T=T, dt=GRID_DT)
+        # a two-step run first: in a new process the compiled engine compiles (or
+        # loads its cache) on first use, and that is not the run's wall time
+        simulate(ex.clsys, ex.timepts[:2], ex.inputs[:, :2], ex.X0, solver=ex.solver,
+                 domain="ignore")
+        resp, info = ex.simulate()
+        results = summarize(ex, resp, info)
 
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    plot_tracking(resp.time, resp.outputs[:2], ex.inputs[:2], labels=("x", "z"), ax=axes)
-    save_figure(fig, out, "fig1_tracking.png", dpi=120, echo=None)
+        fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+        plot_tracking(resp.time, resp.outputs[:2], ex.inputs[:2], labels=("x", "z"), ax=axes)
+        run.write_figure(fig, FILES[0], dpi=120)
 
-    zg = np.linspace(-8.0, 8.0, 801)
-    fig, ax = plt.subplots(figsize=(7, 4))
-    plot_approximation(zg, ex.truth["w3"](zg), ex.ctrl.network_output("w3", zg),
-                       ex.ctrl.network_output("w3", zg, resp.states[2:, -1]), ax=ax)
-    ax.axvspan(-3, 3, color="0.9", zorder=0, label="region the reference sweeps")
-    ax.legend(fontsize=8)
-    save_figure(fig, out, "fig2_w3_approximation.png", dpi=120, echo=None)
-
-    with open(os.path.join(out, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=2)
+        zg = np.linspace(-8.0, 8.0, 801)
+        fig, ax = plt.subplots(figsize=(7, 4))
+        plot_approximation(zg, ex.truth["w3"](zg), ex.ctrl.network_output("w3", zg),
+                           ex.ctrl.network_output("w3", zg, resp.states[2:, -1]), ax=ax)
+        ax.axvspan(-3, 3, color="0.9", zorder=0, label="region the reference sweeps")
+        ax.legend(fontsize=8)
+        run.write_figure(fig, FILES[1], dpi=120)
+        summary = run.commit(results, engine=info["engine"])
     if not quiet:
         for key in ("rms_error_first_10s", "rms_error_last_third", "w3_max_error_initial",
                     "w3_max_error_final", "rhs_evaluations", "wall_time_s"):
             print(f"{key:>24s}: {summary[key]:.6g}")
         print(f"{'solver':>24s}: {summary['solver']}")
         print(f"{'engine':>24s}: {summary['engine']} ({summary['engine_reason']})")
-        print(f"wrote {out}/fig1_tracking.png, fig2_w3_approximation.png, summary.json")
+        print(f"wrote {run.path}/{', '.join(FILES)}, summary.json (run {run.run_id})")
     return summary
