@@ -224,6 +224,8 @@ CLI_CASES = [
              lambda tmp: ["compare", "--out", "/proc/anc-out", "--T", "2"], 2,
              CMP + r"out: expected a folder that exists or can be created; received "
                    r"'/proc/anc-out'"),
+    cli_case("reproduce-out-empty", lambda tmp: ["reproduce", "--out", "", "--T", "2"], 2,
+             REP + r"out: expected a folder that exists or can be created; received ''"),
     cli_case("reproduce-out-read-only",
              lambda tmp: ["reproduce", "--out", str(read_only_folder(tmp)), "--T", "2"], 2,
              REP + r"out: expected a folder this user can write to; .*permission denied",

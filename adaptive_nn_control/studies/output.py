@@ -85,12 +85,6 @@ def check_final_time(T, argname="T", dt=GRID_DT, maximum=MAX_FINAL_TIME):
     return float(T)
 
 
-def _fsync_write(fh, write):
-    write(fh)
-    fh.flush()
-    os.fsync(fh.fileno())
-
-
 def _umask():
     mask = os.umask(0)
     os.umask(mask)
@@ -104,10 +98,12 @@ def _staged(folder, name, write, binary):
     """
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".part")
     try:
-        os.chmod(tmp, 0o666 & ~_umask())
         with os.fdopen(fd, "wb" if binary else "w",
                        **({} if binary else {"encoding": "utf-8", "newline": ""})) as fh:
-            _fsync_write(fh, write)
+            os.chmod(tmp, 0o666 & ~_umask())
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
     except BaseException:
         _remove(tmp)
         raise
