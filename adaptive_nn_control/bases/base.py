@@ -9,7 +9,7 @@ Required of a subclass
 ``n_inputs`` : int
     Dimension of the input point.
 ``n_features`` : int
-    Length of the feature vector, k in the paper.
+    Length of the feature vector, k in the paper (>= 1).
 ``lower``, ``upper`` : ndarray, shape (n_inputs,)
     The domain Omega on which the basis is meant to approximate.
 ``_evaluate(Z)``
@@ -27,6 +27,25 @@ Optional
 ``_evaluate_point(z)``
     A fast path for a single point (shape (n_inputs,)). The default calls
     ``_evaluate``.
+``_check_sample(Z, Xi)``
+    A check of the basis's own on the features ``Xi`` at the sample points
+    ``Z`` of :func:`check_basis` (raise ValueError); the default does nothing.
+
+Checked at construction
+-----------------------
+Every basis, a user's subclass included, is checked by :func:`check_basis`
+as soon as its constructor returns: ``n_features`` is an integer >= 1, the
+claims it declares (``partition_of_unity``) hold, and its features are real,
+finite and of the declared count at a seeded sample of its domain (see
+:func:`sample_points`). A basis that fails is never returned to the caller.
+
+Sizes
+-----
+The shipped bases refuse more than :data:`MAX_FEATURES` features (100 000)
+before allocating anything, with the requested size in the message; pass
+``max_features=`` to their constructors to go beyond it. Memory grows with
+the features times the points evaluated at once (and, for a Gaussian, the
+inputs), and the controller carries one weight per feature as a state.
 
 How the controller evaluates a basis
 ------------------------------------
@@ -42,14 +61,27 @@ controller with such a basis runs on the python-control engine of
 :func:`~adaptive_nn_control.simulate`, not the compiled one.
 """
 
-from abc import ABC, abstractmethod
+from abc import ABC, ABCMeta, abstractmethod
 import numbers
 
 import numpy as np
 
 from .._checks import real_array
 
-__all__ = ["Basis"]
+__all__ = ["Basis", "MAX_FEATURES", "MAX_GRID_POINTS", "check_basis", "sample_points"]
+
+#: Default limit on a shipped basis's number of features (``max_features=`` overrides it).
+MAX_FEATURES = 100_000
+#: Limit on the points of :meth:`Basis.domain_grid` (num ** n_inputs).
+MAX_GRID_POINTS = 2_000_000
+#: The sample of :func:`sample_points`: at most this many corners of the domain ...
+SAMPLE_CORNERS = 64
+#: ... and this many uniform random points in it (seed :data:`SAMPLE_SEED`).
+SAMPLE_RANDOM = 32
+SAMPLE_SEED = 0
+#: Tolerance of the partition-of-unity check (on each feature's sign and on the sum).
+PARTITION_TOL = 1e-9
+_CHECK_CHUNK = 2 ** 20          # features evaluated at once by check_basis
 
 
 def _real_array(value, argname, what="a number or an array of numbers"):
@@ -68,36 +100,170 @@ def _positive_real(value, argname):
     return float(value)
 
 
-class Basis(ABC):
+def _integer(value, argname, minimum):
+    """An integer >= ``minimum`` as an int: TypeError for a bool, float or string."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{argname}: expected an integer >= {minimum}; received {value!r} "
+                        f"({type(value).__name__})")
+    if value < minimum:
+        raise ValueError(f"{argname}: expected an integer >= {minimum}; received {value!r}")
+    return int(value)
+
+
+def _check_size(n_features, argname, how, max_features=None):
+    """ValueError unless ``n_features`` (an exact int, known before allocating) is in the limit.
+
+    ``how`` says how the count arises from ``argname`` (for the message);
+    ``n_features=None`` means too many to count (always refused).
+    ``max_features`` is the caller's limit, None for :data:`MAX_FEATURES`.
+    """
+    limit = MAX_FEATURES if max_features is None else _integer(max_features, "max_features", 1)
+    if n_features is None or n_features > limit:
+        count = "" if n_features is None else f" = {n_features} features"
+        raise ValueError(
+            f"{argname}: expected at most {limit} features (max_features); received {how}"
+            f"{count}; pass max_features= to go beyond the limit if memory allows (it grows "
+            "with the features times the points evaluated at once)")
+
+
+def _domain(lower, upper, where=""):
+    """``(lower, upper)`` as finite 1-D float arrays with lower < upper and a finite width.
+
+    ``where`` prefixes the messages (e.g. ``"HatBasis: "``).
+    """
+    what = "a number or a 1-D array of numbers (the domain)"
+    lower = np.atleast_1d(_real_array(lower, "lower", what))
+    upper = np.atleast_1d(_real_array(upper, "upper", what))
+    received = f"received lower={lower.tolist()}, upper={upper.tolist()}"
+    if lower.ndim != 1 or lower.shape != upper.shape:
+        raise ValueError(f"{where}lower, upper: expected 1-D arrays of one shape; received "
+                         f"shapes {lower.shape} and {upper.shape}")
+    if lower.size == 0:
+        raise ValueError(f"{where}lower, upper: expected at least one input; received empty "
+                         "arrays")
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+        raise ValueError(f"{where}lower, upper: expected finite domain bounds; {received}")
+    if np.any(lower >= upper):
+        raise ValueError(f"{where}lower, upper: expected a domain with lower < upper in every "
+                         f"input; {received}")
+    with np.errstate(over="ignore"):
+        width = upper - lower
+    if not np.all(np.isfinite(width)):
+        raise ValueError(f"{where}lower, upper: expected a domain whose width upper - lower "
+                         f"is a finite number; {received}")
+    return lower, upper
+
+
+def sample_points(lower, upper):
+    """The seeded points :func:`check_basis` evaluates a basis at, shape (N, n_inputs).
+
+    The domain's corners (all ``2**n_inputs`` of them up to
+    :data:`SAMPLE_CORNERS`, else that many drawn at random), its centre and
+    :data:`SAMPLE_RANDOM` uniform random points, from a generator seeded
+    with :data:`SAMPLE_SEED`: at most 97 points, the same ones every time.
+    """
+    rng = np.random.default_rng(SAMPLE_SEED)
+    d = lower.size
+    if d <= 6:                                    # 2**6 == SAMPLE_CORNERS
+        bits = (np.arange(2 ** d)[:, None] >> np.arange(d)[None, :]) & 1
+    else:
+        bits = rng.integers(0, 2, size=(SAMPLE_CORNERS, d))
+    corners = np.where(bits == 1, upper, lower)
+    centre = 0.5 * (lower + upper)
+    inside = lower + rng.random((SAMPLE_RANDOM, d)) * (upper - lower)
+    return np.vstack([corners, centre, inside])
+
+
+def checked_features(values, Z, n_features, name):
+    """``values`` (features at the points ``Z``) as a float array, or a clear error.
+
+    TypeError if they are not real numbers (a complex result is refused, not
+    cast); ValueError if the shape is not (N, n_features) or a value is not
+    finite, naming ``name`` and the point.
+    """
+    arr = np.asarray(values)
+    if arr.dtype.kind not in "biuf":
+        raise TypeError(f"{name}: expected real features; received dtype {arr.dtype} at "
+                        f"z = {Z[0].tolist()}" + (" (the imaginary part would be lost)"
+                                                  if arr.dtype.kind == "c" else ""))
+    if arr.shape != (Z.shape[0], n_features):
+        raise ValueError(f"{name}: expected features of shape ({Z.shape[0]}, {n_features}) for "
+                         f"{Z.shape[0]} points; received shape {arr.shape}")
+    arr = arr.astype(float)
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise ValueError(f"{name}: expected finite features; feature {j} is {arr[i, j]} at "
+                         f"z = {Z[i].tolist()}")
+    return arr
+
+
+def check_basis(basis):
+    """Check a basis's contract and claims on :func:`sample_points`; return it.
+
+    Run on every basis when its constructor returns (see the module
+    docstring). ValueError (TypeError for a wrong type) naming the claim or
+    attribute, the point and the value:
+
+    - ``n_features`` is an integer >= 1, ``partition_of_unity`` a bool;
+    - the features from ``_evaluate`` (the batch) and ``_evaluate_point`` (at
+      the centre) are real, finite and ``n_features`` long;
+    - a declared ``partition_of_unity`` holds: every feature >= 0 and the sum
+      1, both to :data:`PARTITION_TOL`;
+    - the basis's own ``_check_sample``.
+    """
+    cls = type(basis).__name__
+    k = getattr(basis, "n_features", None)
+    if isinstance(k, (bool, np.bool_)) or not isinstance(k, numbers.Integral):
+        raise TypeError(f"{cls}: n_features: expected an integer >= 1 set by the constructor; "
+                        f"received {k!r}")
+    if k < 1:
+        raise ValueError(f"{cls}: n_features: expected an integer >= 1; received {k!r}")
+    pou = basis.partition_of_unity
+    if not isinstance(pou, (bool, np.bool_)):
+        raise TypeError(f"{cls}: partition_of_unity: expected True or False; received {pou!r}")
+    Z = sample_points(basis.lower, basis.upper)
+    rows = max(1, _CHECK_CHUNK // k)              # bounded memory for a large basis
+    Xi = np.vstack([checked_features(basis._evaluate(Z[i:i + rows]), Z[i:i + rows], k,
+                                     f"{cls}: features") for i in range(0, Z.shape[0], rows)])
+    centre = Z[-SAMPLE_RANDOM - 1]
+    checked_features(np.reshape(basis._evaluate_point(centre), (1, -1)), centre[None, :], k,
+                     f"{cls}: features (one point)")
+    if pou:
+        i, j = np.unravel_index(np.argmin(Xi), Xi.shape)
+        if Xi[i, j] < -PARTITION_TOL:
+            raise ValueError(f"{cls}: partition_of_unity: declared, but feature {j} is "
+                             f"{Xi[i, j]:.6g} < 0 at z = {Z[i].tolist()}")
+        err = np.abs(Xi.sum(axis=1) - 1.0)
+        i = int(np.argmax(err))
+        if err[i] > PARTITION_TOL:
+            raise ValueError(f"{cls}: partition_of_unity: declared, but the features sum to "
+                             f"{Xi[i].sum():.6g} at z = {Z[i].tolist()}")
+    basis._check_sample(Z, Xi)
+    return basis
+
+
+class _CheckedAtConstruction(ABCMeta):
+    """The metaclass of :class:`Basis`: :func:`check_basis` once ``__init__`` has returned."""
+
+    def __call__(cls, *args, **kwargs):
+        return check_basis(super().__call__(*args, **kwargs))
+
+
+class Basis(ABC, metaclass=_CheckedAtConstruction):
     """Base class of a feature map ``xi: R^n_inputs -> R^n_features``.
 
-    See the module docstring for the methods a subclass must provide.
+    See the module docstring for the methods a subclass must provide, the
+    checks made when a basis is constructed and the limit on its size
+    (:data:`MAX_FEATURES` features unless ``max_features=`` says more).
     """
 
     partition_of_unity = False
 
     def __init__(self, lower, upper):
-        cls = type(self).__name__
-        what = "a number or a 1-D array of numbers (the domain)"
-        lower = np.atleast_1d(_real_array(lower, "lower", what))
-        upper = np.atleast_1d(_real_array(upper, "upper", what))
-        if lower.ndim != 1 or lower.shape != upper.shape:
-            raise ValueError(
-                f"{cls}: lower, upper: expected 1-D arrays of one shape; received "
-                f"shapes {lower.shape} and {upper.shape}")
-        if lower.size == 0:
-            raise ValueError(f"{cls}: lower, upper: expected at least one input; "
-                             "received empty arrays")
-        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
-            raise ValueError(
-                f"{cls}: lower, upper: expected finite domain bounds; received "
-                f"lower={lower.tolist()}, upper={upper.tolist()}")
-        if np.any(lower >= upper):
-            raise ValueError(
-                f"{cls}: lower, upper: expected a domain with lower < upper in every "
-                f"input; received lower={lower.tolist()}, upper={upper.tolist()}")
-        self.lower = lower
-        self.upper = upper
+        self.lower, self.upper = _domain(lower, upper, f"{type(self).__name__}: ")
 
     # -- required ------------------------------------------------------
     n_features: int
@@ -114,6 +280,9 @@ class Basis(ABC):
     # -- provided ------------------------------------------------------
     def _evaluate_point(self, z):
         return self._evaluate(z[None, :])[0]
+
+    def _check_sample(self, Z, Xi):
+        """Raise ValueError if the features ``Xi`` at the sample ``Z`` betray a degenerate basis."""
 
     def _kernel_factors(self):
         """The basis as factors the compiled law evaluates, or None (features from Python).
@@ -159,14 +328,24 @@ class Basis(ABC):
 
     def contains(self, z):
         """True where the point(s) ``z`` lie in the domain [lower, upper]."""
-        z = np.asarray(z, dtype=float).reshape(-1, self.n_inputs)
+        z = _real_array(z, "z", "a point or a batch of points (numbers)")
+        if z.size % self.n_inputs:
+            raise ValueError(f"{type(self).__name__}: z: expected points of {self.n_inputs} "
+                             f"inputs; received shape {z.shape}")
+        z = z.reshape(-1, self.n_inputs)
         return np.all((z >= self.lower) & (z <= self.upper), axis=1)
 
     def domain_grid(self, num=201):
-        """A regular grid over the domain, shape (num**n_inputs, n_inputs)."""
-        if isinstance(num, (bool, np.bool_)) or not isinstance(num, numbers.Integral) \
-                or num < 1:
-            raise ValueError(f"num: expected an integer >= 1; received {num!r}")
+        """A regular grid over the domain, shape (num**n_inputs, n_inputs).
+
+        At most :data:`MAX_GRID_POINTS` points (ValueError before allocating).
+        """
+        num = _integer(num, "num", 1)
+        points = num ** self.n_inputs
+        if points > MAX_GRID_POINTS:
+            raise ValueError(
+                f"num: expected a grid of at most {MAX_GRID_POINTS} points (MAX_GRID_POINTS); "
+                f"received num={num} per input for {self.n_inputs} inputs = {points} points")
         axes = [np.linspace(lo, hi, num) for lo, hi in zip(self.lower, self.upper)]
         mesh = np.meshgrid(*axes, indexing="ij")
         return np.stack([m.ravel() for m in mesh], axis=1)

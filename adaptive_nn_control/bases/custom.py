@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from .base import Basis
+from .base import Basis, _check_size, checked_features, sample_points
 
 __all__ = ["FunctionBasis"]
 
@@ -17,20 +17,30 @@ class FunctionBasis(Basis):
     ----------
     func : callable
         ``func(Z) -> ndarray`` with ``Z`` of shape (N, n_inputs) and a result
-        of shape (N, n_features). It must be vectorized and pure.
+        of shape (N, n_features) of real numbers. It must be vectorized and
+        pure. Its number of features is read from its result at the domain's
+        sample points (:func:`~adaptive_nn_control.bases.base.sample_points`).
     lower, upper : array_like, shape (n_inputs,)
         Domain.
     partition_of_unity : bool
         Declare True only if the features are nonnegative and sum to one at
         every point; the controller then projects weights to bound outputs.
+        The claim is checked at the sample points (up to 97: the domain's
+        corners, its centre and 32 seeded random points).
+    max_features : int, optional
+        Refuse more features than this; default
+        :data:`~adaptive_nn_control.bases.base.MAX_FEATURES` (100 000).
 
     Raises
     ------
     TypeError
-        If ``func`` is not callable.
+        If ``func`` is not callable, ``partition_of_unity`` is not a bool, or
+        ``func`` returns anything but real numbers (complex included).
     ValueError
-        If ``func`` does not return a finite 2-D array of N rows at the
-        domain's corners and centre.
+        If ``func`` fails, or does not return a finite array of shape
+        (N, n_features) with ``1 <= n_features <= max_features`` at the
+        sample points, or the declared partition of unity does not hold
+        there. The same checks apply whenever the basis is evaluated.
 
     Examples
     --------
@@ -42,25 +52,30 @@ class FunctionBasis(Basis):
     [1.0, 0.5, 0.25]
     """
 
-    def __init__(self, func, lower, upper, partition_of_unity=False):
+    def __init__(self, func, lower, upper, partition_of_unity=False, *, max_features=None):
         if not callable(func):
             raise TypeError(f"func: expected a callable; received {type(func).__name__}")
+        if not isinstance(partition_of_unity, (bool, np.bool_)):
+            raise TypeError(f"partition_of_unity: expected True or False; received "
+                            f"{partition_of_unity!r}")
         super().__init__(lower, upper)
         self.func = func
         self.partition_of_unity = bool(partition_of_unity)
-        probe = np.stack([self.lower, 0.5 * (self.lower + self.upper), self.upper])
-        try:
-            out = np.asarray(func(probe), dtype=float)
-        except Exception as exc:  # report the user's failure at construction
-            raise ValueError(
-                f"func: failed on a probe batch of shape {probe.shape}: {exc}") from exc
-        if out.ndim != 2 or out.shape[0] != 3 or out.shape[1] == 0:
+        probe = sample_points(self.lower, self.upper)
+        out = np.shape(self._call(probe))
+        if len(out) != 2 or out[0] != probe.shape[0] or out[1] == 0:
             raise ValueError(
                 "func: expected an array of shape (N, n_features) with n_features >= 1 "
-                f"for N=3 probe points; received shape {out.shape}")
-        if not np.all(np.isfinite(out)):
-            raise ValueError("func: returned non-finite features on the domain")
-        self.n_features = out.shape[1]
+                f"for N={probe.shape[0]} probe points; received shape {out}")
+        _check_size(out[1], "func", "a result of shape " + str(out), max_features)
+        self.n_features = out[1]
+
+    def _call(self, Z):
+        try:
+            return self.func(Z)
+        except Exception as exc:  # report the user's failure with the points
+            raise ValueError(f"func: failed on a batch of shape {Z.shape} (first point "
+                             f"z = {Z[0].tolist()}): {exc}") from exc
 
     def _evaluate(self, Z):
-        return np.asarray(self.func(Z), dtype=float)
+        return checked_features(self._call(Z), Z, self.n_features, "func")

@@ -1,40 +1,50 @@
 """Gaussian radial basis functions, plain and normalized."""
 
+import math
+
 import numpy as np
 
-from .base import Basis, _positive_real, _real_array
+from .base import Basis, _check_size, _domain, _positive_real, _real_array
 
 __all__ = ["GaussianRBF", "NormalizedGaussianRBF"]
 
 
-def _grid_centres(lower, upper, num):
-    what = "a number or a 1-D array of numbers (the domain)"
-    lower = np.atleast_1d(_real_array(lower, "lower", what))
-    upper = np.atleast_1d(_real_array(upper, "upper", what))
-    if lower.ndim != 1 or lower.shape != upper.shape or lower.size == 0:
-        raise ValueError(
-            f"lower, upper: expected numbers or 1-D arrays of one shape; received "
-            f"shapes {lower.shape} and {upper.shape}")
-    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
-        raise ValueError(f"lower, upper: expected finite domain bounds; received "
-                         f"lower={lower.tolist()}, upper={upper.tolist()}")
-    if np.any(lower >= upper):
-        raise ValueError(f"lower, upper: expected a domain with lower < upper in every "
-                         f"input; received lower={lower.tolist()}, upper={upper.tolist()}")
-    if isinstance(num, (bool, np.bool_)):
-        raise TypeError(f"num: expected an integer >= 2 per input; received {num!r}")
-    num_arr = _real_array(num, "num", "an integer >= 2 or one per input")
-    if num_arr.ndim > 1 or num_arr.size not in (1, lower.size):
+def _grid_num(num, n_inputs):
+    """Centres per input of a grid: integers >= 2, one or one per input, as a list of ints."""
+    arr = np.asarray(num) if not isinstance(num, (bool, np.bool_)) else None
+    if arr is None or arr.dtype.kind not in "iu":
+        raise TypeError(f"num: expected an integer >= 2 or one per input; received {num!r}")
+    if arr.ndim > 1 or arr.size not in (1, n_inputs):
         raise ValueError(f"num: expected an integer or one per input (shape "
-                         f"({lower.size},)); received shape {num_arr.shape}")
-    num = np.broadcast_to(num_arr.reshape(-1), lower.shape)
-    if np.any(num < 2) or not np.all(np.equal(np.mod(num, 1), 0)):
-        raise ValueError(
-            f"num: expected an integer >= 2 per input; received {num.tolist()}")
-    axes = [np.linspace(lo, hi, int(m)) for lo, hi, m in zip(lower, upper, num)]
+                         f"({n_inputs},)); received shape {arr.shape}")
+    num = [int(m) for m in np.broadcast_to(arr.reshape(-1), (n_inputs,))]
+    if min(num) < 2:
+        raise ValueError(f"num: expected an integer >= 2 per input; received {num}")
+    return num
+
+
+def _grid_centres(lower, upper, num, max_features):
+    """``(lower, upper, centres, spacing)`` of a tensor grid, its size checked first."""
+    lower, upper = _domain(lower, upper)
+    num = _grid_num(num, lower.size)
+    _check_size(math.prod(num), "num", f"num={num} centres per input", max_features)
+    axes = [np.linspace(lo, hi, m) for lo, hi, m in zip(lower, upper, num)]
     spacing = np.array([ax[1] - ax[0] for ax in axes])
     mesh = np.meshgrid(*axes, indexing="ij")
     return lower, upper, np.stack([m.ravel() for m in mesh], axis=1), spacing
+
+
+def _inverse_widths(W, argname):
+    """``1 / W``; ValueError naming ``argname`` unless every width is finite, > 0 and invertible."""
+    if not (np.all(np.isfinite(W)) and np.all(W > 0)):
+        raise ValueError(
+            f"{argname}: expected finite values > 0; received min {W.min():g}, max {W.max():g}")
+    with np.errstate(divide="ignore", over="ignore"):
+        inv = 1.0 / W
+    if not np.all(np.isfinite(inv)):
+        raise ValueError(f"{argname}: expected widths whose inverse is finite; received min "
+                         f"{W.min():g}")
+    return inv
 
 
 class GaussianRBF(Basis):
@@ -50,6 +60,18 @@ class GaussianRBF(Basis):
         Standard deviations w_i (> 0), per function or per function and input.
     lower, upper : array_like, shape (n_inputs,)
         The domain. Defaults to the bounding box of the centres.
+    max_features : int, optional
+        Refuse more centres than this; default
+        :data:`~adaptive_nn_control.bases.base.MAX_FEATURES` (100 000).
+
+    Raises
+    ------
+    ValueError
+        Besides wrong shapes and non-finite numbers: widths whose inverse
+        overflows, a squared distance ``((z - c) / w)**2`` that overflows on
+        the domain (NaN features), or Gaussians that all underflow to 0 at a
+        sample point of the domain (more than about 38 widths from every
+        centre; see :func:`~adaptive_nn_control.bases.base.check_basis`).
 
     See Also
     --------
@@ -66,7 +88,7 @@ class GaussianRBF(Basis):
     1.0
     """
 
-    def __init__(self, centres, widths, lower=None, upper=None):
+    def __init__(self, centres, widths, lower=None, upper=None, *, max_features=None):
         C = _real_array(centres, "centres", "an array of numbers of shape (k, n_inputs)")
         if C.ndim == 1:
             C = C[:, None]
@@ -74,6 +96,7 @@ class GaussianRBF(Basis):
             raise ValueError(
                 "centres: expected a non-empty array of shape (k, n_inputs); "
                 f"received shape {np.shape(centres)}")
+        _check_size(C.shape[0], "centres", f"{C.shape[0]} centres", max_features)
         W = _real_array(widths, "widths", "a number or an array of numbers > 0")
         try:
             W = np.broadcast_to(W if W.ndim != 1 else W[:, None], C.shape).copy()
@@ -83,9 +106,7 @@ class GaussianRBF(Basis):
                 f"received shape {np.shape(widths)}") from None
         if not np.all(np.isfinite(C)):
             raise ValueError("centres: expected finite values; every centre must be finite")
-        if not (np.all(np.isfinite(W)) and np.all(W > 0)):
-            raise ValueError(
-                f"widths: expected finite values > 0; received min {W.min():g}")
+        inv_w = _inverse_widths(W, "widths")
         if lower is None and upper is None:
             flat = np.flatnonzero(C.min(axis=0) >= C.max(axis=0))
             if flat.size:
@@ -100,11 +121,35 @@ class GaussianRBF(Basis):
                 f"received {self.lower.size}")
         self.centres = C
         self.widths = W
-        self._inv_w = 1.0 / W
+        self._inv_w = inv_w
         self.n_features = C.shape[0]
+        self._check_exponents()
+
+    def _check_exponents(self):
+        """ValueError if ``((z - c) / w)**2`` overflows somewhere on the domain (NaN features)."""
+        C, lo, hi = self.centres, self.lower, self.upper
+        with np.errstate(over="ignore", invalid="ignore"):
+            far = np.maximum(np.abs(hi - C), np.abs(lo - C)) * self._inv_w
+            q = np.einsum("kd,kd->k", far, far)
+        bad = np.flatnonzero(~np.isfinite(q))
+        if bad.size:
+            i = bad[0]
+            raise ValueError(
+                f"centres, widths: expected ((z - c) / w)**2 finite for z in the domain; "
+                f"received centre {C[i].tolist()} with width {self.widths[i].tolist()} on "
+                f"lower={lo.tolist()}, upper={hi.tolist()}")
+
+    def _check_sample(self, Z, Xi):
+        """ValueError if every Gaussian underflows to 0 at a sample point."""
+        dead = np.flatnonzero(~np.any(Xi != 0.0, axis=1))
+        if dead.size:
+            raise ValueError(
+                f"{type(self).__name__}: widths: expected Gaussians that do not all underflow "
+                f"to 0 on the domain; received widths down to {self.widths.min():g}, and "
+                f"every feature is 0 at z = {Z[dead[0]].tolist()}")
 
     @classmethod
-    def grid(cls, lower, upper, num, width_factor=1.0):
+    def grid(cls, lower, upper, num, width_factor=1.0, *, max_features=None):
         """Centres on a regular grid, endpoints included.
 
         Parameters
@@ -115,10 +160,17 @@ class GaussianRBF(Basis):
             Centres per input (>= 2). A multi-input grid is the tensor grid.
         width_factor : float
             Width = ``width_factor`` times the grid spacing, per input.
+        max_features : int, optional
+            Refuse more centres than this (the product of ``num``, checked
+            before any allocation); default
+            :data:`~adaptive_nn_control.bases.base.MAX_FEATURES`.
         """
-        lower, upper, C, h = _grid_centres(lower, upper, num)
         width_factor = _positive_real(width_factor, "width_factor")
-        return cls(C, width_factor * h[None, :] * np.ones_like(C), lower, upper)
+        lower, upper, C, h = _grid_centres(lower, upper, num, max_features)
+        with np.errstate(over="ignore", under="ignore"):
+            w = width_factor * h
+        _inverse_widths(w, "width_factor")
+        return cls(C, w[None, :] * np.ones_like(C), lower, upper, max_features=max_features)
 
     def _exponent(self, Z):
         D = (Z[:, None, :] - self.centres[None, :, :]) * self._inv_w[None, :, :]
@@ -166,6 +218,9 @@ class NormalizedGaussianRBF(GaussianRBF):
         q = q - q.max(axis=-1, keepdims=True)
         phi = np.exp(q)
         return phi / phi.sum(axis=-1, keepdims=True)
+
+    def _check_sample(self, Z, Xi):
+        """Nothing to check: normalized relative to the largest, the features never all vanish."""
 
     def _evaluate(self, Z):
         return self._normalize(self._exponent(Z))

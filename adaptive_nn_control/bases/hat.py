@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from .base import Basis
+from .base import Basis, _check_size, _integer
 
 __all__ = ["HatBasis"]
 
@@ -19,9 +19,21 @@ class HatBasis(Basis):
     Parameters
     ----------
     lower, upper : float
-        The domain (scalar input).
+        The domain (scalar input), finite with lower < upper.
     num : int
         Number of knots (>= 2).
+    max_features : int, optional
+        Refuse more knots than this; default
+        :data:`~adaptive_nn_control.bases.base.MAX_FEATURES` (100 000).
+
+    Raises
+    ------
+    TypeError
+        If ``num`` is not an integer (a bool, a float such as 3.0, a string).
+    ValueError
+        If the domain is not finite with lower < upper, ``num < 2``, ``num``
+        exceeds ``max_features``, or the knot spacing is too small to divide
+        by (knots that coincide in floating point).
 
     Examples
     --------
@@ -32,19 +44,24 @@ class HatBasis(Basis):
 
     partition_of_unity = True
 
-    def __init__(self, lower, upper, num):
+    def __init__(self, lower, upper, num, *, max_features=None):
         super().__init__(lower, upper)
         if self.n_inputs != 1:
             raise ValueError(
                 "HatBasis: lower, upper: expected scalars (one input); received "
                 f"{self.n_inputs} inputs; use TensorProductBasis for several inputs")
-        if (isinstance(num, (bool, np.bool_))
-                or not (isinstance(num, (int, np.integer)) and num >= 2)):
-            raise ValueError(f"num: expected an integer >= 2; received {num!r}")
-        self.knots = np.linspace(self.lower[0], self.upper[0], int(num))
+        num = _integer(num, "num", 2)
+        _check_size(num, "num", f"num={num} knots", max_features)
+        self.knots = np.linspace(self.lower[0], self.upper[0], num)
         self.h = self.knots[1] - self.knots[0]
-        self._inv_h = 1.0 / self.h
-        self.n_features = int(num)
+        with np.errstate(divide="ignore", over="ignore"):
+            self._inv_h = 1.0 / self.h
+        if not (np.all(np.diff(self.knots) > 0) and np.isfinite(self._inv_h)):
+            raise ValueError(
+                f"HatBasis: lower, upper, num: expected knots far enough apart to divide by "
+                f"their spacing; received {num} knots on [{float(self.lower[0])!r}, "
+                f"{float(self.upper[0])!r}], spacing {float(self.h)!r}")
+        self.n_features = num
 
     def _evaluate(self, Z):
         z = np.clip(Z[:, 0], self.lower[0], self.upper[0])

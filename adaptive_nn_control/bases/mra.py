@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from .base import _positive_real, _real_array
-from .gaussian import GaussianRBF
+from .base import _check_size, _domain, _integer, _positive_real, _real_array
+from .gaussian import GaussianRBF, _inverse_widths
 
 __all__ = ["MultiResolutionRBF"]
 
@@ -47,6 +47,19 @@ class MultiResolutionRBF(GaussianRBF):
         Append a constant feature. Default True.
     width_factor : float
         Width of each Gaussian as a fraction of its level's cell. Default 0.5.
+    max_features : int, optional
+        Refuse more features than this (``2**levels - 1`` Gaussians plus the
+        bias, counted before anything is allocated); default
+        :data:`~adaptive_nn_control.bases.base.MAX_FEATURES` (100 000), that
+        is ``levels <= 16``.
+
+    Raises
+    ------
+    TypeError
+        If ``levels`` is not an integer (a bool, a float, a string).
+    ValueError
+        If the domain is not finite with lower < upper, ``levels < 1``, the
+        features exceed ``max_features``, or the widths are degenerate.
 
     Examples
     --------
@@ -57,7 +70,8 @@ class MultiResolutionRBF(GaussianRBF):
     [1, 2, 4, 8, 16]
     """
 
-    def __init__(self, lower=-8.0, upper=8.0, levels=5, bias=True, width_factor=0.5):
+    def __init__(self, lower=-8.0, upper=8.0, levels=5, bias=True, width_factor=0.5, *,
+                 max_features=None):
         lo = _real_array(lower, "lower", "a number (the domain's lower end)")
         hi = _real_array(upper, "upper", "a number (the domain's upper end)")
         if lo.ndim != 0 or hi.ndim != 0:
@@ -65,22 +79,22 @@ class MultiResolutionRBF(GaussianRBF):
                 "MultiResolutionRBF: lower, upper: expected scalars (one input); "
                 "use TensorProductBasis for several inputs; received shapes "
                 f"{lo.shape} and {hi.shape}")
-        if (isinstance(levels, (bool, np.bool_))
-                or not (isinstance(levels, (int, np.integer)) and levels >= 1)):
-            raise ValueError(f"levels: expected an integer >= 1; received {levels!r}")
+        levels = _integer(levels, "levels", 1)
+        if not isinstance(bias, (bool, np.bool_)):
+            raise TypeError(f"bias: expected True or False; received {bias!r}")
         width_factor = _positive_real(width_factor, "width_factor")
-        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-            raise ValueError(
-                f"MultiResolutionRBF: lower, upper: expected a finite domain with "
-                f"lower < upper; received [{float(lo)!r}, {float(hi)!r}]")
-        centres, widths = [], []
-        for level in range(int(levels)):
-            h = (hi - lo) / 2 ** level
-            centres.append(lo + (np.arange(2 ** level) + 0.5) * h)
-            widths.append(np.full(2 ** level, width_factor * h))
+        (lo,), (hi,) = _domain(lo, hi, "MultiResolutionRBF: ")
+        count = 2 ** levels - 1 + int(bias) if levels <= 1024 else None
+        _check_size(count, "levels", f"levels={levels} (2**{levels} - 1 Gaussians"
+                    f"{' and a bias' if bias else ''})", max_features)
+        cells = [(hi - lo) / 2 ** level for level in range(levels)]
+        with np.errstate(over="ignore", under="ignore"):
+            _inverse_widths(width_factor * np.array(cells), "width_factor")
+        centres = [lo + (np.arange(2 ** level) + 0.5) * h for level, h in enumerate(cells)]
+        widths = [np.full(2 ** level, width_factor * h) for level, h in enumerate(cells)]
         super().__init__(np.concatenate(centres), np.concatenate(widths),
-                         lower=[float(lo)], upper=[float(hi)])
-        self.levels = int(levels)
+                         lower=[lo], upper=[hi], max_features=max_features)
+        self.levels = levels
         self.level_sizes = [2 ** level for level in range(self.levels)]
         self.bias = bool(bias)
         self.width_factor = float(width_factor)

@@ -1,8 +1,10 @@
 """Networks on several states: tensor products of one-input bases."""
 
+import math
+
 import numpy as np
 
-from .base import Basis
+from .base import Basis, _check_size
 
 __all__ = ["TensorProductBasis"]
 
@@ -17,6 +19,10 @@ class TensorProductBasis(Basis):
     ----------
     *factors : Basis
         Two or more bases.
+    max_features : int, optional
+        Refuse a product of more features than this (the product of the
+        factors' sizes, computed before anything is allocated); default
+        :data:`~adaptive_nn_control.bases.base.MAX_FEATURES` (100 000).
 
     Examples
     --------
@@ -26,11 +32,14 @@ class TensorProductBasis(Basis):
     (2, 15, True)
     """
 
-    def __init__(self, *factors):
+    def __init__(self, *factors, max_features=None):
         if len(factors) < 2 or not all(isinstance(b, Basis) for b in factors):
             raise TypeError(
                 "TensorProductBasis: factors: expected two or more Basis instances; "
                 f"received {[type(b).__name__ for b in factors]}")
+        sizes = [int(b.n_features) for b in factors]
+        _check_size(math.prod(sizes), "factors", f"factors of {' x '.join(map(str, sizes))}",
+                    max_features)
         super().__init__(np.concatenate([b.lower for b in factors]),
                          np.concatenate([b.upper for b in factors]))
         self.factors = tuple(factors)
@@ -39,7 +48,7 @@ class TensorProductBasis(Basis):
         for b in factors:
             self._slices.append(slice(start, start + b.n_inputs))
             start += b.n_inputs
-        self.n_features = int(np.prod([b.n_features for b in factors]))
+        self.n_features = math.prod(sizes)
         self.partition_of_unity = all(b.partition_of_unity for b in factors)
 
     def _evaluate(self, Z):
