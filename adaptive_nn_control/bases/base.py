@@ -68,12 +68,15 @@ import numpy as np
 
 from .._checks import real_array
 
-__all__ = ["Basis", "MAX_FEATURES", "MAX_GRID_POINTS", "check_basis", "sample_points"]
+__all__ = ["Basis", "MAX_BATCH_ENTRIES", "MAX_FEATURES", "MAX_GRID_POINTS", "check_basis",
+           "sample_points"]
 
 #: Default limit on a shipped basis's number of features (``max_features=`` overrides it).
 MAX_FEATURES = 100_000
 #: Limit on the points of :meth:`Basis.domain_grid` (num ** n_inputs).
 MAX_GRID_POINTS = 2_000_000
+#: Limit on one dense evaluation (points x features x inputs), e.g. by ``fit_weights``.
+MAX_BATCH_ENTRIES = 50_000_000
 #: The sample of :func:`sample_points`: at most this many corners of the domain ...
 SAMPLE_CORNERS = 64
 #: ... and this many uniform random points in it (seed :data:`SAMPLE_SEED`).
@@ -126,6 +129,38 @@ def _check_size(n_features, argname, how, max_features=None):
             f"{argname}: expected at most {limit} features (max_features); received {how}"
             f"{count}; pass max_features= to go beyond the limit if memory allows (it grows "
             "with the features times the points evaluated at once)")
+
+
+def _batch_entries(basis, n_points):
+    """Entries of a dense evaluation of ``basis`` at ``n_points`` points (exact int)."""
+    return int(n_points) * int(basis.n_features) * int(basis.n_inputs)
+
+
+def check_batch(basis, n_points, argname, how):
+    """ValueError before evaluating ``basis`` at ``n_points`` points at once, if too large.
+
+    The limit is :data:`MAX_BATCH_ENTRIES` entries (points x features x
+    inputs); ``how`` says where the points come from, for the message.
+    """
+    entries = _batch_entries(basis, n_points)
+    if entries > MAX_BATCH_ENTRIES:
+        raise ValueError(
+            f"{argname}: expected at most {MAX_BATCH_ENTRIES} entries (MAX_BATCH_ENTRIES) in one "
+            f"evaluation of the basis; received {how}: {n_points} points x "
+            f"{basis.n_features} features x {basis.n_inputs} inputs = {entries}; use fewer points")
+
+
+def grid_num_within(basis, num, max_points=None):
+    """The largest grid size <= ``num`` per input whose :meth:`Basis.domain_grid` is in the limits.
+
+    At most ``max_points`` points (default :data:`MAX_GRID_POINTS`) and
+    :data:`MAX_BATCH_ENTRIES` entries in one evaluation; at least 2.
+    """
+    max_points = min(MAX_GRID_POINTS, MAX_GRID_POINTS if max_points is None else max_points)
+    while num > 2 and (num ** basis.n_inputs > max_points
+                       or _batch_entries(basis, num ** basis.n_inputs) > MAX_BATCH_ENTRIES):
+        num -= 1
+    return num
 
 
 def _domain(lower, upper, where=""):
@@ -185,9 +220,12 @@ def checked_features(values, Z, n_features, name):
     """
     arr = np.asarray(values)
     if arr.dtype.kind not in "biuf":
+        at, lost = 0, ""
+        if arr.dtype.kind == "c" and arr.ndim == 2 and arr.shape[0] == Z.shape[0]:
+            rows = np.flatnonzero(np.any(arr.imag != 0, axis=1))
+            at, lost = (rows[0], " (the imaginary part would be lost)") if rows.size else (0, "")
         raise TypeError(f"{name}: expected real features; received dtype {arr.dtype} at "
-                        f"z = {Z[0].tolist()}" + (" (the imaginary part would be lost)"
-                                                  if arr.dtype.kind == "c" else ""))
+                        f"z = {Z[at].tolist()}{lost}")
     if arr.shape != (Z.shape[0], n_features):
         raise ValueError(f"{name}: expected features of shape ({Z.shape[0]}, {n_features}) for "
                          f"{Z.shape[0]} points; received shape {arr.shape}")

@@ -11,7 +11,7 @@ import numbers
 import numpy as np
 
 from ..bases import Basis
-from ..bases.base import _real_array
+from ..bases.base import _real_array, check_basis, check_batch, grid_num_within
 
 __all__ = ["Network", "fit_weights"]
 
@@ -58,6 +58,8 @@ def fit_weights(basis, func, num=201, points=None):
                 or num < 2):
             raise ValueError(f"num: expected an integer >= 2 (grid points per input); "
                              f"received {num!r}")
+        check_batch(basis, num ** basis.n_inputs, "num",
+                    f"a grid of num={num} per input for {basis.n_inputs} inputs")
         Z = basis.domain_grid(num)
     else:
         P = _real_array(points, "points", f"an array of shape (N, {basis.n_inputs})")
@@ -67,6 +69,7 @@ def fit_weights(basis, func, num=201, points=None):
         if not np.all(np.isfinite(P)):
             raise ValueError("points: expected finite values")
         Z = P.reshape(-1, basis.n_inputs)
+        check_batch(basis, Z.shape[0], "points", f"{Z.shape[0]} points")
     Xi = basis._evaluate(Z)
     if is_const:
         y = np.full(Z.shape[0], float(func))
@@ -100,7 +103,9 @@ class Network:
         Prior weights theta_0: the initial weights and the target of the
         sigma-modification leakage in (27). None means zeros; a number means
         the best fit of that constant (exact for a basis with a bias or a
-        partition of unity).
+        partition of unity) on a grid of the domain: 201 points per input
+        for one or two inputs, fewer for more (at most 201**2 points; see
+        :func:`~adaptive_nn_control.bases.base.grid_num_within`).
     rate : float
         Adaptation rate Gamma (>= 0) of this network. Override it per run
         with the controller parameter ``<prefix>rate_<name>``.
@@ -121,8 +126,7 @@ class Network:
             raise TypeError(
                 f"basis: expected an adaptive_nn_control.bases.Basis; received "
                 f"{type(basis).__name__}")
-        if basis.n_features < 1:
-            raise ValueError("basis: the basis is empty (n_features == 0)")
+        check_basis(basis)          # its claims, again: they may have been changed since
         if isinstance(inputs, (numbers.Integral, str)):
             inputs = (inputs,)
         try:
@@ -146,7 +150,8 @@ class Network:
         elif isinstance(theta0, numbers.Real):
             if not np.isfinite(theta0):
                 raise ValueError(f"theta0: expected a finite number; received {theta0!r}")
-            theta0 = fit_weights(basis, float(theta0))
+            theta0 = fit_weights(basis, float(theta0),
+                                 num=grid_num_within(basis, 201, max_points=201 ** 2))
         else:
             theta0 = _real_array(theta0, "theta0", f"None, a number or an array of "
                                  f"{basis.n_features} weights").copy()
