@@ -77,6 +77,8 @@ def _controller(n, kind, rng, sliding="exact"):
 class _SubclassedHat(HatBasis):
     """A user's subclass of a shipped basis, with features of its own."""
 
+    partition_of_unity = False          # squared hats do not sum to one (checked at construction)
+
     def _evaluate(self, Z):
         return super()._evaluate(Z) ** 2
 

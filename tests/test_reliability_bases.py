@@ -21,7 +21,7 @@ import adaptive_nn_control as anc
 from adaptive_nn_control.bases import (Basis, FunctionBasis, GaussianRBF, HatBasis,
                                        MultiResolutionRBF, NormalizedGaussianRBF,
                                        TensorProductBasis)
-from adaptive_nn_control.bases import base
+from adaptive_nn_control.bases import base, claims
 
 PKG_DIR = os.path.dirname(os.path.abspath(anc.__file__))
 THIS_FILE = os.path.abspath(__file__)
@@ -319,7 +319,7 @@ def test_the_sample_is_seeded_and_covers_corners_and_centre():
     lower, upper = np.array([-1.0, 0.0]), np.array([1.0, 2.0])
     Z = base.sample_points(lower, upper)
     np.testing.assert_array_equal(Z, base.sample_points(lower, upper))
-    assert Z.shape == (4 + 1 + base.SAMPLE_RANDOM, 2)
+    assert Z.shape == (4 + 1 + claims.SAMPLE_RANDOM, 2)
     corners = {tuple(z) for z in Z[:4]}
     assert corners == {(-1.0, 0.0), (1.0, 0.0), (-1.0, 2.0), (1.0, 2.0)}
     np.testing.assert_array_equal(Z[4], [0.0, 1.0])
@@ -364,7 +364,8 @@ def test_construction_does_not_mutate_the_inputs():
 
 @pytest.mark.parametrize("basis", [
     HatBasis(-1, 1, 5), MultiResolutionRBF(levels=3), NormalizedGaussianRBF.grid(-1, 1, 4),
-    GaussianRBF.grid(-1, 1, 4), TensorProductBasis(HatBasis(0, 1, 3), MultiResolutionRBF(levels=2)),
+    GaussianRBF.grid(-1, 1, 4),
+    TensorProductBasis(HatBasis(0, 1, 3), MultiResolutionRBF(levels=2)),
 ], ids=lambda b: type(b).__name__)
 def test_bases_pickle(basis):
     copy = pickle.loads(pickle.dumps(basis))

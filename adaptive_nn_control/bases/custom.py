@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from .base import Basis, _check_size, checked_features, sample_points
+from .base import Basis, _check_size
+from .claims import checked_features, sample_points
 
 __all__ = ["FunctionBasis"]
 

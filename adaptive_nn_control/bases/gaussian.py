@@ -11,7 +11,10 @@ __all__ = ["GaussianRBF", "NormalizedGaussianRBF"]
 
 def _grid_num(num, n_inputs):
     """Centres per input of a grid: integers >= 2, one or one per input, as a list of ints."""
-    arr = np.asarray(num) if not isinstance(num, (bool, np.bool_)) else None
+    try:
+        arr = None if isinstance(num, (bool, np.bool_)) else np.asarray(num)
+    except ValueError:                  # a ragged sequence
+        arr = None
     if arr is None or arr.dtype.kind not in "iu":
         raise TypeError(f"num: expected an integer >= 2 or one per input; received {num!r}")
     if arr.ndim > 1 or arr.size not in (1, n_inputs):
@@ -35,7 +38,7 @@ def _grid_centres(lower, upper, num, max_features):
 
 
 def _inverse_widths(W, argname):
-    """``1 / W``; ValueError naming ``argname`` unless every width is finite, > 0 and invertible."""
+    """``1 / W``; ValueError naming ``argname`` unless every width is finite, > 0, invertible."""
     if not (np.all(np.isfinite(W)) and np.all(W > 0)):
         raise ValueError(
             f"{argname}: expected finite values > 0; received min {W.min():g}, max {W.max():g}")
