@@ -213,6 +213,12 @@ CASES = [
          r"^num: expected an integer >= 2 or one per input; received 2\.5", "num"),
     case("GaussianRBF.grid-num-bool", lambda: GaussianRBF.grid(0.0, 1.0, True), TE,
          r"^num: expected an integer >= 2 or one per input; received True", "num"),
+    case("GaussianRBF.grid-num-ragged", lambda: GaussianRBF.grid([0, 0], [1, 1], [[2], [3, 4]]),
+         TE, r"^num: expected an integer >= 2 or one per input; received \[\[2\], \[3, 4\]\]",
+         "num"),
+    case("FunctionBasis-ragged-result", lambda: FunctionBasis(lambda Z: [[1.0], [1.0, 2.0]], 0, 1),
+         TE, r"^func: expected an array of shape \(N, n_features\); received a ragged sequence",
+         "func"),
     case("domain_grid-num-float", lambda: HatBasis(0, 1, 3).domain_grid(10.0), TE,
          r"^num: expected an integer >= 1; received 10\.0 \(float\)", "num"),
     # -- evaluation: wrong number of inputs, NaN, strings, complex -----------------------

@@ -44,6 +44,15 @@ def sample_points(lower, upper):
     return np.vstack([corners, centre, inside])
 
 
+def _array(values, name):
+    """``np.asarray(values)``; TypeError naming ``name`` for a ragged sequence."""
+    try:
+        return np.asarray(values)
+    except ValueError:
+        raise TypeError(f"{name}: expected an array of shape (N, n_features); received a "
+                        f"ragged sequence ({type(values).__name__})") from None
+
+
 def checked_features(values, Z, n_features, name):
     """``values`` (features at the points ``Z``) as a float array, or a clear error.
 
@@ -51,7 +60,7 @@ def checked_features(values, Z, n_features, name):
     cast); ValueError if the shape is not (N, n_features) or a value is not
     finite, naming ``name`` and the point.
     """
-    arr = np.asarray(values)
+    arr = _array(values, name)
     if arr.dtype.kind not in "biuf":
         at, lost = 0, ""
         if arr.dtype.kind == "c" and arr.ndim == 2 and arr.shape[0] == Z.shape[0]:

@@ -3,7 +3,7 @@
 import numpy as np
 
 from .base import Basis, _check_size
-from .claims import checked_features, sample_points
+from .claims import _array, checked_features, sample_points
 
 __all__ = ["FunctionBasis"]
 
@@ -63,7 +63,7 @@ class FunctionBasis(Basis):
         self.func = func
         self.partition_of_unity = bool(partition_of_unity)
         probe = sample_points(self.lower, self.upper)
-        out = np.shape(self._call(probe))
+        out = _array(self._call(probe), "func").shape
         if len(out) != 2 or out[0] != probe.shape[0] or out[1] == 0:
             raise ValueError(
                 "func: expected an array of shape (N, n_features) with n_features >= 1 "
