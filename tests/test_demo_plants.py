@@ -210,9 +210,12 @@ def test_short_period_open_loop_simulation_runs():
     ({"canard_Z": None}, "canard_Z"),
 ])
 def test_short_period_bad_keywords_raise_naming_them(kwargs, match):
-    with pytest.raises(ValueError, match=match):
+    # not a number (a string, None): TypeError, the package's one rule; a bad number: ValueError
+    exc = TypeError if any(v is None or isinstance(v, str) for v in kwargs.values()) \
+        else ValueError
+    with pytest.raises(exc, match=match):
         short_period_plant(**kwargs)
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(exc, match=match):
         short_period_bounds(**kwargs)
 
 
