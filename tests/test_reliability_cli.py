@@ -19,7 +19,9 @@ import hashlib
 import json
 import os
 import re
+import contextlib
 import stat
+import subprocess
 import traceback
 
 import numpy as np
@@ -51,14 +53,6 @@ def a_file(tmp):
     return path
 
 
-def read_only_folder(tmp):
-    """A folder with mode 0o500 (root writes into it anyway: such rows skip as root)."""
-    path = tmp / "read_only"
-    path.mkdir()
-    path.chmod(stat.S_IRUSR | stat.S_IXUSR)
-    return path
-
-
 def with_folder_named(tmp, name):
     """An output folder holding a *folder* where the run writes the file ``name``."""
     (tmp / "out" / name).mkdir(parents=True)
@@ -69,13 +63,11 @@ def run_output(out, names=()):
     return RunOutput(out, "test", {}, names=names)
 
 
-def case(id, fn, exc, regex, arg, needs=None, skip_as_root=False):
+def case(id, fn, exc, regex, arg, needs=None):
     """One row: ``fn(tmp_path)`` must raise ``exc`` matching ``regex``, naming ``arg``."""
     marks = []
     if needs:
         marks.append(pytest.mark.xfail(strict=True, reason=f"needs {needs}"))
-    if skip_as_root:
-        marks.append(pytest.mark.skipif(AS_ROOT, reason="root ignores the folder's mode"))
     return pytest.param(fn, exc, regex, arg, id=id, marks=marks)
 
 
@@ -117,10 +109,6 @@ CASES = [
          lambda tmp: reproduce_mod.reproduce("/proc/adaptive_nn_control/out", T=2), VE,
          r"^out: expected a folder that exists or can be created; received "
          r"'/proc/adaptive_nn_control/out' \(cannot create it: ", "out"),
-    case("reproduce-out-read-only", lambda tmp: reproduce_mod.reproduce(
-        read_only_folder(tmp), T=2), VE,
-         r"^out: expected a folder this user can write to; received '.*read_only' \(cannot "
-         r"create a file in it: permission denied\)$", "out", skip_as_root=True),
     case("reproduce-out-not-a-path", lambda tmp: reproduce_mod.reproduce(123, T=2), TE,
          r"^out: expected a folder path; received int$", "out"),
     case("reproduce-summary-json-is-a-folder", lambda tmp: reproduce_mod.reproduce(
@@ -191,14 +179,12 @@ def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg, tmp_
 
 # -- the command line: one line on stderr, an exit status, before any run ----------------
 
-def cli_case(id, argv, status, regex, one_line=True, skip_as_root=False):
+def cli_case(id, argv, status, regex, one_line=True):
     """``cli.main(argv(tmp_path))`` returns ``status``; the last stderr line matches ``regex``.
 
     ``one_line``: stderr is that line alone (argparse's own errors add a usage line).
     """
-    marks = [pytest.mark.skipif(AS_ROOT, reason="root ignores the folder's mode")] \
-        if skip_as_root else []
-    return pytest.param(argv, status, regex, one_line, id=id, marks=marks)
+    return pytest.param(argv, status, regex, one_line, id=id)
 
 
 REP, CMP = f"^{PROG} reproduce: error: ", f"^{PROG} compare: error: "
@@ -226,10 +212,6 @@ CLI_CASES = [
                    r"'/proc/anc-out'"),
     cli_case("reproduce-out-empty", lambda tmp: ["reproduce", "--out", "", "--T", "2"], 2,
              REP + r"out: expected a folder that exists or can be created; received ''"),
-    cli_case("reproduce-out-read-only",
-             lambda tmp: ["reproduce", "--out", str(read_only_folder(tmp)), "--T", "2"], 2,
-             REP + r"out: expected a folder this user can write to; .*permission denied",
-             skip_as_root=True),
     cli_case("bench-json-in-proc", lambda tmp: ["bench", "--quick", "--json",
                                                 "/proc/bench.json"], 2,
              f"^{PROG} bench: error: --json: expected a folder this user can write to"),
@@ -438,3 +420,41 @@ def test_run_output_pickles_and_discards_what_it_staged(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text()) == summary
     with pytest.raises(RuntimeError, match="is committed"):
         run.write_text("x.txt", "late")
+
+
+@contextlib.contextmanager
+def unwritable_folder(tmp):
+    """A folder this user cannot create files in: mode 0o500, or, for root (who ignores
+    modes), the immutable attribute (``chattr +i``, which binds root too)."""
+    path = tmp / "read_only"
+    path.mkdir()
+    if AS_ROOT:
+        subprocess.run(["chattr", "+i", str(path)], check=True)
+    else:
+        path.chmod(stat.S_IRUSR | stat.S_IXUSR)
+    try:
+        yield path
+    finally:
+        if AS_ROOT:
+            subprocess.run(["chattr", "-i", str(path)], check=True)
+        path.chmod(stat.S_IRWXU)
+
+
+DENIED = r"\(cannot create a file in it: (permission denied|operation not permitted)\)"
+
+
+def test_a_folder_this_user_cannot_write_to_is_refused_before_the_run(tmp_path, capsys,
+                                                                      monkeypatch):
+    ran = []
+    monkeypatch.setattr(reproduce_mod, "simulate", lambda *a, **k: ran.append(1))
+    with unwritable_folder(tmp_path) as folder:
+        with pytest.raises(ValueError, match=r"^out: expected a folder this user can write "
+                                             r"to; received '.*read_only' " + DENIED + "$"):
+            reproduce_mod.reproduce(folder, T=2)
+        capsys.readouterr()
+        assert cli.main(["reproduce", "--out", str(folder), "--T", "2"]) == 2
+        err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+        assert len(err) == 1 and re.search(r"reproduce: error: out: expected a folder this "
+                                           r"user can write to; .*" + DENIED, err[0])
+        assert list(folder.iterdir()) == []
+    assert ran == []                                  # refused before any simulation
