@@ -21,6 +21,7 @@ import numpy as np
 
 from .._checks import checked_value
 from ..bases.base import kernel_factors
+from ..plants._portable import Portable
 from . import kernel, packed
 from .gains import check_bounds, find_pairing
 from .networks import Network
@@ -270,7 +271,7 @@ def state_layout(n, networks):
     return slice(0, n), slice(n, n + n_theta), slice(n + n_theta, nstates), labels
 
 
-class NeuralSMCLaw:
+class NeuralSMCLaw(Portable):
     """Compiled neural sliding-mode control law (pure; holds no run state).
 
     See :class:`adaptive_nn_control.NeuralSMCController` for the parameters;
@@ -278,6 +279,12 @@ class NeuralSMCLaw:
     The law itself is :func:`adaptive_nn_control.law.kernel.law`; this class
     builds its tables and calls it.
     """
+
+    # pickles and deep copies leave out the cache of the last params parsed
+    _transient = {"_cache": (None, None)}
+
+    def _pickle_name(self):
+        return f"controller {self.prefix[:-1]!r}"
 
     def __init__(self, n, state_labels, f_nets, G_nets, G_lower, G_upper, *,
                  c=1.0, k=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,

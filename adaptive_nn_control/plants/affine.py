@@ -6,8 +6,61 @@ import control as ct
 import numpy as np
 
 from .._checks import checked_value
+from ._portable import Portable
 
 __all__ = ["ControlAffinePlant", "control_affine_plant"]
+
+
+# -- the right-hand side's pieces: small classes, so that plants pickle ----------------
+
+class _OfX(Portable):
+    """``fun(x)`` called as ``g(t, x, params)``."""
+
+    def __init__(self, fun):
+        self.fun = fun
+
+    def __call__(self, t, x, params):
+        return self.fun(x)
+
+
+class _OfXParams(Portable):
+    """``fun(x, params)`` called as ``g(t, x, params)``."""
+
+    def __init__(self, fun):
+        self.fun = fun
+
+    def __call__(self, t, x, params):
+        return self.fun(x, params)
+
+
+class _AffineRHS(Portable):
+    """``f(t, x, params) + G(t, x, params) u``, the update function of (4)."""
+
+    def __init__(self, f, G):
+        self.f, self.G = f, G
+
+    def __call__(self, t, x, u, params):
+        return self.f(t, x, params) + self.G(t, x, params) @ u     # (4)
+
+
+class _DirectRHS(Portable):
+    """``f(x) + G(x) u`` calling the user's ``f(x)``, ``G(x)`` directly (no wrappers)."""
+
+    def __init__(self, f, G):
+        self.f, self.G = f, G
+
+    def __call__(self, t, x, u, params):
+        return self.f(x) + self.G(x) @ u                           # (4)
+
+
+class _DynamicsRHS(Portable):
+    """The user's ``dynamics(x, u)``, written out by hand, as the update function."""
+
+    def __init__(self, dynamics):
+        self.dynamics = dynamics
+
+    def __call__(self, t, x, u, params):
+        return self.dynamics(x, u)                                  # (4), by hand
 
 
 def _normalize_callable(fun, name):
@@ -24,9 +77,9 @@ def _normalize_callable(fun, name):
     except (TypeError, ValueError):       # builtins without a signature
         npos = 1
     if npos == 1:
-        return (lambda t, x, params: fun(x)), 1
+        return _OfX(fun), 1
     if npos == 2:
-        return (lambda t, x, params: fun(x, params)), 2
+        return _OfXParams(fun), 2
     if npos == 3:
         return fun, 3
     raise TypeError(f"{name}: expected a callable of (x), (x, params) or (t, x, params); "
@@ -68,13 +121,10 @@ def _checked_dynamics(dynamics, fw, Gw, n, xp, params):
             raise ValueError(
                 f"dynamics: expected f(x) + G(x) u; received {got.tolist()} against "
                 f"{want.tolist()} at x = {x.tolist()}, u = {u.tolist()}")
-
-    def updfcn(t, x, u, params):
-        return dynamics(x, u)                                   # (4), by hand
-    return updfcn
+    return _DynamicsRHS(dynamics)
 
 
-class ControlAffinePlant(ct.NonlinearIOSystem):
+class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
     """A :class:`control.NonlinearIOSystem` for ``xdot = f(x) + G(x) u``.
 
     Build it with :func:`control_affine_plant`. Outputs are the states
@@ -95,13 +145,8 @@ class ControlAffinePlant(ct.NonlinearIOSystem):
         self._compile = _compile if _compile is not None else \
             ("no", "f and G take params or t (only f(x), G(x) or dynamics(x, u) compile)")
         self._compiled = None
-
-        def updfcn(t, x, u, params):
-            return f(t, x, params) + G(t, x, params) @ u        # (4)
-
-        if _updfcn is not None:     # the same, calling the user's f(x), G(x) directly
-            updfcn = _updfcn
-
+        # f + G u, or the same calling the user's f(x), G(x) or dynamics(x, u) directly
+        updfcn = _AffineRHS(f, G) if _updfcn is None else _updfcn
         super().__init__(updfcn, None, states=states, inputs=inputs, outputs=states,
                          params=params, name=name, dt=0)
 
@@ -158,10 +203,11 @@ class ControlAffinePlant(ct.NonlinearIOSystem):
                     f"where f(x) + G(x) u is {want.tolist()} at x = {x.tolist()}, "
                     f"u = {u.tolist()}")
 
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_compiled"] = None         # compiled code does not pickle; made again
-        return state
+    # pickles and deep copies leave the compiled code out; compiled() makes it again
+    _transient = {"_compiled": None}
+
+    def _pickle_name(self):
+        return f"plant {self.name!r}"
 
 
 def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant",
@@ -259,8 +305,7 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     if dynamics is not None:
         direct = _checked_dynamics(dynamics, fw, Gw, n, xp, params)
     elif f_arity == 1 and G_arity == 1:   # f(x), G(x): skip the wrappers in the hot path
-        def direct(t, x, u, params):
-            return f(x) + G(x) @ u                              # (4)
+        direct = _DirectRHS(f, G)
     if _compiled_rhs is not None:          # a plant of this package: its own callback
         how = ("callback",) + tuple(_compiled_rhs)
     elif f_arity == 1 and G_arity == 1:

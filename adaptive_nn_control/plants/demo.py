@@ -133,7 +133,7 @@ SHORT_PERIOD_DEFAULTS = {
 def _short_period_model(Z_coeffs, M_coeffs, Mq, alpha_stall, stall_width, pitch_up,
                         elevator_Z, elevator_M, elevator_loss, canard_Z, canard_M,
                         canard_loss):
-    """Validate the keywords; return the truth functions of alpha."""
+    """Validate the keywords; return the model (:class:`_ShortPeriodModel`)."""
     z = _coeffs(Z_coeffs, "Z_coeffs", 3)
     m = _coeffs(M_coeffs, "M_coeffs", 3)
     Mq = _finite(Mq, "Mq")
@@ -151,43 +151,76 @@ def _short_period_model(Z_coeffs, M_coeffs, Mq, alpha_stall, stall_width, pitch_
     cm = _finite(canard_M, "canard_M")
     c_loss = _fraction(canard_loss, "canard_loss")
 
-    def A(alpha):
-        return np.asarray(alpha, dtype=float)
+    return _ShortPeriodModel(z, m, Mq, a_s, w, k_pu, ez, em, e_loss, cz, cm, c_loss)
 
-    def stall(alpha):                       # smooth step 0 -> 1 around alpha_stall
-        return expit((A(alpha) - a_s) / w)
 
-    hinge0 = w * np.logaddexp(0.0, -a_s / w)
+def _A(alpha):
+    return np.asarray(alpha, dtype=float)
 
-    def hinge(alpha):                       # smooth max(0, alpha - alpha_stall), 0 at alpha = 0
-        return w * np.logaddexp(0.0, (A(alpha) - a_s) / w) - hinge0
 
-    def Z(alpha):
-        a = A(alpha)
+class _ShortPeriodModel:
+    """The short-period model's functions of alpha (vectorized), f(x) and G(x).
+
+    A class holding its constants, not closures, so that the plant pickles.
+    """
+
+    def __init__(self, z, m, Mq, a_s, w, k_pu, ez, em, e_loss, cz, cm, c_loss):
+        self.z, self.m, self.Mq_coeff, self.a_s, self.w, self.k_pu = z, m, Mq, a_s, w, k_pu
+        self.ez, self.em, self.e_loss, self.cz, self.cm, self.c_loss = (ez, em, e_loss, cz,
+                                                                        cm, c_loss)
+        self.hinge0 = w * np.logaddexp(0.0, -a_s / w)
+        # the same model for the compiled right-hand side (plants/compiled.py)
+        self.constants = [*z, *m, Mq, a_s, w, k_pu, self.hinge0, *ez, *em, e_loss, cz, cm,
+                          c_loss]
+
+    def truth(self):
+        """The named truth functions of the plant."""
+        return {"Z": self.Z, "M": self.M, "Mq": self.Mq, "g00": self.g00, "g01": self.g01,
+                "g10": self.g10, "g11": self.g11}
+
+    def stall(self, alpha):                 # smooth step 0 -> 1 around alpha_stall
+        return expit((_A(alpha) - self.a_s) / self.w)
+
+    def hinge(self, alpha):                 # smooth max(0, alpha - alpha_stall), 0 at alpha = 0
+        return self.w * np.logaddexp(0.0, (_A(alpha) - self.a_s) / self.w) - self.hinge0
+
+    def Z(self, alpha):
+        a, z = _A(alpha), self.z
         return z[0] * a + z[1] * a ** 2 + z[2] * a ** 3
 
-    def M(alpha):
-        a = A(alpha)
-        return m[0] * a + m[1] * a ** 2 + m[2] * a ** 3 + k_pu * hinge(a)
+    def M(self, alpha):
+        a, m = _A(alpha), self.m
+        return m[0] * a + m[1] * a ** 2 + m[2] * a ** 3 + self.k_pu * self.hinge(a)
 
-    def eta_e(alpha):
-        return 1.0 - e_loss * stall(alpha)
+    def Mq(self, q):
+        return self.Mq_coeff * _A(q)
 
-    def eta_c(alpha):
-        return 1.0 - c_loss * stall(alpha)
+    def eta_e(self, alpha):
+        return 1.0 - self.e_loss * self.stall(alpha)
 
-    truth = {
-        "Z": Z,
-        "M": M,
-        "Mq": lambda q: Mq * A(q),
-        "g00": lambda alpha: (ez[0] + ez[1] * A(alpha) ** 2) * eta_e(alpha),
-        "g01": lambda alpha: cz * eta_c(alpha),
-        "g10": lambda alpha: (em[0] + em[1] * A(alpha) ** 2) * eta_e(alpha),
-        "g11": lambda alpha: cm * eta_c(alpha),
-        # the same model for the compiled right-hand side (plants/compiled.py)
-        "_constants": [*z, *m, Mq, a_s, w, k_pu, hinge0, *ez, *em, e_loss, cz, cm, c_loss],
-    }
-    return truth
+    def eta_c(self, alpha):
+        return 1.0 - self.c_loss * self.stall(alpha)
+
+    def g00(self, alpha):
+        return (self.ez[0] + self.ez[1] * _A(alpha) ** 2) * self.eta_e(alpha)
+
+    def g01(self, alpha):
+        return self.cz * self.eta_c(alpha)
+
+    def g10(self, alpha):
+        return (self.em[0] + self.em[1] * _A(alpha) ** 2) * self.eta_e(alpha)
+
+    def g11(self, alpha):
+        return self.cm * self.eta_c(alpha)
+
+    def f(self, x):
+        alpha, q = x[0], x[1]
+        return np.array([q + self.Z(alpha), self.M(alpha) + self.Mq(q)], dtype=float)
+
+    def G(self, x):
+        alpha = x[0]
+        return np.array([[self.g00(alpha), self.g01(alpha)],
+                         [self.g10(alpha), self.g11(alpha)]], dtype=float)
 
 
 def short_period_plant(*, Z_coeffs=SHORT_PERIOD_DEFAULTS["Z_coeffs"],
@@ -307,25 +340,12 @@ def short_period_plant(*, Z_coeffs=SHORT_PERIOD_DEFAULTS["Z_coeffs"],
     >>> bool(plant.truth['M'](0.4) > 0 > plant.truth['M'](0.2))   # pitch-up past stall
     True
     """
-    truth = _short_period_model(Z_coeffs, M_coeffs, Mq, alpha_stall, stall_width, pitch_up,
+    model = _short_period_model(Z_coeffs, M_coeffs, Mq, alpha_stall, stall_width, pitch_up,
                                 elevator_Z, elevator_M, elevator_loss, canard_Z, canard_M,
                                 canard_loss)
-    constants = truth.pop("_constants")
-    Z, M, Mq_fun = truth["Z"], truth["M"], truth["Mq"]
-    g = [[truth["g00"], truth["g01"]], [truth["g10"], truth["g11"]]]
-
-    def f(x):
-        alpha, q = x[0], x[1]
-        return np.array([q + Z(alpha), M(alpha) + Mq_fun(q)], dtype=float)
-
-    def G(x):
-        alpha = x[0]
-        return np.array([[g[0][0](alpha), g[0][1](alpha)],
-                         [g[1][0](alpha), g[1][1](alpha)]], dtype=float)
-
-    return control_affine_plant(f, G, 2, states=["alpha", "q"], inputs=["u[0]", "u[1]"],
-                                name=name, truth=truth,
-                                _compiled_rhs=("short_period_rhs", constants))
+    return control_affine_plant(model.f, model.G, 2, states=["alpha", "q"],
+                                inputs=["u[0]", "u[1]"], name=name, truth=model.truth(),
+                                _compiled_rhs=("short_period_rhs", model.constants))
 
 
 def short_period_bounds(margin=0.2, domain=SHORT_PERIOD_DOMAIN, **kwargs):
@@ -374,8 +394,7 @@ def short_period_bounds(margin=0.2, domain=SHORT_PERIOD_DOMAIN, **kwargs):
     if unknown:
         raise TypeError(f"short_period_bounds: unexpected keyword(s) {sorted(unknown)}")
     params = {**SHORT_PERIOD_DEFAULTS, **kwargs}
-    truth = _short_period_model(**params)
-    truth.pop("_constants")
+    truth = _short_period_model(**params).truth()
     alphas = np.linspace(lo[0], hi[0], 2001)
     gmin, gmax = np.empty((2, 2)), np.empty((2, 2))
     for j in range(2):
@@ -491,26 +510,34 @@ def rigid_body_plant(J=WIE_INERTIA, *, name="rigid_body"):
     Jinv = np.linalg.inv(Jm)
     Jinv = 0.5 * (Jinv + Jinv.T)
 
-    def f(omega):
-        w = np.asarray(omega, dtype=float)
-        return -Jinv @ np.cross(w, Jm @ w, axis=0)
-
-    def G(omega):
-        return Jinv.copy()
-
-    def kinetic_energy(omega):
-        w = np.asarray(omega, dtype=float)
-        return 0.5 * np.sum(w * (Jm @ w), axis=0)
-
-    def angular_momentum(omega):
-        return Jm @ np.asarray(omega, dtype=float)
-
-    truth = {"f": f, "G": G, "kinetic_energy": kinetic_energy,
-             "angular_momentum": angular_momentum}
-    return control_affine_plant(f, G, 3, states=["p", "q", "r"],
+    body = _RigidBody(Jm, Jinv)
+    truth = {"f": body.f, "G": body.G, "kinetic_energy": body.kinetic_energy,
+             "angular_momentum": body.angular_momentum}
+    return control_affine_plant(body.f, body.G, 3, states=["p", "q", "r"],
                                 inputs=["u[0]", "u[1]", "u[2]"], name=name, truth=truth,
                                 _compiled_rhs=("rigid_body_rhs",
                                                [*Jm.ravel(), *Jinv.ravel()]))
+
+
+class _RigidBody:
+    """Euler's equations of a body of inertia J (a class, not closures, so plants pickle)."""
+
+    def __init__(self, Jm, Jinv):
+        self.Jm, self.Jinv = Jm, Jinv
+
+    def f(self, omega):
+        w = np.asarray(omega, dtype=float)
+        return -self.Jinv @ np.cross(w, self.Jm @ w, axis=0)
+
+    def G(self, omega):
+        return self.Jinv.copy()
+
+    def kinetic_energy(self, omega):
+        w = np.asarray(omega, dtype=float)
+        return 0.5 * np.sum(w * (self.Jm @ w), axis=0)
+
+    def angular_momentum(self, omega):
+        return self.Jm @ np.asarray(omega, dtype=float)
 
 
 def rigid_body_bounds(margin=0.2, J=WIE_INERTIA):

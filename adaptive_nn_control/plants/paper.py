@@ -15,6 +15,63 @@ PAPER_W3 = (0.02, 0.0012)                   # w3(x) = 0.02 + 0.0012 x^2
 PAPER_W5 = (0.13, -0.0017)                  # w5(x) = 0.13 - 0.0017 x^2
 
 
+# -- the model's functions: small classes holding their constants, so plants pickle --
+
+class _Constant:
+    """``w(s) = v`` (vectorized)."""
+
+    def __init__(self, v):
+        self.v = v
+
+    def __call__(self, s):
+        return np.full(np.shape(s), self.v, dtype=float)
+
+
+class _Linear:
+    """``w(s) = a s``."""
+
+    def __init__(self, a):
+        self.a = a
+
+    def __call__(self, s):
+        return self.a * np.asarray(s, float)
+
+
+class _Quadratic:
+    """``w(s) = a + b s^2``."""
+
+    def __init__(self, a, b):
+        self.a, self.b = a, b
+
+    def __call__(self, s):
+        return self.a + self.b * np.asarray(s, float) ** 2
+
+
+class _PaperModel:
+    """f(x) = A x and G(x) of (47), and f + G u written out (``dynamics``)."""
+
+    def __init__(self, A, w2, a3, b3, a5, b5, w6):
+        self.A = A
+        self.w2, self.a3, self.b3, self.a5, self.b5, self.w6 = w2, a3, b3, a5, b5, w6
+        self.A_entries = tuple(A.ravel().tolist())
+
+    def f(self, x):
+        return self.A @ x
+
+    def G(self, x):
+        x2 = float(x[0]) ** 2
+        return np.array([[self.w2, self.a3 + self.b3 * x2], [self.a5 + self.b5 * x2, self.w6]])
+
+    def dynamics(self, x, u):
+        # f(x) + G(x) u of (47), in floats: a tenth of the numpy version's cost
+        A00, A01, A10, A11 = self.A_entries
+        xv, zv = x.tolist()
+        u0, u1 = u.tolist()
+        x2 = xv * xv
+        return np.array([A00 * xv + A01 * zv + self.w2 * u0 + (self.a3 + self.b3 * x2) * u1,
+                         A10 * xv + A11 * zv + (self.a5 + self.b5 * x2) * u0 + self.w6 * u1])
+
+
 def paper_plant(name="plant", *, A=None, G_scale=None):
     r"""The paper's truth model (47)-(48), an aircraft-derived 2 x 2 plant.
 
@@ -66,37 +123,13 @@ def paper_plant(name="plant", *, A=None, G_scale=None):
     a3, b3 = PAPER_W3[0] * S[0, 1], PAPER_W3[1] * S[0, 1]
     a5, b5 = PAPER_W5[0] * S[1, 0], PAPER_W5[1] * S[1, 0]
 
-    def const(v):
-        return lambda s: np.full(np.shape(s), v, dtype=float)
-
-    def linear(a):
-        return lambda s: a * np.asarray(s, float)
-
-    def quadratic(a, b):
-        return lambda s: a + b * np.asarray(s, float) ** 2
-
-    truth = {"w1x": linear(A[0, 0]), "w1z": linear(A[0, 1]), "w2": const(w2),
-             "w3": quadratic(a3, b3), "w4x": linear(A[1, 0]), "w4z": linear(A[1, 1]),
-             "w5": quadratic(a5, b5), "w6": const(w6)}
-
-    def f(x):
-        return A @ x
-
-    def G(x):
-        x2 = float(x[0]) ** 2
-        return np.array([[w2, a3 + b3 * x2], [a5 + b5 * x2, w6]])
-
+    truth = {"w1x": _Linear(A[0, 0]), "w1z": _Linear(A[0, 1]), "w2": _Constant(w2),
+             "w3": _Quadratic(a3, b3), "w4x": _Linear(A[1, 0]), "w4z": _Linear(A[1, 1]),
+             "w5": _Quadratic(a5, b5), "w6": _Constant(w6)}
+    model = _PaperModel(A, w2, a3, b3, a5, b5, w6)
     (A00, A01), (A10, A11) = A.tolist()
-
-    def dynamics(x, u):
-        # f(x) + G(x) u of (47), in floats: a tenth of the numpy version's cost
-        xv, zv = x.tolist()
-        u0, u1 = u.tolist()
-        x2 = xv * xv
-        return np.array([A00 * xv + A01 * zv + w2 * u0 + (a3 + b3 * x2) * u1,
-                         A10 * xv + A11 * zv + (a5 + b5 * x2) * u0 + w6 * u1])
-
     constants = [A00, A01, A10, A11, w2, a3, b3, a5, b5, w6]        # see paper_rhs
-    return control_affine_plant(f, G, 2, states=["x", "z"], inputs=["u[0]", "u[1]"],
-                                name=name, truth=truth, dynamics=dynamics,
+    return control_affine_plant(model.f, model.G, 2, states=["x", "z"],
+                                inputs=["u[0]", "u[1]"], name=name, truth=truth,
+                                dynamics=model.dynamics,
                                 _compiled_rhs=("paper_rhs", constants))

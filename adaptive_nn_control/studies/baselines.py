@@ -8,8 +8,8 @@ all, and a user swaps controllers in the same script.
 
 The LQR baselines are designed with python-control's own tools
 (``ct.linearize``, ``ct.lqr`` with ``integral_action``,
-``ct.create_statefbk_iosystem``, including its gain scheduling) on a
-*designer's model* passed in by the user: the baselines need a model, the
+``ct.create_statefbk_iosystem``; the gain schedule interpolated as it does)
+on a *designer's model* passed in by the user: the baselines need a model, the
 neural controller only bounds on G.
 """
 
@@ -77,14 +77,68 @@ def model_feedforward(model, name="ffwd", ref="xd"):
     _check_name(ref, "ref")
     refs = [f"{ref}[{i}]" for i in range(n)]
     refs_dot = [f"{ref}_dot[{i}]" for i in range(n)]
+    return ct.nlsys(None, _Feedforward(model, n), inputs=refs + refs_dot,
+                    outputs=[f"ud[{i}]" for i in range(n)], name=name, dt=None,
+                    params=dict(model.params))
 
-    def outfcn(t, x, u, params):
+
+# -- the blocks' functions: module-level functions and small classes, so blocks pickle --
+
+class _Feedforward:
+    """``u_d = G(x_d)^-1 (xdot_d - f(x_d))`` of a model, from ``u = [x_d, xdot_d]``."""
+
+    def __init__(self, model, n):
+        self.model, self.n = model, n
+
+    def __call__(self, t, x, u, params):
+        n, model = self.n, self.model
         xd, xd_dot = u[:n], u[n:]
         return np.linalg.solve(model.G(t, xd, params), xd_dot - model.f(t, xd, params))
 
-    return ct.nlsys(None, outfcn, inputs=refs + refs_dot,
-                    outputs=[f"ud[{i}]" for i in range(n)], name=name, dt=None,
-                    params=dict(model.params))
+
+def _tracking_error(t, x, u, params):
+    """``eta' = x - x_d`` from ``u = [x, x_d]``: the integrators of the scheduled LQR."""
+    n = u.shape[0] // 2
+    return u[:n] - u[n:]
+
+
+class _ScheduledGain:
+    """The gain ``K(mu)`` interpolated between the scheduling points, as python-control does.
+
+    Linear interpolation (``interp1d`` on one scheduled state, else
+    ``LinearNDInterpolator``), the nearest point's gain where that gives NaN.
+    """
+
+    def __init__(self, points, gains):
+        from scipy import interpolate
+        gains = np.asarray(gains, dtype=float)
+        if points.shape[1] == 1:
+            self.interp = interpolate.interp1d(points[:, 0], gains, axis=0, kind="linear")
+            self.nearest = interpolate.interp1d(points[:, 0], gains, axis=0, kind="nearest")
+        else:
+            self.interp = interpolate.LinearNDInterpolator(points, gains)
+            self.nearest = interpolate.NearestNDInterpolator(points, gains)
+
+    def __call__(self, mu):
+        K = self.interp(mu)
+        return self.nearest(mu) if np.isnan(K).any() else K
+
+
+class _ScheduledFeedback:
+    """``u = u_d - K(mu) (z - z_d)`` on the stacked ``z = [x; eta]``, ``mu = x[sched]``.
+
+    Inputs ``[z_d (2n), u_d (n), z (2n)]``, as those of the block
+    ``ct.create_statefbk_iosystem`` makes for a gain schedule.
+    """
+
+    def __init__(self, gain, sched, n):
+        self.gain, self.sched, self.n = gain, np.asarray(sched, dtype=int), n
+
+    def __call__(self, t, x, u, params):
+        m = 2 * self.n
+        zd, ud, z = u[:m], u[m:m + self.n], u[-m:]
+        K = self.gain(z[self.sched])
+        return ud - K[:, 0:m] @ (z - zd)
 
 
 def _weight(W, n, nm):
@@ -185,8 +239,9 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
     there (the scheduled states at the point, the others at
     ``other_states``, default 0, with the input that holds it at rest) and
     ``ct.lqr(lin, Qa, R, integral_action=I)`` gives ``K_j = [K_p, K_i]``, as
-    in :func:`lqr_baseline`. ``ct.create_statefbk_iosystem((gains, points),
-    gainsched_indices=...)`` interpolates them on the measured states.
+    in :func:`lqr_baseline`. They are interpolated on the measured scheduled
+    states as ``ct.create_statefbk_iosystem((gains, points),
+    gainsched_indices=...)`` does (see Notes).
 
     Parameters
     ----------
@@ -207,6 +262,10 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
     integrators live in a small block of their own here (``eta' = x - x_d``)
     and the scheduled gain ``[K_p, K_i]`` acts on the stacked ``[x; eta]``
     against ``[x_d; 0]``: the same law, ``u = u_d - K_p (x - x_d) - K_i eta``.
+    The scheduled feedback is a block of this module that interpolates the
+    gains as ``ct.create_statefbk_iosystem`` does (linearly, the nearest
+    point's gain where that fails), because the block python-control makes
+    is built of closures, which do not pickle.
     """
     n = _check_model(model)
     _check_name(name)
@@ -259,15 +318,12 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
     eta = [f"{name}_eta[{i}]" for i in range(n)]
     xs = list(model.output_labels)
     xd = [f"xd[{i}]" for i in range(n)]
-    integ = ct.nlsys(lambda t, x, u, params: u[:n] - u[n:], None, inputs=xs + xd,
-                     outputs=eta, states=eta, name=f"{name}_int", dt=0)
-    # a stand-in of the stacked state [x; eta], for create_statefbk_iosystem's labels
-    stacked = ct.nlsys(lambda t, x, u, params: np.zeros(2 * n), None, inputs=list(model.input_labels),
-                       states=xs + eta, outputs=xs + eta, name=f"{name}_stacked", dt=0)
-    fb, _ = ct.create_statefbk_iosystem(
-        stacked, (gains, points), gainsched_indices=[xs[i] for i in idx],
-        name=f"{name}_fb", xd_labels=xd + [f"{name}_etad[{i}]" for i in range(n)],
-        ud_labels="ud[{i}]")
+    integ = ct.nlsys(_tracking_error, None, inputs=xs + xd, outputs=eta, states=eta,
+                     name=f"{name}_int", dt=0)
+    zd = xd + [f"{name}_etad[{i}]" for i in range(n)]
+    fb = ct.nlsys(None, _ScheduledFeedback(_ScheduledGain(points, gains), idx, n),
+                  inputs=zd + [f"ud[{i}]" for i in range(n)] + xs + eta,
+                  outputs=list(model.input_labels), name=f"{name}_fb")
     ff = model_feedforward(model, name=f"{name}_ffwd")
     ins = xs + xd + [f"xd_dot[{i}]" for i in range(n)]
     outs = list(model.input_labels)
@@ -310,13 +366,7 @@ def fixed_smc_baseline(neural, psi, name="fixed_smc", sliding=None):
     if np.any(psi_arr < 0):
         raise ValueError(f"psi: expected bounds >= 0; received min {psi_arr.min():g}")
     prior = neural.initial_state()
-
-    def f0(x):
-        return neural.estimates(x, prior, clip=False)[0]
-
-    def G0(x):
-        return neural.estimates(x, prior, clip=False)[1]
-
+    f0, G0 = _PriorEstimate(neural, prior, 0), _PriorEstimate(neural, prior, 1)
     law = neural.law
     pre = law.prefix
     return NeuralSMCController(
@@ -326,6 +376,16 @@ def fixed_smc_baseline(neural, psi, name="fixed_smc", sliding=None):
         psi0=psi, delta=neural.params[pre + "delta"], pairing=neural.pairing,
         sliding=law.sliding if sliding is None else sliding, f0=f0, G0=G0,
         diagnostics=neural.diagnostics, name=name)
+
+
+class _PriorEstimate:
+    """``f_hat(x)`` (``which = 0``) or ``G_hat(x)`` (1) of a controller at its prior weights."""
+
+    def __init__(self, neural, prior, which):
+        self.neural, self.prior, self.which = neural, prior, which
+
+    def __call__(self, x):
+        return self.neural.estimates(x, self.prior, clip=False)[self.which]
 
 
 def neural_no_sliding_baseline(neural, name="neural_no_sliding"):

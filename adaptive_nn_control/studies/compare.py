@@ -27,6 +27,7 @@ from ..law.controller import NeuralSMCController, closed_loop
 from .paper import _check_margin, paper_controller, paper_reference
 from .metrics import tracking_metrics
 from ..plants import PAPER_A, control_affine_plant, paper_plant
+from ..plants._portable import Portable
 from .plotting import save_figure
 from ..sim.simulate import DEFAULT_SOLVER, SOLVE_IVP_METHODS, SimulationError, simulate
 
@@ -136,6 +137,38 @@ class ControllerSpec:
                                      f"{self.solver[key]!r}")
 
 
+# -- the study plants' functions: small classes holding their data, so plants pickle --
+
+class _ScaledFrom(Portable):
+    """``fun(t, x, params)``, times ``factor`` from ``t_start`` on."""
+
+    def __init__(self, fun, t_start, factor):
+        self.fun, self.t_start, self.factor = fun, t_start, factor
+
+    def __call__(self, t, x, params):
+        return (self.factor if t >= self.t_start else 1.0) * self.fun(t, x, params)
+
+
+class _Scaled(Portable):
+    """``scale * fun(t, x, params)``, elementwise."""
+
+    def __init__(self, fun, scale):
+        self.fun, self.scale = fun, scale
+
+    def __call__(self, t, x, params):
+        return self.scale * self.fun(t, x, params)
+
+
+class _LinearF:
+    """``f(t, x, params) = A x``."""
+
+    def __init__(self, A):
+        self.A = A
+
+    def __call__(self, t, x, params):
+        return self.A @ x
+
+
 def with_effectiveness_loss(plant, t_loss, factor, name=None):
     """The plant with its control effectiveness G scaled by ``factor`` from ``t_loss`` on.
 
@@ -148,10 +181,7 @@ def with_effectiveness_loss(plant, t_loss, factor, name=None):
     if not factor > 0:
         raise ValueError(f"factor: expected a finite value > 0; received {factor!r}")
 
-    def G(t, x, params):
-        return (factor if t >= t_loss else 1.0) * plant.G(t, x, params)
-
-    return control_affine_plant(plant.f, G, plant.nstates, states=plant.state_labels,
+    return control_affine_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor), plant.nstates, states=plant.state_labels,
                                 inputs=plant.input_labels, name=name or plant.name,
                                 params=dict(plant.params), truth=plant.truth)
 
@@ -178,17 +208,10 @@ def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
         A = _real_array(A, "A", f"an ({n}, {n}) matrix")
         if A.shape != (n, n):
             raise ValueError(f"A: expected shape ({n}, {n}); received shape {A.shape}")
-
-        def f(t, x, params):
-            return A @ x
+        f = _LinearF(A)
     else:
-        def f(t, x, params):
-            return fs * plant.f(t, x, params)
-
-    def G(t, x, params):
-        return Gs * plant.G(t, x, params)
-
-    return control_affine_plant(f, G, n, states=plant.state_labels, inputs=plant.input_labels,
+        f = _Scaled(plant.f, fs)
+    return control_affine_plant(f, _Scaled(plant.G, Gs), n, states=plant.state_labels, inputs=plant.input_labels,
                                 name=name or f"{plant.name}_model", params=dict(plant.params))
 
 
