@@ -301,7 +301,7 @@ def test_pickling_and_unpickling_mutate_nothing():
     assert pickle.loads(pickle.dumps(one)).syslist[0]._compiled is None
 
 
-def test_copies_share_nothing_that_a_run_changes():
+def test_copies_of_a_closed_loop_simulate():
     ex = anc.paper_example(T=1.0)
     for make in (copy.copy, copy.deepcopy, lambda s: s.copy(name="again")):
         clone = make(ex.clsys)
@@ -370,6 +370,15 @@ def test_a_lambda_plant_travels_by_value_with_cloudpickle():
     for key in a:
         np.testing.assert_array_equal(a[key], b[key])
     assert back.syslist[0].truth["f"](np.array([2.0])).tolist() == [-2.0]
+    # a FunctionBasis of a lambda, too (the python-control engine runs it)
+    _, cl = _one_state_controller(plant, FunctionBasis(lambda Z: np.hstack([Z ** 0, Z]),
+                                                       -2.0, 2.0))
+    X0 = anc.closed_loop_initial_state(cl, [0.2])
+    a = _simulate(("a", cl, _reference(1), X0, "python-control", None))
+    b = _simulate(("b", pickle.loads(pickle.dumps(cl)), _reference(1), X0, "python-control",
+                   None))
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key])
 
 
 @pytest.fixture
@@ -417,6 +426,11 @@ CASES = [
     case("lambda-f0", lambda: pickle.dumps(anc.NeuralSMCController(
         anc.control_affine_plant(f_one, G_one, 1), None, None, [[0.5]], [[2.0]], name="c1",
         f0=lambda x: -x)), PE, rf"^controller 'c1': f0: {WHAT}", "f0"),
+    case("lambda-in-function-basis", lambda: pickle.dumps(anc.NeuralSMCController(
+        anc.control_affine_plant(f_one, G_one, 1), [anc.Network(FunctionBasis(
+            lambda Z: np.hstack([Z ** 0, Z]), -1.0, 1.0), 0)], None, [[0.5]], [[2.0]],
+        name="c1")), PE, rf"^controller 'c1': networks\[0\]\['network'\]\.basis\.func: {WHAT}",
+        "basis.func"),
     case("lambda-under-effectiveness-loss", lambda: pickle.dumps(
         compare.with_effectiveness_loss(_lambda_plant(), 1.0, 0.5)), PE,
         rf"^plant 'mine': f: {WHAT}", "f"),

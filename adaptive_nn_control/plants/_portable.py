@@ -73,30 +73,59 @@ class _ByValue:
         return pickle.loads, (cloudpickle.dumps(self.fun),)
 
 
-def portable(obj, where):
+def portable(obj, where, _active=None):
     """``obj`` with every function pickle cannot find by name marked to travel by value.
 
-    Looks into dicts, plain lists and tuples, and :class:`Portable`
-    objects; an object with nothing to mark comes back as it is (the same
-    object, so shared references stay shared). ``where`` names ``obj`` in
-    error messages.
+    Looks into dicts, plain lists and tuples, :class:`Portable` objects and
+    the package's other plain objects (a
+    :class:`~adaptive_nn_control.bases.FunctionBasis` holds a user's
+    function too), but not into blocks: a block pickles by its own rules and
+    names itself. An object with nothing to mark comes back as it is (the
+    same object, so shared references stay shared). ``where`` names ``obj``
+    in error messages.
     """
     if isinstance(obj, types.FunctionType):
         return obj if by_reference(obj) else _ByValue(obj, where)
+    if isinstance(obj, ct.InputOutputSystem):
+        return obj
+    active = set() if _active is None else _active
+    if id(obj) in active:                       # a cycle: pickle's memo handles it
+        return obj
+    active.add(id(obj))
+    try:
+        return _portable_inside(obj, where, active)
+    finally:
+        active.discard(id(obj))
+
+
+def _portable_inside(obj, where, active):
     if type(obj) is dict:
-        new = {k: portable(v, f"{where}[{k!r}]") for k, v in obj.items()}
+        new = {k: portable(v, f"{where}[{k!r}]", active) for k, v in obj.items()}
         return obj if all(new[k] is v for k, v in obj.items()) else new
     if type(obj) in (list, tuple):
-        new = [portable(v, f"{where}[{i}]") for i, v in enumerate(obj)]
+        new = [portable(v, f"{where}[{i}]", active) for i, v in enumerate(obj)]
         return obj if all(a is b for a, b in zip(new, obj)) else type(obj)(new)
     if isinstance(obj, Portable):
-        state = obj._portable_state(where)
-        if state is obj.__dict__:
-            return obj
-        clone = object.__new__(type(obj))
-        clone.__dict__.update(state)
-        return clone
-    return obj
+        state = obj._portable_state(where, active)
+    elif _plain_package_object(obj):
+        state = {k: portable(v, f"{where}.{k}", active) for k, v in obj.__dict__.items()}
+        if all(state[k] is v for k, v in obj.__dict__.items()):
+            state = obj.__dict__
+    else:
+        return obj
+    if state is obj.__dict__:
+        return obj
+    clone = object.__new__(type(obj))
+    clone.__dict__.update(state)
+    return clone
+
+
+def _plain_package_object(obj):
+    """An object of this package that pickles as its ``__dict__`` (a basis, a network, ...)."""
+    cls = type(obj)
+    return (cls.__module__.startswith("adaptive_nn_control.") and hasattr(obj, "__dict__")
+            and cls.__reduce_ex__ is object.__reduce_ex__ and cls.__reduce__ is object.__reduce__
+            and getattr(cls, "__getstate__", object.__getstate__) is object.__getstate__)
 
 
 class Portable:
@@ -111,7 +140,7 @@ class Portable:
     def _pickle_name(self):
         return type(self).__name__
 
-    def _portable_state(self, where=None):
+    def _portable_state(self, where=None, active=None):
         """The state to pickle: transients reset, functions marked (or ``__dict__`` itself).
 
         ``where``: how an enclosing object names this one in messages; by
@@ -121,7 +150,7 @@ class Portable:
         if any(k in state for k in self._transient):
             state = {**state, **{k: v for k, v in self._transient.items() if k in state}}
         name = self._pickle_name()
-        new = {k: portable(v, f"{name}: {k}" if where is None else where)
+        new = {k: portable(v, f"{name}: {k}" if where is None else where, active)
                for k, v in state.items()}
         return state if all(new[k] is v for k, v in state.items()) else new
 

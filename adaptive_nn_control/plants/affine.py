@@ -132,6 +132,12 @@ class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
     ``G(t, x, params)`` give the model, and ``truth`` an optional dict of
     named truth functions (for figures and tests). :meth:`compiled` gives
     the right-hand side as a compiled function for the compiled engine.
+
+    The plant pickles (to a process pool or a Dask worker) when its
+    functions are module-level ones; a lambda or a local function goes by
+    value with cloudpickle if it is installed, and otherwise pickling raises
+    a ``PicklingError`` naming the plant and the attribute. The compiled
+    code is left out of a pickle and made again on first use.
     """
 
     def __init__(self, f, G, n, states, inputs, name, params, truth=None, _updfcn=None,
