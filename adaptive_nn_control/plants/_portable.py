@@ -209,7 +209,7 @@ _CLOSURES = {"InterconnectedSystem.__init__": "interconnected",
 
 
 def _reduce_python_control(sys):
-    """Reduce a python-control system with its own closures replaced by :class:`_PythonControlCall`."""
+    """A python-control system's reduction, its own closures as :class:`_PythonControlCall`."""
     state = sys.__dict__.copy()
     for key, which in (("updfcn", "update"), ("outfcn", "output")):
         maker = getattr(state.get(key), "__qualname__", "").partition(".<locals>")[0]

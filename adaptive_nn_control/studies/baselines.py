@@ -15,6 +15,7 @@ neural controller only bounds on G.
 
 import control as ct
 import numpy as np
+from scipy import interpolate
 
 from .._checks import real_array, real_vector
 
@@ -110,7 +111,6 @@ class _ScheduledGain:
     """
 
     def __init__(self, points, gains):
-        from scipy import interpolate
         gains = np.asarray(gains, dtype=float)
         if points.shape[1] == 1:
             self.interp = interpolate.interp1d(points[:, 0], gains, axis=0, kind="linear")

@@ -181,9 +181,10 @@ def with_effectiveness_loss(plant, t_loss, factor, name=None):
     if not factor > 0:
         raise ValueError(f"factor: expected a finite value > 0; received {factor!r}")
 
-    return control_affine_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor), plant.nstates, states=plant.state_labels,
-                                inputs=plant.input_labels, name=name or plant.name,
-                                params=dict(plant.params), truth=plant.truth)
+    return control_affine_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor), plant.nstates,
+                                states=plant.state_labels, inputs=plant.input_labels,
+                                name=name or plant.name, params=dict(plant.params),
+                                truth=plant.truth)
 
 
 def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
@@ -211,8 +212,9 @@ def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
         f = _LinearF(A)
     else:
         f = _Scaled(plant.f, fs)
-    return control_affine_plant(f, _Scaled(plant.G, Gs), n, states=plant.state_labels, inputs=plant.input_labels,
-                                name=name or f"{plant.name}_model", params=dict(plant.params))
+    return control_affine_plant(f, _Scaled(plant.G, Gs), n, states=plant.state_labels,
+                                inputs=plant.input_labels, name=name or f"{plant.name}_model",
+                                params=dict(plant.params))
 
 
 #: Model mismatch of the paper's example: each entry of A and B off by 30%,
