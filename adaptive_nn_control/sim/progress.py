@@ -32,11 +32,15 @@ class Watch:
         self.t0, self.t1 = float(t0), float(t1)
         self.deadline = None if max_wall_s is None else time.perf_counter() + max_wall_s
         self.spent = False
-        show = progress if progress is not None else getattr(sys.stderr, "isatty", bool)()
         self.bar = tqdm(total=self.t1 - self.t0, desc=desc, unit="s", unit_scale=False,
                         delay=0 if progress else 2.0, leave=False,
                         bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s simulated "
-                                   "[{elapsed}<{remaining}]") if show else None
+                                   "[{elapsed}<{remaining}]") if self.shows(progress) else None
+
+    @staticmethod
+    def shows(progress):
+        """Whether ``progress`` (True, False or None: on a terminal) shows a bar."""
+        return progress if progress is not None else getattr(sys.stderr, "isatty", bool)()
 
     def update(self, t, nfev=0):
         """At simulated time t: move the bar; True once the wall-time budget is spent."""

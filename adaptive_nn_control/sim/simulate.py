@@ -217,8 +217,8 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
                 raise ValueError(f"engine: 'compiled' cannot run {sys.name!r}: {exc}") from None
             plan, reason = None, str(exc)
     method = solver.pop("method", "RK45")
-    watch = None if (max_wall_s is None and progress is False) else \
-        Watch(T[0], T[-1], max_wall_s, progress, desc=sys.name)
+    watch = Watch(T[0], T[-1], max_wall_s, progress, desc=sys.name) \
+        if max_wall_s is not None or Watch.shows(progress) else None
     t0 = time.perf_counter()
     if plan is not None:
         with watching(watch) as token:
