@@ -1,4 +1,6 @@
 import itertools
+import os
+import traceback
 
 import matplotlib
 import numpy as np
@@ -84,3 +86,45 @@ def short_period_networks(G_lower, G_upper):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261213)
+
+
+# -- the tables of bad inputs (test_validation.py, test_reliability*.py) ------------------
+
+PKG_DIR = os.path.dirname(os.path.abspath(anc.__file__))
+
+#: Fragments of numpy's, scipy's and Python's own messages that must not reach a user.
+FOREIGN = ("could not convert string to float", "ufunc", "object is not iterable",
+           "has no attribute", "operands could not be broadcast", "setting an array")
+
+
+def raised(make, *args):
+    """The exception ``make(*args)`` raises (numpy's warnings silenced); fails if none."""
+    with np.errstate(all="ignore"):
+        try:
+            make(*args)
+        except Exception as err:        # noqa: BLE001 - the caller inspects whatever comes out
+            return err
+    pytest.fail("no exception raised")
+
+
+def check_specific_message(make, exc, regex, arg, *args):
+    """``make(*args)`` raises ``exc`` with a message matching ``regex`` that names ``arg``."""
+    with np.errstate(all="ignore"), pytest.raises(exc, match=regex) as info:
+        make(*args)
+    assert arg in str(info.value), f"the message does not name {arg!r}: {info.value}"
+
+
+def check_raised_by_the_package(make, arg, test_file, *args, kinds=(ValueError, TypeError),
+                                foreign=FOREIGN):
+    """``make(*args)`` raises one of ``kinds`` from the package's own code (or the test's),
+    naming ``arg``, with no message from deep inside numpy or scipy."""
+    caught = raised(make, *args)
+    where = os.path.abspath(traceback.extract_tb(caught.__traceback__)[-1].filename)
+    assert isinstance(caught, kinds), \
+        f"{type(caught).__module__}.{type(caught).__name__} from {where}: {caught}"
+    assert where.startswith(PKG_DIR + os.sep) or where == os.path.abspath(test_file), \
+        f"raised from {where}, not from adaptive_nn_control: {caught}"
+    assert arg in str(caught), f"the message does not name {arg!r}: {caught}"
+    for text in foreign:
+        assert text not in str(caught), f"a message from deep inside leaked through: {caught}"
+    return caught

@@ -8,9 +8,6 @@ package, never from deep inside numpy, scipy or python-control. Behaviour tests 
 """
 
 import math
-import os
-import traceback
-import warnings
 
 import control as ct
 import numpy as np
@@ -19,8 +16,8 @@ import pytest
 import adaptive_nn_control as anc
 from adaptive_nn_control.bases import HatBasis
 
-PKG_DIR = os.path.dirname(os.path.abspath(anc.__file__))
-THIS_FILE = os.path.abspath(__file__)
+from conftest import check_raised_by_the_package, check_specific_message, raised
+
 VE, TE = ValueError, TypeError
 BUDGET = 20_000
 
@@ -178,23 +175,15 @@ def test_the_table_is_large_and_distinct():
 
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    with pytest.raises(exc, match=regex) as info:
-        make()
-    assert arg in str(info.value)
+    check_specific_message(make, exc, regex, arg)
 
 
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    try:
-        make()
-    except Exception as err:        # noqa: BLE001 - we inspect whatever comes out
-        caught = err
-    else:
-        pytest.fail("no exception raised")
-    if type(caught) is TypeError and "item assignment" in str(caught):
-        return                       # a read-only mapping: Python's own, clear message
-    where = traceback.extract_tb(caught.__traceback__)[-1].filename
-    assert where.startswith(PKG_DIR + os.sep) or where == THIS_FILE, where
+    if arg == "":                    # a read-only mapping: Python's own, clear message
+        assert "does not support item assignment" in str(raised(make))
+        return
+    check_raised_by_the_package(make, arg, __file__)
 
 
 # -- behaviour -----------------------------------------------------------------------

@@ -22,7 +22,6 @@ import re
 import contextlib
 import stat
 import subprocess
-import traceback
 
 import numpy as np
 import pytest
@@ -35,8 +34,8 @@ from adaptive_nn_control.studies import reproduce as reproduce_mod
 from adaptive_nn_control.studies.output import (RunOutput, UsageError, atomic_write_text,
                                                 check_final_time, check_output_file)
 
-PKG_DIR = os.path.dirname(os.path.abspath(anc.__file__))
-THIS_FILE = os.path.abspath(__file__)
+from conftest import FOREIGN, check_raised_by_the_package, check_specific_message
+
 PROG = "python -m adaptive_nn_control"
 AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 
@@ -147,35 +146,15 @@ def no_run(monkeypatch):
 
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_gets_a_specific_message(make, exc, regex, arg, tmp_path, no_run):
-    with np.errstate(all="ignore"), pytest.raises(exc, match=regex) as info:
-        make(tmp_path)
-    assert arg in str(info.value), f"the message does not name {arg!r}: {info.value}"
-
-
-def _innermost_frame(exc):
-    return os.path.abspath(traceback.extract_tb(exc.__traceback__)[-1].filename)
+    check_specific_message(make, exc, regex, arg, tmp_path)
 
 
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg, tmp_path, no_run):
     """A plain ValueError/TypeError (or UsageError) raised by our own code."""
-    with np.errstate(all="ignore"):
-        try:
-            make(tmp_path)
-        except Exception as err:        # noqa: BLE001 - we inspect whatever comes out
-            caught = err
-        else:
-            pytest.fail("no exception raised")
-    where = _innermost_frame(caught)
-    assert type(caught) in (ValueError, TypeError, UsageError), \
-        f"{type(caught).__module__}.{type(caught).__name__} from {where}: {caught}"
-    assert where.startswith(PKG_DIR + os.sep) or where == THIS_FILE, \
-        f"raised from {where}, not from adaptive_nn_control: {caught}"
-    assert arg in str(caught), f"the message does not name {arg!r}: {caught}"
-    for foreign in ("could not convert string to float", "ufunc", "object is not iterable",
-                    "has no attribute", "Errno", "dt:"):
-        assert foreign not in str(caught), f"a message from deep inside leaked: {caught}"
-
+    check_raised_by_the_package(make, arg, __file__, tmp_path,
+                                kinds=(ValueError, TypeError, UsageError),
+                                foreign=FOREIGN[:4] + ("Errno", "dt:"))
 
 # -- the command line: one line on stderr, an exit status, before any run ----------------
 

@@ -14,7 +14,6 @@ import os
 import pickle
 import subprocess
 import sys
-import traceback
 from concurrent.futures import ThreadPoolExecutor
 
 import control as ct
@@ -27,9 +26,9 @@ from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, Mul
 from adaptive_nn_control.plants._portable import PicklingError
 from adaptive_nn_control.studies import baselines, compare
 
-from conftest import rigid_body_controller, short_period_networks
+from conftest import (check_raised_by_the_package, check_specific_message, raised,
+                      rigid_body_controller, short_period_networks)
 
-PKG_DIR = os.path.dirname(os.path.abspath(anc.__file__))
 THIS_FILE = os.path.abspath(__file__)
 
 #: Every run here: a short horizon and a budget, so a regression fails in seconds.
@@ -445,37 +444,18 @@ CASES = [
 @pytest.mark.usefixtures("no_cloudpickle")
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    with np.errstate(all="ignore"), pytest.raises(exc, match=regex) as info:
-        make()
-    assert arg in str(info.value), f"the message does not name {arg!r}: {info.value}"
-    assert "module level" in str(info.value) and "cloudpickle" in str(info.value)
-
-
-def _innermost_frame(exc):
-    return os.path.abspath(traceback.extract_tb(exc.__traceback__)[-1].filename)
+    check_specific_message(make, exc, regex, arg)
+    message = str(raised(make))
+    assert "module level" in message and "cloudpickle" in message
 
 
 @pytest.mark.usefixtures("no_cloudpickle")
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
     """A TypeError raised by our own code, not pickle's own message about ``<lambda>``."""
-    with np.errstate(all="ignore"):
-        try:
-            make()
-        except Exception as err:        # noqa: BLE001 - we inspect whatever comes out
-            caught = err
-        else:
-            pytest.fail("no exception raised")
-    where = _innermost_frame(caught)
-    assert isinstance(caught, (ValueError, TypeError)), \
-        f"{type(caught).__module__}.{type(caught).__name__} from {where}: {caught}"
+    caught = check_raised_by_the_package(
+        make, arg, __file__, foreign=("Can't pickle", "attribute lookup", "Can't get local object"))
     assert isinstance(caught, pickle.PicklingError)
-    assert where.startswith(PKG_DIR + os.sep) or where == THIS_FILE, \
-        f"raised from {where}, not from adaptive_nn_control: {caught}"
-    assert arg in str(caught), f"the message does not name {arg!r}: {caught}"
-    for foreign in ("Can't pickle", "attribute lookup", "Can't get local object"):
-        assert foreign not in str(caught), f"pickle's message leaked through: {caught}"
-
 
 @pytest.mark.usefixtures("no_cloudpickle")
 def test_a_lambda_plant_still_copies_and_simulates_without_cloudpickle():

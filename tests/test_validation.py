@@ -11,8 +11,6 @@ Rows marked ``xfail(strict=True)`` need a fix in a module owned elsewhere
 (controller.py, simulation.py); their regex is the message to implement.
 """
 
-import os
-import traceback
 
 import numpy as np
 import pytest
@@ -23,8 +21,8 @@ from adaptive_nn_control.studies import baselines, compare
 from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, MultiResolutionRBF,
                                        NormalizedGaussianRBF, TensorProductBasis)
 
-PKG_DIR = os.path.dirname(os.path.abspath(anc.__file__))
-THIS_FILE = os.path.abspath(__file__)
+from conftest import check_raised_by_the_package, check_specific_message
+
 
 
 # -- small, cheap objects the rows build on --------------------------------------------
@@ -857,34 +855,13 @@ def test_the_table_is_large_and_distinct():
 
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    with np.errstate(all="ignore"), pytest.raises(exc, match=regex) as info:
-        make()
-    assert arg in str(info.value), f"the message does not name {arg!r}: {info.value}"
-
-
-def _innermost_frame(exc):
-    return os.path.abspath(traceback.extract_tb(exc.__traceback__)[-1].filename)
+    check_specific_message(make, exc, regex, arg)
 
 
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
     """A plain ValueError/TypeError raised by our own code (or by Python's call check)."""
-    with np.errstate(all="ignore"):
-        try:
-            make()
-        except Exception as err:        # noqa: BLE001 - we inspect whatever comes out
-            caught = err
-        else:
-            pytest.fail("no exception raised")
-    where = _innermost_frame(caught)
-    assert type(caught) in (ValueError, TypeError), \
-        f"{type(caught).__module__}.{type(caught).__name__} from {where}: {caught}"
-    assert where.startswith(PKG_DIR + os.sep) or where == THIS_FILE, \
-        f"raised from {where}, not from adaptive_nn_control: {caught}"
-    assert arg in str(caught), f"the message does not name {arg!r}: {caught}"
-    for foreign in ("could not convert string to float", "ufunc", "object is not iterable",
-                    "has no attribute", "operands could not be broadcast", "setting an array"):
-        assert foreign not in str(caught), f"numpy's message leaked through: {caught}"
+    check_raised_by_the_package(make, arg, __file__)
 
 
 # -- valid edge cases must keep working (validation changed no behaviour) ------------------

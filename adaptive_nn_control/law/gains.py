@@ -19,7 +19,6 @@ For n = 2 and the identity pairing this is exactly (44)-(45), with
 
 import itertools
 import math
-import numbers
 
 import numpy as np
 from scipy.special import lambertw

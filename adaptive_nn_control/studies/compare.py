@@ -12,7 +12,6 @@ builder and one reference serve them all. Each run goes through
 import csv
 import io
 import json
-import os
 import time
 from dataclasses import dataclass, field
 
