@@ -19,21 +19,43 @@ example.
 
 Executors
 ---------
-- ``executor=None`` (default): a :class:`~concurrent.futures.ProcessPoolExecutor`
-  with ``max_workers`` processes (default ``os.cpu_count()``, at most one per
-  run), created for the sweep and shut down afterwards. The scenario and
-  each parameter set are sent to the workers by pickle, so the scenario must
-  be a module-level function (not a lambda or a closure) and the parameters
-  plain values. With the ``fork`` start method (the default on Linux up to
-  Python 3.13) the workers inherit the imported modules; with ``spawn`` or
-  ``forkserver`` each worker imports the scenario's module once (about 2 s
-  for this package), so the pool pays off on sweeps of several seconds.
+- ``executor=None`` (default): ``max_workers`` worker processes of the
+  sweep's own (default ``os.cpu_count()``, at most one per run), each
+  holding one run at a time, started for the sweep and stopped afterwards.
+  The scenario and each parameter set are sent to the workers by pickle,
+  so the scenario must be a module-level function (not a lambda or a
+  closure) and the parameters plain values. With the ``fork`` start method
+  (the default on Linux up to Python 3.13) the workers inherit the imported
+  modules; with ``spawn`` or ``forkserver`` each worker imports the
+  scenario's module once (about 2 s for this package), so the workers pay
+  off on sweeps of several seconds.
 - ``executor="serial"``: one run after another in this process, no pickling.
   For debugging (breakpoints and tracebacks work as usual) and for timing
   the sequential baseline.
 - any :class:`concurrent.futures.Executor` (a ``ThreadPoolExecutor``, your
   own ``ProcessPoolExecutor``, Dask's ``client.get_executor()``) is used as
   it is and left running.
+
+Failures and budgets
+--------------------
+A failed run is a row with its parameters and an ``error`` column, and an
+entry of :attr:`SweepTable.failures`; every other row keeps its result,
+whatever happened to that run:
+
+- the scenario raised: ``"ValueError: ..."``, with the worker's traceback;
+- it went over the wall-time budget ``max_wall_s``: ``"TimeoutError: ..."``;
+  with the default workers its worker process is killed (a hung run, a
+  loop that never ends, a simulation that crawls), elsewhere the sweep
+  stops waiting for it (see :func:`run_sweep`);
+- its worker process died (``os._exit``, a signal, a segfault in compiled
+  code): ``"WorkerDiedError: ... killed by SIGKILL"``, for that run alone;
+  the default workers replace the dead one, and a user's process pool that
+  breaks has the runs it lost run again on the sweep's own workers.
+
+``errors="raise"`` turns the first failure into a :class:`SweepError`
+instead. A budget of right-hand-side evaluations belongs to the scenario:
+:func:`~adaptive_nn_control.paper_scenario` has one by default, and it is
+the only budget a serial run obeys.
 
 Running a sweep on a Dask cluster needs the optional ``dask`` extra
 (``pip install adaptive-nn-control[dask]``, which installs ``distributed``).
@@ -80,10 +102,7 @@ as ``progress(done, total, elapsed_s)`` after each run.
 """
 
 import concurrent.futures as cf
-import csv
-import io
 import itertools
-import json
 import math
 import numbers
 import os
@@ -93,15 +112,18 @@ import time
 import traceback
 from collections.abc import Mapping, Sequence
 
+from concurrent.futures.process import BrokenProcessPool
+
 import numpy as np
 
+from ._pool import WorkerDiedError, over_budget, run_in_processes
+from ._table import _ERROR, SweepTable
 
-__all__ = ["SweepError", "SweepTable", "grid", "run_sweep"]
+__all__ = ["SweepError", "SweepTable", "WorkerDiedError", "grid", "run_sweep"]
 
 #: Seconds a sweep runs before ``progress=None`` starts showing progress.
 AUTO_PROGRESS_AFTER_S = 2.0
 
-_ERROR = "error"           # name of the column that holds a failed run's message
 
 
 class SweepError(RuntimeError):
@@ -170,156 +192,6 @@ def grid(**axes):
         values.append(list(axis))
     names = list(axes)
     return [dict(zip(names, combo)) for combo in itertools.product(*values)]
-
-
-# -- the table ------------------------------------------------------------------
-
-def _plain(value):
-    """A value for export: numpy scalars and arrays as Python scalars and lists."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    return value
-
-
-def _is_number(value):
-    return isinstance(value, (numbers.Number, np.number, np.bool_)) and \
-        not isinstance(value, complex)
-
-
-def _same(a, b):
-    """Equality of two cell values, with NaN equal to NaN and arrays compared entrywise."""
-    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-        a, b = np.asarray(a), np.asarray(b)
-        return a.shape == b.shape and bool(np.all((a == b) | ((a != a) & (b != b))))
-    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
-        return True
-    return bool(a == b)
-
-
-class SweepTable:
-    """The results of a sweep: one row per parameter set, in input order.
-
-    Each row is a dict: the parameter set, then the metrics the scenario
-    returned, or, for a run that raised, an ``error`` column
-    (``"ValueError: ..."``) instead of the metrics. For pandas,
-    ``pandas.DataFrame(table.rows)``.
-
-    Attributes
-    ----------
-    rows : list of dict
-    failures : list of dict
-        One entry per failed run: ``index``, ``params``, ``error`` and the
-        worker's ``traceback`` (text).
-    elapsed_s : float
-        Wall time of the whole sweep (not part of any row: rows are pure).
-    """
-
-    def __init__(self, rows, failures=(), elapsed_s=math.nan):
-        self.rows = [dict(r) for r in rows]
-        self.failures = list(failures)
-        self.elapsed_s = elapsed_s
-
-    @property
-    def columns(self):
-        """Column names: the parameters, then the metrics, then ``error`` if any run failed."""
-        cols = {}
-        for r in self.rows:
-            cols.update(dict.fromkeys(k for k in r if k != _ERROR))
-        if any(_ERROR in r for r in self.rows):
-            cols[_ERROR] = None
-        return list(cols)
-
-    def __len__(self):
-        return len(self.rows)
-
-    def __iter__(self):
-        return iter(self.rows)
-
-    def __getitem__(self, index):
-        return self.rows[index]
-
-    def __eq__(self, other):
-        if not isinstance(other, SweepTable):
-            return NotImplemented
-        return len(self.rows) == len(other.rows) and all(
-            a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-            for a, b in zip(self.rows, other.rows))
-
-    __hash__ = None
-
-    def __repr__(self):
-        return (f"SweepTable({len(self.rows)} rows, {len(self.columns)} columns, "
-                f"{len(self.failures)} failed)")
-
-    def column(self, name):
-        """The values of one column as an array, in row order.
-
-        Numbers give a float (or int, or bool) array, with NaN where a row
-        has no value (a failed run's metrics); anything else gives an object
-        array with None there.
-        """
-        if name not in self.columns:
-            raise KeyError(f"no column {name!r}; columns: {self.columns}")
-        values = [r.get(name) for r in self.rows]
-        present = [v for v in values if v is not None]
-        if present and all(_is_number(v) for v in present):
-            if len(present) == len(values):
-                return np.asarray(values)
-            return np.asarray([math.nan if v is None else v for v in values], dtype=float)
-        out = np.empty(len(values), dtype=object)
-        out[:] = values
-        return out
-
-    def to_markdown(self, floatfmt=".4g"):
-        """The table as GitHub markdown (floats as ``format(v, floatfmt)``)."""
-        cols = self.columns
-
-        def cell(v):
-            v = _plain(v)
-            if v is None:
-                return ""
-            text = format(v, floatfmt) if isinstance(v, float) else str(v)
-            return text.replace("|", "\\|").replace("\n", " ")
-
-        out = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-        out += ["| " + " | ".join(cell(r.get(c)) for c in cols) + " |" for r in self.rows]
-        return "\n".join(out) + "\n"
-
-    _repr_markdown_ = to_markdown
-
-    def to_csv(self, path=None):
-        """The table as CSV text (floats at full precision); also written to ``path`` if given."""
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=self.columns, lineterminator="\n")
-        w.writeheader()
-        for r in self.rows:
-            w.writerow({k: _plain(v) for k, v in r.items()})
-        text = buf.getvalue()
-        if path is not None:
-            with open(path, "w", newline="") as fh:
-                fh.write(text)
-        return text
-
-    def to_json(self, path=None, indent=2):
-        """The rows as a JSON list of objects (non-finite floats as null); also written to ``path``."""
-        def clean(v):
-            v = _plain(v)
-            if isinstance(v, float) and not math.isfinite(v):
-                return None
-            if isinstance(v, (list, tuple)):
-                return [clean(x) for x in v]
-            if isinstance(v, dict):
-                return {str(k): clean(x) for k, x in v.items()}
-            return v
-
-        text = json.dumps([{k: clean(v) for k, v in r.items()} for r in self.rows],
-                          indent=indent, default=str)
-        if path is not None:
-            with open(path, "w") as fh:
-                fh.write(text + "\n")
-        return text
 
 
 # -- running -----------------------------------------------------------------------
@@ -452,8 +324,68 @@ class _StderrProgress:
             self.update(done, failed, elapsed, final=True)
 
 
+def _check_max_wall_s(value):
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"max_wall_s: expected None or a number of seconds > 0; received "
+                        f"{_describe(value)}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"max_wall_s: expected None or a finite number of seconds > 0; "
+                         f"received {value!r}")
+    return float(value)
+
+
+def _run_on_executor(executor, scenario, sets, record, tick, max_wall_s):
+    """Run every set on a user's executor; return the indices a broken process pool lost.
+
+    A run's wall-time clock starts when its future reports running (thread
+    and process pools do), or at submission for executors whose futures
+    never do (Dask's).
+    """
+    index = {executor.submit(_run_one, scenario, p): i for i, p in enumerate(sets)}
+    if isinstance(executor, (cf.ThreadPoolExecutor, cf.ProcessPoolExecutor)):
+        started = {}
+    else:
+        started = dict.fromkeys(index, time.monotonic())
+    pending, lost = set(index), []
+    try:
+        while pending:
+            # wake up now and then to refresh the elapsed time and check the budget
+            done, pending = cf.wait(pending, timeout=0.5 if max_wall_s is None else 0.1,
+                                    return_when=cf.FIRST_COMPLETED)
+            for fut in sorted(done, key=index.__getitem__):
+                try:
+                    outcome = fut.result()
+                except BrokenProcessPool:
+                    lost.append(index[fut])
+                    continue
+                except Exception as exc:     # the executor could not run it
+                    outcome = (False, (f"{type(exc).__name__}: {exc}",
+                                       "".join(traceback.format_exception(exc)), exc))
+                record(index[fut], outcome)
+            if max_wall_s is not None:
+                now = time.monotonic()
+                for fut in sorted(pending, key=index.__getitem__):
+                    if fut not in started and fut.running():
+                        started[fut] = now
+                    if fut in started and now - started[fut] > max_wall_s:
+                        fut.cancel()
+                        pending.discard(fut)
+                        record(index[fut], over_budget(
+                            max_wall_s, now - started[fut], "this executor cannot stop it, so "
+                            "the sweep stopped waiting for it (it may still be running there)"))
+            if not done:
+                tick()
+    except BaseException:
+        for fut in index:
+            fut.cancel()
+        raise
+    return lost
+
+
 def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress=None,
-              errors="record"):
+              errors="record", max_wall_s=None):
     """Run ``scenario(**params)`` for every parameter set; return a :class:`SweepTable`.
 
     Parameters
@@ -468,24 +400,54 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
         The parameter sets, e.g. from :func:`grid`. Rows come back in this
         order. Metric names must differ from the parameter names.
     executor : None, "serial" or concurrent.futures.Executor
-        None: a process pool of ``max_workers`` processes, created and shut
-        down here. ``"serial"``: one run after another in this process. An
-        Executor (thread pool, process pool, Dask's
-        ``client.get_executor()``): used as it is and not shut down.
+        None: worker processes of the sweep's own (``max_workers`` of
+        them), one run in a worker at a time, started here and stopped at
+        the end; a run over ``max_wall_s`` has its worker killed, and a
+        worker that dies (``os._exit``, a signal, a crash in compiled code)
+        fails only the run it held; a fresh worker takes the next run.
+        ``"serial"``: one run after another in this process. An Executor
+        (thread pool, process pool, Dask's ``client.get_executor()``): used
+        as it is and not shut down; if it is a process pool that breaks
+        (a worker died), the runs it lost are run again in worker processes
+        of the sweep's own, which fail only the culprit (the pool itself
+        stays broken, as :mod:`concurrent.futures` makes it).
     max_workers : int, optional
-        Size of the default process pool; default ``os.cpu_count()``, and
-        never more than the number of runs. Only with ``executor=None``.
+        Number of worker processes with ``executor=None``; default
+        ``os.cpu_count()``, and never more than the number of runs.
     progress : None, bool or callable
         True: one updating line on stderr. None: the same, when stderr is a
         terminal and the sweep runs longer than 2 s. False: nothing. A
         callable: ``progress(done, total, elapsed_s)`` after each run.
     errors : {"record", "raise"}
-        "record": a run that raises gets an ``error`` column
+        "record": a run that fails (raises, goes over ``max_wall_s``, or
+        loses its worker) gets an ``error`` column
         (``"<Exception>: <message>"``) and an entry in
-        :attr:`SweepTable.failures`; the sweep goes on. "raise": the first
-        failure seen (the lowest index when serial) cancels the runs not yet
-        started and raises :class:`SweepError`, naming the parameter set,
-        from the original exception.
+        :attr:`SweepTable.failures`; the sweep goes on, and every other row
+        keeps its result. "raise": the first failure seen (the lowest index
+        when serial) stops the runs not yet finished and raises
+        :class:`SweepError`, naming the parameter set, from the original
+        exception.
+    max_wall_s : float, optional
+        Wall-time budget of one run, in seconds (default: none). A run
+        still going after that is a failed row, ``"TimeoutError: the run
+        went over its wall-time budget ..."``. What can be enforced depends
+        on where the run is:
+
+        - ``executor=None``: the run's worker process is killed when the
+          budget is spent (the clock starts when the run is sent to its
+          worker; with the ``spawn`` or ``forkserver`` start method a
+          worker's first run includes importing the scenario's module).
+        - another Executor: a thread or a pool's worker cannot be stopped
+          from outside, so the sweep stops *waiting* for the run, records
+          it as failed and returns; the run goes on in the executor (a
+          ``with ThreadPoolExecutor()`` block waits for it on exit). The
+          clock starts when the future reports running (thread and process
+          pools), or at submission (Dask, whose futures report only their
+          end).
+        - ``"serial"``: not enforced: a run in this process cannot be
+          interrupted safely. A budget the scenario enforces itself still
+          applies, e.g. the right-hand-side evaluation budget of
+          :func:`~adaptive_nn_control.paper_scenario` (``max_evaluations``).
 
     Returns
     -------
@@ -512,16 +474,17 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
                         f"progress(done, total, elapsed_s); received {_describe(progress)}")
     serial = isinstance(executor, str) and executor == "serial"
     if not (executor is None or serial or isinstance(executor, cf.Executor)):
-        raise TypeError(f"executor: expected None (a process pool), 'serial' or a "
+        raise TypeError(f"executor: expected None (worker processes), 'serial' or a "
                         f"concurrent.futures.Executor; received {_describe(executor)}")
     if max_workers is not None:
         if executor is not None:
-            raise ValueError("max_workers: only used by the default process pool "
+            raise ValueError("max_workers: only used by the default worker processes "
                              "(executor=None); size your own executor instead")
         if isinstance(max_workers, bool) or not isinstance(max_workers, numbers.Integral) \
                 or max_workers < 1:
             raise ValueError(f"max_workers: expected an integer >= 1; received "
                              f"{_describe(max_workers)}")
+    max_wall_s = _check_max_wall_s(max_wall_s)
 
     total = len(sets)
     reporter = None
@@ -556,47 +519,29 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
         if reporter is not None:
             reporter.update(done, len(failures), elapsed)
 
-    if executor is None or isinstance(executor, cf.ProcessPoolExecutor):
+    def tick():
+        if reporter is not None:
+            reporter.update(total - outcomes.count(None), len(failures),
+                            time.perf_counter() - t0)
+
+    def in_processes(indices, workers):
+        run_in_processes(_run_one, [(i, (scenario, sets[i])) for i in indices], record,
+                         workers=workers, max_wall_s=max_wall_s, on_tick=tick)
+
+    if not serial and (executor is None or isinstance(executor, cf.ProcessPoolExecutor)):
         _check_picklable(scenario, sets)
-    own = executor is None
     try:
         if serial:
             for i, p in enumerate(sets):
                 record(i, _run_one(scenario, p, portable=False))
+        elif executor is None:
+            in_processes(range(total), max_workers or os.cpu_count() or 1)
         else:
-            if own:
-                workers = min(max_workers or os.cpu_count() or 1, total)
-                executor = cf.ProcessPoolExecutor(max_workers=workers)
-            index = {}
-            try:
-                for i, p in enumerate(sets):
-                    index[executor.submit(_run_one, scenario, p)] = i
-                pending = set(index)
-                while pending:
-                    # wake up now and then to refresh the elapsed time
-                    done, pending = cf.wait(pending, timeout=0.5,
-                                            return_when=cf.FIRST_COMPLETED)
-                    for fut in sorted(done, key=index.__getitem__):
-                        i = index[fut]
-                        try:
-                            outcome = fut.result()
-                        except Exception as exc:     # the executor could not run it
-                            outcome = (False, (f"{type(exc).__name__}: {exc}",
-                                               "".join(traceback.format_exception(exc)), exc))
-                        record(i, outcome)
-                    if not done and reporter is not None:
-                        reporter.update(total - outcomes.count(None), len(failures),
-                                        time.perf_counter() - t0)
-            except BaseException:
-                for fut in index:
-                    fut.cancel()
-                if own:
-                    executor.shutdown(wait=True, cancel_futures=True)
-                    own = False
-                raise
+            lost = _run_on_executor(executor, scenario, sets, record, tick, max_wall_s)
+            if lost:
+                in_processes(lost, getattr(executor, "_max_workers", None) or
+                             os.cpu_count() or 1)
     finally:
-        if own:
-            executor.shutdown(wait=True)
         if reporter is not None:
             reporter.close(total - outcomes.count(None), len(failures),
                            time.perf_counter() - t0)
