@@ -15,6 +15,7 @@ import json
 import os
 import numbers
 import time
+import traceback
 from dataclasses import dataclass, field
 
 import control as ct
@@ -25,10 +26,11 @@ from .baselines import (fixed_smc_baseline, gainsched_lqr_baseline, lqr_baseline
                         neural_no_sliding_baseline)
 from ..law.controller import NeuralSMCController, closed_loop
 from .paper import _check_margin, paper_controller, paper_reference
+from .paper_sweep import evaluation_budget
 from .metrics import tracking_metrics
 from ..plants import PAPER_A, control_affine_plant, paper_plant
 from .plotting import save_figure
-from ..sim.simulate import DEFAULT_SOLVER, SOLVE_IVP_METHODS, SimulationError, simulate
+from ..sim.simulate import DEFAULT_SOLVER, SOLVE_IVP_METHODS, simulate
 
 __all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison",
            "with_effectiveness_loss", "scaled_model", "paper_scenarios",
@@ -407,8 +409,46 @@ def _block_initial_state(block):
     return np.zeros(block.nstates)      # LQR integrators start at zero
 
 
-def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
+def _comparison_record(sc, spec, timepts, inputs, x0, max_evaluations):
+    """One (scenario, controller) record of :func:`run_comparison`; a failure is a record.
+
+    Any exception from the build (``spec.build``, the closed loop, the
+    initial state) or from the run (the simulation, the metrics) becomes
+    ``success=False`` with a ``message`` that names the exception, the stage,
+    the controller and the scenario, and the traceback under ``_traceback``.
+    """
+    n = sc.plant.nstates
+    rec = {"scenario": sc.name, "controller": spec.label, "success": False,
+           "message": "", "solver": spec.solver}
+    t0 = time.perf_counter()
+    stage = f"while building controller {spec.label!r} for scenario {sc.name!r}"
+    try:
+        block = spec.build(sc)
+        cl = closed_loop(sc.plant, block)
+        X0 = np.concatenate([np.asarray(x0, float), _block_initial_state(block)])
+        stage = f"while running controller {spec.label!r} on scenario {sc.name!r}"
+        resp, info = simulate(cl, timepts, inputs, X0, solver=spec.solver,
+                              max_evaluations=max_evaluations)
+        e = np.asarray(resp.outputs[:n]) - inputs[:n]
+        u = np.asarray(resp.outputs[n:2 * n])
+        m = tracking_metrics(timepts, e, u)
+        rec.update(m.as_dict())
+        rec.update(success=True, rhs_evaluations=info["rhs_evaluations"],
+                   engine=info["engine"], _time=timepts, _error=e)
+    except Exception as exc:            # noqa: BLE001 - one run's failure is its own record
+        rec["message"] = f"{type(exc).__name__}: {exc} ({stage})"
+        rec["_traceback"] = traceback.format_exc()
+    rec["wall_time_s"] = time.perf_counter() - t0
+    return rec
+
+
+def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None,
+                   max_evaluations="auto"):
     """Run every controller on every scenario; return a :class:`ComparisonTable`.
+
+    A run that fails, in its controller's build or in its simulation, is a
+    record with ``success=False`` and the reason; the other runs go on, and
+    every finished record is kept.
 
     Parameters
     ----------
@@ -420,15 +460,30 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
         Initial plant state.
     progress : callable, optional
         Called with a one-line message after each run.
+    max_evaluations : 'auto', int or None
+        Budget of right-hand-side evaluations of each run; a run that needs
+        more fails (a record, not an exception) instead of running on.
+        'auto' (default): 20 000 per simulated second, at least 100 000
+        (:func:`~adaptive_nn_control.studies.paper_sweep.evaluation_budget`;
+        the paper's comparison needs at most about 330 per second); None:
+        no budget. The runs are in this process, one after the other, so
+        the evaluation budget is the only limit on a run.
 
     Returns
     -------
     table : ComparisonTable
-        One record per (scenario, controller), with the metrics of
+        One record per (scenario, controller), in that order (scenarios
+        outer). A successful record has the metrics of
         :func:`~adaptive_nn_control.studies.metrics.tracking_metrics` on the
-        tracking error and the applied control, ``success`` and, for a run
-        that failed, ``message``. Each record also keeps ``time``, ``error``
-        (n, T) for the overlay figures (dropped by the exports).
+        tracking error and the applied control, ``success=True``,
+        ``rhs_evaluations``, ``engine`` and ``wall_time_s``, and keeps
+        ``_time``, ``_error`` (n, T) for the overlay figures (dropped by the
+        exports). A failed record has ``scenario``, ``controller``,
+        ``success=False``, ``wall_time_s`` and ``message``
+        (``"<Exception>: <why> (while building controller 'x' for scenario
+        's')"``, or ``while running ... on ...``), no metrics (blank in the
+        exports, skipped by :func:`verdict` and :func:`plot_overlay`) and
+        the traceback under ``_traceback``.
     """
     scenarios = _check_list(scenarios, Scenario, "scenarios")
     controllers = _check_list(controllers, ControllerSpec, "controllers")
@@ -450,31 +505,15 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None):
     if progress is not None and not callable(progress):
         raise TypeError(f"progress: expected None or a callable of one message; received "
                         f"{type(progress).__name__}")
+    budget = evaluation_budget(timepts[-1] - timepts[0], max_evaluations)
     table = ComparisonTable()
     for sc in scenarios:
-        n = sc.plant.nstates
         for spec in controllers:
-            rec = {"scenario": sc.name, "controller": spec.label, "success": False,
-                   "message": "", "solver": spec.solver}
-            t0 = time.perf_counter()
-            try:
-                block = spec.build(sc)
-                cl = closed_loop(sc.plant, block)
-                X0 = np.concatenate([np.asarray(x0, float), _block_initial_state(block)])
-                resp, info = simulate(cl, timepts, inputs, X0, solver=spec.solver)
-                e = np.asarray(resp.outputs[:n]) - inputs[:n]
-                u = np.asarray(resp.outputs[n:2 * n])
-                m = tracking_metrics(timepts, e, u)
-                rec.update(m.as_dict())
-                rec.update(success=True, rhs_evaluations=info["rhs_evaluations"],
-                           engine=info["engine"], _time=timepts, _error=e)
-            except (SimulationError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
-                rec["message"] = f"{type(exc).__name__}: {exc}"
-            rec["wall_time_s"] = time.perf_counter() - t0
+            rec = _comparison_record(sc, spec, timepts, inputs, x0, budget)
             table.append(rec)
             if progress:
                 status = (f"rms_last_third={rec['rms_error_last_third']:.4g}"
-                          if rec["success"] else "FAILED")
+                          if rec["success"] else f"FAILED: {rec['message']}")
                 progress(f"{sc.name:>20s} {spec.label:>18s}: {status} "
                          f"({rec['wall_time_s']:.1f} s, {rec.get('engine', 'no')} engine)")
     return table

@@ -1,5 +1,8 @@
 """The paper's example as a sweep scenario (for :func:`~adaptive_nn_control.run_sweep`)."""
 
+import math
+import numbers
+
 import numpy as np
 
 from ..plants import PAPER_A, paper_plant
@@ -8,7 +11,36 @@ from ..sim.sweep import _describe
 from .metrics import tracking_metrics
 from .paper import paper_controller, paper_reference
 
-__all__ = ["paper_scenario"]
+__all__ = ["paper_scenario", "evaluation_budget"]
+
+#: Default budget of right-hand-side evaluations per simulated second. The
+#: paper's example needs about 340 per second over 60 s (20 276 in all) and
+#: 230 with a 70% loss of control effectiveness (``G_scale=0.3``, 10 s), so
+#: this leaves a healthy run 50 times its need; a diverging one (e.g.
+#: ``G_scale=-1``, whose steps shrink to nothing within 0.2 s) spends it in
+#: about a second on the compiled engine instead of running for minutes.
+EVALUATIONS_PER_SECOND = 20_000
+
+#: Floor of the default budget, for short horizons.
+MIN_EVALUATIONS = 100_000
+
+
+def evaluation_budget(T, max_evaluations="auto"):
+    """The budget of right-hand-side evaluations for a run of ``T`` simulated seconds.
+
+    ``"auto"``: ``max(MIN_EVALUATIONS, EVALUATIONS_PER_SECOND * T)``
+    (:data:`EVALUATIONS_PER_SECOND`, :data:`MIN_EVALUATIONS`); None: no
+    budget; an integer >= 1: itself.
+    """
+    if isinstance(max_evaluations, str) and max_evaluations == "auto":
+        return max(MIN_EVALUATIONS, int(math.ceil(EVALUATIONS_PER_SECOND * T)))
+    if max_evaluations is None:
+        return None
+    if isinstance(max_evaluations, (bool, np.bool_)) or not isinstance(
+            max_evaluations, numbers.Integral) or max_evaluations < 1:
+        raise ValueError(f"max_evaluations: expected 'auto', None or an integer >= 1; "
+                         f"received {_describe(max_evaluations)}")
+    return int(max_evaluations)
 
 
 def _factor(value, name):
@@ -21,7 +53,7 @@ def _factor(value, name):
 
 def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_scale=1.0,
                    G_scale=1.0, plant_spread=0.0, bound_margin=0.2, sliding="exact",
-                   engine="auto", max_evaluations=None, **params):
+                   engine="auto", max_evaluations="auto", **params):
     """The paper's example as a sweep scenario: build, simulate, return metrics.
 
     The controller is :func:`~adaptive_nn_control.paper_controller`, designed
@@ -59,9 +91,13 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
     engine : {'auto', 'compiled', 'python-control'}
         As for :func:`~adaptive_nn_control.simulate`; every truth plant here
         is compiled, so 'auto' runs on the compiled engine.
-    max_evaluations : int, optional
-        A budget of right-hand-side evaluations (a diverging run, e.g.
-        ``G_scale=-1``, then fails as an error row instead of running on).
+    max_evaluations : 'auto', int or None
+        A budget of right-hand-side evaluations: a run that needs more
+        raises :class:`~adaptive_nn_control.SimulationError` (an error row
+        in a sweep) instead of running on. 'auto' (default): 20 000 per
+        simulated second, at least 100 000 (:func:`evaluation_budget`),
+        50 times what the paper's example needs, so that a diverging run
+        such as ``G_scale=-1`` fails in about a second; None: no budget.
     **params
         Controller tunables, as in ``ct.input_output_response(..., params=...)``:
         ``nsmc_c``, ``nsmc_k``, ``nsmc_eps``, ``nsmc_sigma``, ``nsmc_gamma_psi``,
@@ -75,8 +111,9 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
         :func:`~adaptive_nn_control.tracking_metrics`, on
         ``e = (x - x_d, z - z_d)``), ``max_abs_u``, ``rhs_evaluations`` and
         ``engine`` (the engine that ran).
-        A diverging run raises :class:`~adaptive_nn_control.SimulationError`
-        (an ``error`` row in a sweep).
+        A diverging run, or one over its evaluation budget, raises
+        :class:`~adaptive_nn_control.SimulationError` (an ``error`` row in
+        a sweep).
 
     Examples
     --------
@@ -84,10 +121,14 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
     >>> sorted(m)[:3], m["rhs_evaluations"] > 0, m["engine"]
     (['chattering_index', 'control_energy', 'engine'], True, 'compiled')
     """
+    for name, v in (("T", T), ("dt", dt)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+            raise TypeError(f"{name}: expected a number of seconds; received {_describe(v)}")
     if not (np.isfinite(T) and T > 0):
         raise ValueError(f"T: expected a final time > 0; received {T!r}")
     if not (np.isfinite(dt) and 0 < dt <= T):
         raise ValueError(f"dt: expected 0 < dt <= T; received {dt!r}")
+    budget = evaluation_budget(T, max_evaluations)
     nominal = paper_plant()
     ctrl = paper_controller(nominal, bound_margin=bound_margin, sliding=sliding,
                             diagnostics=False)
@@ -119,7 +160,7 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
     xd, xd_dot = paper_reference(timepts)
     X0 = np.concatenate([x_init, ctrl.initial_state(params)])
     resp, info = simulate(loop, timepts, np.vstack([xd, xd_dot]), X0, params=params,
-                          solver=DEFAULT_SOLVER, engine=engine, max_evaluations=max_evaluations)
+                          solver=DEFAULT_SOLVER, engine=engine, max_evaluations=budget)
     y = np.asarray(resp.outputs)
     rows = [loop.output_index[lab] for lab in list(truth.output_labels) + ctrl.control_labels]
     e, u = y[rows[:2]] - xd, y[rows[2:]]
