@@ -123,6 +123,19 @@ class _Worker:
         self.kill()
 
 
+def _give(worker, ctx, key, fn, args):
+    """Send a run to ``worker``, or to a fresh one if it is gone; return the worker that has it."""
+    if worker is not None and worker.proc.is_alive():
+        try:
+            worker.give(key, fn, args)
+            return worker
+        except OSError:                 # it died while idle
+            worker.kill()
+    worker = _Worker(ctx)
+    worker.give(key, fn, args)
+    return worker
+
+
 def run_in_processes(fn, tasks, on_outcome, *, workers, max_wall_s=None, on_tick=None,
                      tick_s=0.5, context=None):
     """Run ``fn(*args)`` for every ``(key, args)`` of ``tasks`` in worker processes.
@@ -160,10 +173,8 @@ def run_in_processes(fn, tasks, on_outcome, *, workers, max_wall_s=None, on_tick
         while True:
             for slot, w in enumerate(pool):
                 if queue and (w is None or w.key is None):
-                    if w is None or not w.proc.is_alive():
-                        w = pool[slot] = _Worker(ctx)
                     key, args = queue.popleft()
-                    w.give(key, fn, args)
+                    pool[slot] = _give(w, ctx, key, fn, args)
             busy = [w for w in pool if w is not None and w.key is not None]
             if not busy:
                 break

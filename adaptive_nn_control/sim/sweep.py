@@ -130,14 +130,17 @@ class SweepError(RuntimeError):
     """A run of a sweep failed and ``errors="raise"`` was asked for.
 
     The original exception is the ``__cause__``. Attributes: ``index`` (of the
-    parameter set), ``params`` and ``worker_traceback`` (text).
+    parameter set), ``params``, ``worker_traceback`` (text) and ``table``, a
+    :class:`SweepTable` of the runs that had finished, the failed one
+    included, in input order (so that no finished result is lost).
     """
 
-    def __init__(self, message, index=None, params=None, worker_traceback=""):
+    def __init__(self, message, index=None, params=None, worker_traceback="", table=None):
         super().__init__(message)
         self.index = index
         self.params = params
         self.worker_traceback = worker_traceback
+        self.table = table
 
 
 # -- grid --------------------------------------------------------------------
@@ -510,7 +513,8 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
                 if exc is not None and exc.__traceback__ is None and exc.__cause__ is None:
                     exc.__cause__ = _WorkerTraceback(tb)     # ran elsewhere: show where
                 err = SweepError(f"run {i} of {total} failed with params {sets[i]!r}: "
-                                 f"{message}", index=i, params=sets[i], worker_traceback=tb)
+                                 f"{message}", index=i, params=sets[i], worker_traceback=tb,
+                                 table=_table(sets, outcomes, failures, t0))
                 raise err from exc
         elapsed = time.perf_counter() - t0
         done = total - outcomes.count(None)
@@ -546,7 +550,14 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
             reporter.close(total - outcomes.count(None), len(failures),
                            time.perf_counter() - t0)
 
+    return _table(sets, outcomes, failures, t0)
+
+
+def _table(sets, outcomes, failures, t0):
+    """The table of the runs that have an outcome, in input order."""
     rows = []
-    for p, (ok, value) in zip(sets, outcomes):
-        rows.append({**p, **value} if ok else {**p, _ERROR: value[0]})
+    for p, outcome in zip(sets, outcomes):
+        if outcome is not None:
+            ok, value = outcome
+            rows.append({**p, **value} if ok else {**p, _ERROR: value[0]})
     return SweepTable(rows, failures, elapsed_s=time.perf_counter() - t0)
