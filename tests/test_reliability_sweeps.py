@@ -253,6 +253,9 @@ def test_errors_raise_on_a_dead_worker_names_it_and_keeps_the_finished_rows():
     done = info.value.table
     assert [r["x"] for r in done] == [0, 1] and done[0] == {"x": 0, **healthy(0)}
     assert done[1]["error"].startswith("WorkerDiedError:") and done.failures[0]["index"] == 1
+    back = pickle.loads(pickle.dumps(info.value))
+    assert (back.index, back.params, back.table, str(back)) == (1, {"x": 1}, done,
+                                                                 str(info.value))
     assert not multiprocessing.active_children()
 
 

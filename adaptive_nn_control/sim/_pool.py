@@ -28,7 +28,12 @@ class WorkerDiedError(RuntimeError):
 
 
 def _worker_main(conn):
-    """Serve ``(key, fn, args)`` tasks from ``conn`` until it sends None or closes."""
+    """Serve ``(key, fn, args)`` tasks from ``conn`` until it sends None or closes.
+
+    Ctrl-C is the parent's to handle (it kills the workers), so a worker
+    ignores SIGINT instead of dying with a traceback of its own.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     while True:
         try:
             task = conn.recv()
@@ -63,8 +68,7 @@ def _exit_cause(exitcode):
         except ValueError:
             name = f"signal {-exitcode}"
         return f"it was killed by {name}"
-    return (f"it exited with code {exitcode} (os._exit, sys.exit outside a try, or a "
-            f"crash in compiled code)")
+    return f"it exited with code {exitcode} (os._exit, sys.exit, or a crash in compiled code)"
 
 
 class _Worker:
@@ -72,8 +76,9 @@ class _Worker:
 
     def __init__(self, ctx):
         self.conn, child = ctx.Pipe(duplex=True)
-        self.proc = ctx.Process(target=_worker_main, args=(child,), daemon=True,
-                                name="sweep-worker")
+        # not a daemon, so that a scenario may start processes of its own; the
+        # parent stops or kills every worker on every way out of the pool
+        self.proc = ctx.Process(target=_worker_main, args=(child,), name="sweep-worker")
         self.proc.start()
         child.close()                   # so that the parent sees EOF when the worker dies
         self.key = None
@@ -84,7 +89,7 @@ class _Worker:
         self.key, self.started = key, time.monotonic()
 
     def take(self):
-        """The key and outcome of the run this worker held (call it once its pipe or process is ready)."""
+        """The key and outcome of the run this worker holds, once its pipe or process is ready."""
         key = self.key
         try:
             got_key, outcome = self.conn.recv()
@@ -136,6 +141,23 @@ def _give(worker, ctx, key, fn, args):
     return worker
 
 
+def _settle(worker, ready, max_wall_s):
+    """``(key, outcome)`` of a busy worker's run if it has ended or is over budget, else None."""
+    if worker.conn in ready or worker.proc.sentinel in ready:
+        key, outcome = worker.take()
+        if not worker.proc.is_alive():
+            worker.kill()               # reaped; a fresh worker takes its slot
+        return key, outcome
+    took = time.monotonic() - worker.started
+    if max_wall_s is not None and took > max_wall_s:
+        key = worker.key
+        worker.kill()
+        worker.key = None
+        return key, over_budget(max_wall_s, took, "its worker process was killed; no other "
+                                "run was affected")
+    return None
+
+
 def run_in_processes(fn, tasks, on_outcome, *, workers, max_wall_s=None, on_tick=None,
                      tick_s=0.5, context=None):
     """Run ``fn(*args)`` for every ``(key, args)`` of ``tasks`` in worker processes.
@@ -185,21 +207,10 @@ def run_in_processes(fn, tasks, on_outcome, *, workers, max_wall_s=None, on_tick
                                                     for w in busy)))
             ready = set(wait([w.conn for w in busy] + [w.proc.sentinel for w in busy],
                              timeout))
-            ended = False
-            for w in busy:
-                if w.conn in ready or w.proc.sentinel in ready:
-                    key, outcome = w.take()
-                    if not w.proc.is_alive():
-                        w.kill()                # reaped; a fresh worker takes its slot
-                    ended = True
-                    on_outcome(key, outcome)
-                elif max_wall_s is not None and time.monotonic() - w.started > max_wall_s:
-                    key, took = w.key, time.monotonic() - w.started
-                    w.kill()
-                    w.key = None
-                    ended = True
-                    on_outcome(key, over_budget(max_wall_s, took, "its worker process was "
-                                                "killed; no other run was affected"))
+            ended = [out for out in (_settle(w, ready, max_wall_s) for w in busy)
+                     if out is not None]
+            for key, outcome in ended:
+                on_outcome(key, outcome)
             if not ended and on_tick is not None:
                 on_tick()
     except BaseException:

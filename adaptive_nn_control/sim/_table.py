@@ -41,16 +41,19 @@ class SweepTable:
     """The results of a sweep: one row per parameter set, in input order.
 
     Each row is a dict: the parameter set, then the metrics the scenario
-    returned, or, for a run that raised, an ``error`` column
-    (``"ValueError: ..."``) instead of the metrics. For pandas,
+    returned, or, for a run that failed (it raised, went over the sweep's
+    wall-time budget, or lost its worker process), an ``error`` column
+    (``"ValueError: ..."``, ``"TimeoutError: ..."``, ``"WorkerDiedError:
+    ..."``) instead of the metrics. For pandas,
     ``pandas.DataFrame(table.rows)``.
 
     Attributes
     ----------
     rows : list of dict
     failures : list of dict
-        One entry per failed run: ``index``, ``params``, ``error`` and the
-        worker's ``traceback`` (text).
+        One entry per failed run, in the order the failures were seen:
+        ``index``, ``params``, ``error`` and the worker's ``traceback``
+        (text; for a run stopped or lost from outside, the reason).
     elapsed_s : float
         Wall time of the whole sweep (not part of any row: rows are pure).
     """

@@ -142,6 +142,10 @@ class SweepError(RuntimeError):
         self.worker_traceback = worker_traceback
         self.table = table
 
+    def __reduce__(self):               # keep the attributes through pickle
+        return (type(self), (str(self), self.index, self.params, self.worker_traceback,
+                             self.table))
+
 
 # -- grid --------------------------------------------------------------------
 

@@ -70,7 +70,7 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
     ----------
     T, dt : float
         Final time and output spacing (the paper: 60 s, 0.01 s). A 10 s run
-        takes about a second.
+        takes about 10 ms on the compiled engine, once it is compiled.
     seed : int
         Seed of ``np.random.default_rng``; used only when ``x0_spread`` or
         ``plant_spread`` is nonzero. Sweep it for Monte Carlo runs.
