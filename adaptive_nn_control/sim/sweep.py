@@ -111,7 +111,6 @@ import sys
 import time
 import traceback
 from collections.abc import Mapping, Sequence
-
 from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
@@ -123,7 +122,6 @@ __all__ = ["SweepError", "SweepTable", "WorkerDiedError", "grid", "run_sweep"]
 
 #: Seconds a sweep runs before ``progress=None`` starts showing progress.
 AUTO_PROGRESS_AFTER_S = 2.0
-
 
 
 class SweepError(RuntimeError):
@@ -449,8 +447,10 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
           it as failed and returns; the run goes on in the executor (a
           ``with ThreadPoolExecutor()`` block waits for it on exit). The
           clock starts when the future reports running (thread and process
-          pools), or at submission (Dask, whose futures report only their
-          end).
+          pools; a process pool reports one run more than it has workers
+          as running while it waits in the pool's queue, so leave a run's
+          length to spare), or at submission (Dask, whose futures report
+          only their end).
         - ``"serial"``: not enforced: a run in this process cannot be
           interrupted safely. A budget the scenario enforces itself still
           applies, e.g. the right-hand-side evaluation budget of
@@ -536,7 +536,7 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
         run_in_processes(_run_one, [(i, (scenario, sets[i])) for i in indices], record,
                          workers=workers, max_wall_s=max_wall_s, on_tick=tick)
 
-    if not serial and (executor is None or isinstance(executor, cf.ProcessPoolExecutor)):
+    if executor is None or isinstance(executor, cf.ProcessPoolExecutor):
         _check_picklable(scenario, sets)
     try:
         if serial:
@@ -547,7 +547,7 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
         else:
             lost = _run_on_executor(executor, scenario, sets, record, tick, max_wall_s)
             if lost:
-                in_processes(lost, getattr(executor, "_max_workers", None) or
+                in_processes(lost, getattr(executor, "_max_workers", None) or   # its size
                              os.cpu_count() or 1)
     finally:
         if reporter is not None:
