@@ -19,7 +19,6 @@ import pickle
 import signal
 import threading
 import time
-import traceback
 
 import numpy as np
 import pytest
@@ -31,8 +30,7 @@ from adaptive_nn_control.studies.compare import (ControllerSpec, _export, paper_
 from adaptive_nn_control.studies.paper_sweep import (EVALUATIONS_PER_SECOND, MIN_EVALUATIONS,
                                                      evaluation_budget)
 
-PKG_DIR = os.path.dirname(os.path.abspath(anc.__file__))
-THIS_FILE = os.path.abspath(__file__)
+from conftest import check_raised_by_the_package, check_specific_message
 
 #: Generous for a run that returns at once, even on a loaded machine; short for a hang.
 BUDGET_S = 2.0
@@ -171,25 +169,13 @@ def test_the_table_is_distinct():
 
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    with np.errstate(all="ignore"), pytest.raises(exc, match=regex) as info:
-        make()
-    assert arg in str(info.value), f"the message does not name {arg!r}: {info.value}"
+    check_specific_message(make, exc, regex, arg)
 
 
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
     """A plain ValueError/TypeError raised by our own code."""
-    with np.errstate(all="ignore"):
-        try:
-            make()
-        except Exception as err:        # noqa: BLE001 - we inspect whatever comes out
-            caught = err
-        else:
-            pytest.fail("no exception raised")
-    where = os.path.abspath(traceback.extract_tb(caught.__traceback__)[-1].filename)
-    assert type(caught) in (ValueError, TypeError), f"{type(caught).__name__}: {caught}"
-    assert where.startswith(PKG_DIR + os.sep) or where == THIS_FILE, where
-    assert arg in str(caught)
+    check_raised_by_the_package(make, arg, __file__)
 
 
 # -- a sweep survives hanging and dying runs -------------------------------------------

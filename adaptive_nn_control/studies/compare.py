@@ -28,7 +28,6 @@ from .paper_sweep import evaluation_budget
 from .metrics import tracking_metrics
 from ..plants import PAPER_A, control_affine_plant, paper_plant
 from ..plants._portable import Portable
-from .plotting import save_figure
 from ..sim.simulate import DEFAULT_SOLVER, SOLVE_IVP_METHODS, simulate
 
 __all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison",
