@@ -379,7 +379,7 @@ def _solver_section(quick, echo):
         echo(f"  {r['setting']:28s} {r['evals_per_sim_second']:10.0f}  {r['wall_time_s']:6.2f}"
              f"  {r['max_state_error']:.2e}  {r['rms_last_third']:.4g}           "
              f"{r['min_psi']:.3g}")
-    echo(f"  default: {DEFAULT_SOLVER}")
+    echo(f"  default: {dict(DEFAULT_SOLVER)}")
     return study
 
 
