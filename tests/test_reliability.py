@@ -16,7 +16,7 @@ import pytest
 import adaptive_nn_control as anc
 from adaptive_nn_control.bases import HatBasis
 
-from conftest import check_raised_by_the_package, check_specific_message, raised
+from conftest import check_raised_by_the_package, check_specific_message
 
 VE, TE = ValueError, TypeError
 BUDGET = 20_000
@@ -119,9 +119,8 @@ CASES = [
          "u_max"),
     case("c-bool-array", lambda: ctrl1(c=np.array([True])), TE,
          r"^params\['nsmc_c'\]: expected a number or an array of numbers.*a bool", "c"),
-    case("pairing-floats", lambda: anc.find_pairing(np.eye(2), 2 * np.eye(2), pairing=[0.0, 1.0])
-         if "pairing" in anc.find_pairing.__code__.co_varnames else
-         anc.comparison_matrix(np.eye(2), 2 * np.eye(2), [0.0, 1.0]), TE,
+    case("pairing-floats", lambda: anc.comparison_matrix(np.eye(2), 2 * np.eye(2), [0.0, 1.0]),
+         TE,
          r"^pairing\[0\]: expected an input index \(an int\); received 0\.0", "pairing"),
     case("pairing-bools", lambda: anc.comparison_matrix(np.eye(2), 2 * np.eye(2), [False, True]),
          TE, r"^pairing\[0\]: expected an input index \(an int\); received False", "pairing"),
@@ -132,9 +131,8 @@ CASES = [
          r"^e: expected a real array.*complex numbers are not accepted", "e"),
     case("rate-complex", lambda: anc.Network(HatBasis(-1.0, 1.0, 5), rate=1j), TE,
          r"^rate: expected a finite number >= 0; received 1j", "rate"),
-    case("max_evaluations-float", lambda: sim1(max_wall_s=None, **{}) if False else
-         anc.simulate(loop1()[1], [0.0, 1.0], np.zeros((2, 2)), np.zeros(9),
-                      max_evaluations=10.0), TE,
+    case("max_evaluations-float", lambda: anc.simulate(
+        loop1()[1], [0.0, 1.0], np.zeros((2, 2)), np.zeros(9), max_evaluations=10.0), TE,
          r"^max_evaluations: expected None or an integer >= 1; received 10\.0", "max_evaluations"),
     # 8. initial states and defaults
     case("X0-negative-psi", lambda: sim1(*_with_psi(-0.5)), VE,
@@ -157,7 +155,7 @@ CASES = [
     case("solver-max_step-0", lambda: sim1(solver={"max_step": 0}), VE,
          r"^solver\['max_step'\]: expected a finite number > 0; received 0", "max_step"),
     case("DEFAULT_SOLVER-read-only", lambda: _assign(anc.DEFAULT_SOLVER, "rtol", 1.0), TE,
-         r"does not support item assignment", ""),
+         r"'mappingproxy' object does not support item assignment", "mappingproxy"),
     # 12. long runs
     case("max_wall_s-negative", lambda: sim1(max_wall_s=-1.0), VE,
          r"^max_wall_s: expected None or a number of seconds > 0; received -1\.0", "max_wall_s"),
@@ -180,9 +178,6 @@ def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
 
 @pytest.mark.parametrize("make, exc, regex, arg", CASES)
 def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    if arg == "":                    # a read-only mapping: Python's own, clear message
-        assert "does not support item assignment" in str(raised(make))
-        return
     check_raised_by_the_package(make, arg, __file__)
 
 

@@ -10,9 +10,11 @@ loop lists).
 """
 
 import warnings
+from collections.abc import Mapping
 
 import control as ct
 import numpy as np
+from scipy.integrate import OdeSolver
 
 from .._checks import real_array, real_scalar
 from ..law.controller import NeuralSMCController
@@ -128,7 +130,6 @@ SOLVER_OPTIONS = ("method", "rtol", "atol", "max_step", "first_step", "min_step"
 
 def check_solver(solver):
     """A checked copy of a solver dict: a mapping of solve_ivp options with sane values."""
-    from collections.abc import Mapping
     if not isinstance(solver, Mapping):
         raise TypeError(f"solver: expected a dict of solve_ivp options (e.g. "
                         f"{{'method': 'RK45', 'rtol': 1e-6}}); received {solver!r}")
@@ -142,11 +143,9 @@ def check_solver(solver):
         if method not in SOLVE_IVP_METHODS:
             raise ValueError(f"solver['method']: expected one of {SOLVE_IVP_METHODS} (or a "
                              f"scipy OdeSolver class); received {method!r}")
-    else:
-        from scipy.integrate import OdeSolver
-        if not (isinstance(method, type) and issubclass(method, OdeSolver)):
-            raise TypeError(f"solver['method']: expected one of {SOLVE_IVP_METHODS} or a "
-                            f"scipy OdeSolver class; received {method!r}")
+    elif not (isinstance(method, type) and issubclass(method, OdeSolver)):
+        raise TypeError(f"solver['method']: expected one of {SOLVE_IVP_METHODS} or a "
+                        f"scipy OdeSolver class; received {method!r}")
     if "rtol" in solver:
         rtol = real_array(solver["rtol"], "solver['rtol']", "a number > 0", finite=True)
         if not np.all(rtol > 0):

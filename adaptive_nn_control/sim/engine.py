@@ -140,16 +140,16 @@ def check_solver(solver):
 
 
 def _tolerances(opts, n, interval):
-    """rtol, atol (n,), max_step, first_step, checked as scipy checks them."""
-    try:
-        rtol = float(opts.get("rtol", 1e-3))
-        atol = np.asarray(opts.get("atol", 1e-6), dtype=float)
-        max_step = float(opts.get("max_step", np.inf))
-        first = opts.get("first_step")
-        first_step = None if first is None else float(first)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"solver: expected numbers for rtol, atol, max_step and first_step; "
-                        f"{exc}") from None
+    """rtol, atol (n,), max_step, first_step, as scipy takes them.
+
+    The values are checked already (:func:`~adaptive_nn_control.sim.checks.check_solver`);
+    what depends on the loop (atol's length, first_step within the run) is checked here.
+    """
+    rtol = float(opts.get("rtol", 1e-3))
+    atol = np.asarray(opts.get("atol", 1e-6), dtype=float)
+    max_step = float(opts.get("max_step", np.inf))
+    first = opts.get("first_step")
+    first_step = None if first is None else float(first)
     if not rtol >= 100 * np.finfo(float).eps:                # scipy's validate_tol
         warnings.warn("At least one element of `rtol` is too small. Setting `rtol = "
                       f"np.maximum(rtol, {100 * np.finfo(float).eps})`.", stacklevel=4)
@@ -157,10 +157,6 @@ def _tolerances(opts, n, interval):
     if atol.ndim > 0 and atol.shape != (n,):
         raise ValueError(f"solver['atol']: expected a number or shape ({n},) (one per state); "
                          f"received shape {atol.shape}")
-    if not np.all(atol >= 0):
-        raise ValueError(f"solver['atol']: expected values >= 0; received {opts['atol']!r}")
-    if not max_step > 0:
-        raise ValueError(f"solver['max_step']: expected a value > 0; received {max_step!r}")
     if first_step is not None and not 0 < first_step <= interval:
         raise ValueError(f"solver['first_step']: expected 0 < first_step <= {interval:g} (the "
                          f"length of the run); received {first_step!r}")

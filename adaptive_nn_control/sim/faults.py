@@ -14,7 +14,7 @@ import copy
 
 import numpy as np
 
-__all__ = ["BlockFault", "watched_copy", "diagnose"]
+__all__ = ["BlockFault", "tree_copy", "watched_copy", "diagnose"]
 
 
 class BlockFault(Exception):
@@ -45,20 +45,29 @@ def _watched(block, call, fn, size):
     return watched
 
 
-def watched_copy(sys):
-    """A shallow copy of ``sys`` and of every block in it, whose blocks report faults.
+def tree_copy(sys, leaf=None):
+    """A shallow copy of ``sys`` and of every block inside it (``leaf(copy)`` on each block).
 
-    The caller's system and blocks are never touched: python-control also
-    writes each run's params into every block, on these copies only.
+    python-control writes each run's params into every block
+    (``_update_params``); on copies, the caller's system keeps its own.
     """
     clone = copy.copy(sys)
     blocks = getattr(sys, "syslist", None)
     if blocks is not None:
-        clone.syslist = [watched_copy(b) for b in blocks]
-    else:
-        clone._rhs = _watched(sys.name, "update", clone._rhs, sys.nstates)
-        clone._out = _watched(sys.name, "output", clone._out, sys.noutputs)
+        clone.syslist = [tree_copy(b, leaf) for b in blocks]
+    elif leaf is not None:
+        leaf(clone)
     return clone
+
+
+def _watch(block):
+    block._rhs = _watched(block.name, "update", block._rhs, block.nstates)
+    block._out = _watched(block.name, "output", block._out, block.noutputs)
+
+
+def watched_copy(sys):
+    """A :func:`tree_copy` of ``sys`` whose blocks report their faults as :class:`BlockFault`."""
+    return tree_copy(sys, _watch)
 
 
 def _first_bad(values, labels):

@@ -7,7 +7,6 @@ evaluations, and turns every failure into a :class:`SimulationError` that
 says when and why.
 """
 
-import copy
 import time
 import types
 import warnings
@@ -19,7 +18,7 @@ from .._checks import integer, real_scalar
 from ..plants.compiled import NotCompilable
 from .checks import (SOLVE_IVP_METHODS, DomainWarning, SimulationError, check_domain,
                      check_response, check_signals, check_solver)
-from .faults import diagnose
+from .faults import diagnose, tree_copy
 from .progress import Watch, watching
 
 __all__ = ["DEFAULT_SOLVER", "SOLVE_IVP_METHODS", "SimulationError", "DomainWarning",
@@ -45,18 +44,6 @@ __all__ = ["DEFAULT_SOLVER", "SOLVE_IVP_METHODS", "SimulationError", "DomainWarn
 DEFAULT_SOLVER = types.MappingProxyType({"method": "RK23", "rtol": 1e-3, "atol": 1e-6})
 
 
-def _tree_copy(sys):
-    """A shallow copy of ``sys`` and of every block inside it.
-
-    python-control writes each run's params into every block
-    (``_update_params``); on copies, the caller's system keeps its own.
-    """
-    clone = copy.copy(sys)
-    if hasattr(sys, "syslist"):
-        clone.syslist = [_tree_copy(b) for b in sys.syslist]
-    return clone
-
-
 class _Stop(Exception):
     """Ends python-control's run from inside its right-hand side, with the reason."""
 
@@ -75,7 +62,7 @@ def _python_control(sys, T, inputs, X0, params, method, solver, t_eval, max_eval
     time, the block and the signal (:func:`~adaptive_nn_control.sim.faults.diagnose`).
     """
     count = [0]
-    clone = _tree_copy(sys)             # the caller's blocks are never touched
+    clone = tree_copy(sys)              # the caller's blocks are never touched
     rhs = type(clone)._rhs
 
     def fault(t, x, u, exc=None):
@@ -87,12 +74,10 @@ def _python_control(sys, T, inputs, X0, params, method, solver, t_eval, max_eval
     def counted(t, x, u):
         count[0] += 1
         if max_evaluations is not None and count[0] > max_evaluations:
-            raise _Stop(f"the budget of {max_evaluations} right-hand-side evaluations "
-                        f"(max_evaluations) was spent at t = {t:.6g} s, before the end of "
-                        "the run")
+            raise _Stop(_spent(f"budget of {max_evaluations} right-hand-side evaluations "
+                               "(max_evaluations)", t))
         if watch is not None and count[0] % 256 == 0 and watch.update(t, count[0]):
-            raise _Stop(f"the wall-time budget (max_wall_s) was spent at t = {t:.6g} s, "
-                        "before the end of the run")
+            raise _Stop(_spent("wall-time budget (max_wall_s)", t))
         try:
             dx = rhs(clone, t, x, u)
         except Exception as exc:        # a block raised: say which, when and what
@@ -225,7 +210,7 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
             resp, count, status, message, t_last, fault = eng.run(
                 plan, T, U, X, params, {"method": method, **solver}, t_eval, max_evaluations,
                 token)
-        _compiled_failure(plan, status, message, resp, t_last, fault, U, T, params,
+        _compiled_failure(plan, status, message, t_last, fault, U, T, params,
                           max_evaluations)
     else:
         with watching(watch):
@@ -248,11 +233,14 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
                   "engine_reason": reason}
 
 
-def _compiled_failure(plan, status, message, resp, t_last, fault, U, T, params,
+def _spent(budget, t):
+    """The message of a run that spent a budget, on either engine."""
+    return f"the {budget} was spent at t = {t:.6g} s, before the end of the run"
+
+
+def _compiled_failure(plan, status, message, t_last, fault, U, T, params,
                       max_evaluations):
     """A :class:`SimulationError` for a compiled run that did not reach its end."""
-    reached = f"reached t = {resp.time[-1]:.6g} s" if resp.time.size else \
-        "before the first output time"
     if status == 0:
         return
     if status == -3:
@@ -265,11 +253,9 @@ def _compiled_failure(plan, status, message, resp, t_last, fault, U, T, params,
             f"step after t = {t_last:.6g} s; the closed loop diverged (check the bounds on "
             "G, eps and the rates, and the plant's domain)")
     if status == -2:
-        raise SimulationError(f"the budget of {max_evaluations} right-hand-side evaluations "
-                              f"(max_evaluations) was spent before the end of the run "
-                              f"({reached})")
+        raise SimulationError(_spent(f"budget of {max_evaluations} right-hand-side "
+                                     "evaluations (max_evaluations)", t_last))
     if status == -4:
-        raise SimulationError(f"the wall-time budget (max_wall_s) was spent before the end "
-                              f"of the run ({reached})")
+        raise SimulationError(_spent("wall-time budget (max_wall_s)", t_last))
     raise SimulationError(f"the solver failed: solve_ivp failed: {message} (the closed "
                           "loop may have diverged; check the bounds on G, eps and the rates)")
