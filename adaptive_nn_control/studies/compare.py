@@ -20,19 +20,15 @@ import control as ct
 import numpy as np
 
 from .._checks import real_array, real_scalar
-from .baselines import (fixed_smc_baseline, gainsched_lqr_baseline, lqr_baseline,
-                        neural_no_sliding_baseline)
 from ..law.controller import NeuralSMCController, closed_loop
-from .paper import _check_margin, paper_controller, paper_reference
 from .paper_sweep import evaluation_budget
 from .metrics import tracking_metrics
-from ..plants import PAPER_A, control_affine_plant, paper_plant
+from ..plants import control_affine_plant
 from ..plants._portable import Portable
 from ..sim.simulate import DEFAULT_SOLVER, SOLVE_IVP_METHODS, simulate
 
-__all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison",
-           "with_effectiveness_loss", "scaled_model", "paper_scenarios",
-           "paper_controller_specs", "compare_main", "verdict", "COMPARE_NEURAL"]
+__all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison", "run_one",
+           "with_effectiveness_loss", "scaled_model", "verdict", "plot_overlay"]
 
 #: Columns of a table that are not metrics.
 LABEL_COLUMNS = ("scenario", "controller", "success", "engine", "message")
@@ -69,17 +65,22 @@ def _real_array(value, argname, what):
     return real_array(value, argname, what, finite=True)
 
 
-#: solve_ivp methods accepted by name in a ControllerSpec's solver.
-
 
 @dataclass
 class Scenario:
-    """A truth plant and the designer's model of it."""
+    """A truth plant and the designer's model of it.
+
+    ``reference`` (``reference(t) -> (xd, xd_dot)``) and ``x0`` are
+    optional: a :class:`~adaptive_nn_control.studies.effort.Study` uses them
+    instead of its own, for a scenario that needs another operating range.
+    """
 
     name: str
     plant: object
     model: object
     description: str = ""
+    reference: object = None
+    x0: object = None
 
     def __post_init__(self):
         _check_label(self.name, "name")
@@ -94,19 +95,48 @@ class Scenario:
         if not isinstance(self.description, str):
             raise TypeError(f"description: expected a string; received "
                             f"{type(self.description).__name__}")
+        if self.reference is not None and not callable(self.reference):
+            raise TypeError(f"reference: expected None or a callable reference(t) -> (xd, "
+                            f"xd_dot); received {type(self.reference).__name__}")
+        if self.x0 is not None:
+            n = self.plant.nstates
+            self.x0 = real_array(self.x0, "x0", "the initial plant state (numbers)",
+                                 finite=True)
+            if self.x0.shape != (n,):
+                raise ValueError(f"x0: expected shape ({n},) like the plant's state; "
+                                 f"received shape {self.x0.shape}")
 
 
 @dataclass
 class ControllerSpec:
     """How to build one controller for a scenario, and how to simulate it.
 
-    ``build(scenario) -> block``; ``solver`` is a dict of solve_ivp settings
-    (``method``, ``rtol``, ...).
+    Parameters
+    ----------
+    label : str
+    build : callable
+        ``build(scenario) -> block`` for a single-tuning spec (no ``levels``);
+        ``build(scenario, level) -> block`` when ``levels`` is given, level
+        1 being the nominal tuning.
+    solver : dict
+        solve_ivp settings (``method``, ``rtol``, ...).
+    levels : sequence of float, optional
+        The aggressiveness levels the effort-matched comparison runs (each
+        > 0, distinct, 1 among them): multipliers of the nominal tuning,
+        whose meaning ``knob`` states.
+    knob : str
+        What a level scales, in words (e.g. ``"k and c"``).
+    uses_model : bool
+        False if ``build`` never reads ``scenario.model`` (the neural
+        controllers): scenarios that differ only in the model share its runs.
     """
 
     label: str
     build: object
     solver: dict = field(default_factory=lambda: dict(DEFAULT_SOLVER))
+    levels: tuple = None
+    knob: str = ""
+    uses_model: bool = True
 
     def __post_init__(self):
         _check_label(self.label, "label")
@@ -126,6 +156,32 @@ class ControllerSpec:
                 if np.any(tol <= 0):
                     raise ValueError(f"solver[{key!r}]: expected a value > 0; received "
                                      f"{self.solver[key]!r}")
+        if self.levels is not None:
+            what = "distinct levels > 0, 1 among them (1-D)"
+            lev = _real_array(self.levels, "levels", what)
+            if lev.ndim != 1 or lev.size == 0 or np.any(lev <= 0) or \
+                    np.unique(lev).size != lev.size or 1.0 not in lev:
+                raise ValueError(f"levels: expected {what}; received {self.levels!r}")
+            self.levels = tuple(float(v) for v in np.sort(lev))
+        if not isinstance(self.knob, str):
+            raise TypeError(f"knob: expected a string; received {type(self.knob).__name__}")
+        if not isinstance(self.uses_model, bool):
+            raise TypeError(f"uses_model: expected True or False; received "
+                            f"{self.uses_model!r}")
+
+    @property
+    def sweep_levels(self):
+        """The levels an effort sweep runs: ``levels``, or ``(1.0,)`` for a single tuning."""
+        return (1.0,) if self.levels is None else self.levels
+
+    def make(self, scenario, level=1.0):
+        """The controller block for ``scenario`` at ``level`` (1: the nominal tuning)."""
+        if self.levels is None:
+            if level != 1.0:
+                raise ValueError(f"level: spec {self.label!r} has a single tuning (no "
+                                 f"levels); received level {level!r}")
+            return self.build(scenario)
+        return self.build(scenario, level)
 
 
 # -- the study plants' functions: small classes holding their data, so plants pickle --
@@ -208,138 +264,12 @@ def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
                                 params=dict(plant.params))
 
 
-#: Model mismatch of the paper's example: each entry of A and B off by 30%,
-#: alternating in sign (the designer over-estimates the diagonal of A and
-#: under-estimates its coupling, and mis-sizes every effectiveness).
-PAPER_MISMATCH = {"A": np.array([[1.3, 0.7], [0.7, 1.3]]),
-                  "B": np.array([[0.7, 1.3], [1.3, 0.7]])}
-
-
-def paper_scenarios(t_loss=30.0, loss_factor=0.7):
-    """The three scenarios of the paper's example.
-
-    - ``truth-known``: the baselines are designed on the true model (47).
-    - ``model-mismatch``: the designer's A and B have every entry off by
-      30% (``PAPER_MISMATCH``: A scaled by [[1.3, 0.7], [0.7, 1.3]], B by
-      [[0.7, 1.3], [1.3, 0.7]]). The neural controller keeps its bounds.
-    - ``effectiveness-loss``: at ``t_loss`` the plant's G drops to
-      ``loss_factor`` of its value (30% loss), within the neural
-      controller's bounds; the baselines keep their nominal design.
-    """
-    t_loss = _time(t_loss, "t_loss")
-    loss_factor = _finite_real(loss_factor, "loss_factor", "a finite value > 0")
-    if not loss_factor > 0:
-        raise ValueError(f"loss_factor: expected a finite value > 0; received {loss_factor!r}")
-    truth = paper_plant()
-    mism = scaled_model(truth, A=PAPER_A * PAPER_MISMATCH["A"], G_scale=PAPER_MISMATCH["B"])
-    return [
-        Scenario("truth-known", truth, truth, "baselines designed on the true model (47)"),
-        Scenario("model-mismatch", truth, mism,
-                 "designer's A and B off by 30% per entry (PAPER_MISMATCH)"),
-        Scenario("effectiveness-loss", with_effectiveness_loss(truth, t_loss, loss_factor),
-                 truth, f"G drops to {loss_factor:g} of nominal at t = {t_loss:g} s"),
-    ]
-
-
-def _fixed_psi(neural, model, lower, upper, num=41):
-    """Fixed bounds for the no-learning SMC: its prior model's error against the designer's model."""
-    law = neural.law
-    n = law.n
-    axes = [np.linspace(lo, hi, num) for lo, hi in zip(lower, upper)]
-    X = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
-    psi = np.zeros((n, n + 1))
-    for x in X:
-        f_hat, G_hat = neural.estimates(x)
-        psi[:, 0] = np.maximum(psi[:, 0], np.abs(model.f(0.0, x, model.params) - f_hat))
-        psi[:, 1:] = np.maximum(psi[:, 1:], np.abs(model.G(0.0, x, model.params) - G_hat))
-    return psi
-
-
-#: The neural controller's settings in the comparison (the rest as in
-#: :data:`~adaptive_nn_control.PAPER_DEFAULTS`): a faster integral action
-#: (c = 5) and a wider boundary layer (eps = 2) than the reproduction's.
-#: With the reproduction's c = 1, eps = 0.5 the neural controller lost to
-#: LQR under mismatch (RMS 0.0297 against 0.0213): the paper-exact
-#: switching chattered (chattering index 1276/s) and the error dynamics
-#: were slow (poles at -1, against LQR's -79 and -11.7).
-COMPARE_NEURAL = {"c": 5.0, "eps": 2.0}
-
-
-def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_points=None,
-                           domain=((-4.0, -4.0), (4.0, 4.0)), neural_kwargs=None):
-    """The five controllers of the comparison, for the paper's plant.
-
-    - ``neural``: :func:`paper_controller` with bounds widened to admit a
-      30% effectiveness loss (lower margin 0.35) and :data:`COMPARE_NEURAL`
-      (c = 5, eps = 2; ``neural_kwargs`` replaces them). The two ablations
-      share these settings.
-    - ``lqr``: :func:`lqr_baseline` at the origin.
-    - ``gainsched-lqr``: :func:`gainsched_lqr_baseline` scheduled on x.
-    - ``fixed-smc``: the neural law with no learning, psi fixed at the prior
-      model's error against the designer's model over ``domain``. It uses the
-      smooth switching variant (delta 0.05) and BDF: with bounds that large,
-      the paper-exact switching cost about 1.1e4 right-hand-side evaluations
-      per simulated second under RK45 (measured on 10 s), against 54 here.
-    - ``neural-no-sliding``: the neural law without its sliding term.
-
-    LQR weights (Bryson's rule: 0.05 of state error, 0.05 s of integrated
-    error, 30 units of input): ``Q = diag(400, 400)``, ``Qi = diag(400, 400)``,
-    ``R = diag(1/900, 1/900)``, unless ``lqr_weights = (Q, Qi, R)``.
-    """
-    if lqr_weights is not None:
-        if not isinstance(lqr_weights, (list, tuple)) or len(lqr_weights) != 3:
-            raise ValueError(f"lqr_weights: expected a triple (Q, Qi, R); received "
-                             f"{lqr_weights!r}")
-    Q, Qi, R = lqr_weights or ([400.0, 400.0], [400.0, 400.0], [1 / 900, 1 / 900])
-    _check_margin(bound_margin, "bound_margin")
-    dom = _real_array(domain, "domain", "((x_lo, z_lo), (x_hi, z_hi))")
-    if dom.shape != (2, 2) or not np.all(dom[0] < dom[1]):
-        raise ValueError(f"domain: expected ((x_lo, z_lo), (x_hi, z_hi)) with lower < upper; "
-                         f"received {domain!r}")
-    if neural_kwargs is not None and not isinstance(neural_kwargs, dict):
-        raise TypeError(f"neural_kwargs: expected a dict of paper_controller keywords; "
-                        f"received {type(neural_kwargs).__name__}")
-    nkw = dict(COMPARE_NEURAL if neural_kwargs is None else neural_kwargs,
-               bound_margin=bound_margin)
-    if sched_points is None:
-        points = np.linspace(-6.0, 6.0, 7)
-    else:
-        points = _real_array(sched_points, "sched_points", "a 1-D array of values of x")
-        if points.ndim != 1 or points.size < 2 or np.unique(points).size != points.size:
-            raise ValueError(f"sched_points: expected at least 2 distinct values of x (1-D); "
-                             f"received {sched_points!r}")
-    lqr_solver = {"method": "RK45", "rtol": 1e-6, "atol": 1e-8}
-
-    def neural(sc):
-        return paper_controller(sc.plant, name="neural", **nkw)
-
-    def fixed(sc):
-        nn = paper_controller(sc.plant, name="fixed", **nkw)
-        return fixed_smc_baseline(nn, _fixed_psi(nn, sc.model, *domain), name="fixed_smc",
-                                  sliding="smooth")
-
-    def nosl(sc):
-        return neural_no_sliding_baseline(
-            paper_controller(sc.plant, name="nosl", **nkw),
-            name="neural_no_sliding")
-
-    return [
-        ControllerSpec("neural", neural),
-        ControllerSpec("lqr", lambda sc: lqr_baseline(sc.model, Q=Q, R=R, Qi=Qi), lqr_solver),
-        ControllerSpec("gainsched-lqr", lambda sc: gainsched_lqr_baseline(
-            sc.model, points, ("x",), Q=Q, R=R, Qi=Qi), lqr_solver),
-        # smooth switching and a stiff solver: with bounds that cover a frozen
-        # model, the paper-exact switching needs ~1e4 evaluations per second
-        ControllerSpec("fixed-smc", fixed, {"method": "BDF", "rtol": 1e-3, "atol": 1e-6}),
-        ControllerSpec("neural-no-sliding", nosl),
-    ]
-
-
 class ComparisonTable(list):
     """A list of records (dicts), with markdown, CSV and JSON export."""
 
     columns = ("scenario", "controller", "success", "rms_error_last_third", "rms_error",
-               "iae", "ise", "itae", "peak_error", "control_energy", "chattering_index",
+               "iae", "ise", "itae", "peak_error", "control_energy", "peak_control",
+               "chattering_index",
                "settling_time", "rhs_evaluations", "engine", "wall_time_s", "message")
 
     def to_markdown(self):
@@ -423,24 +353,26 @@ def _block_initial_state(block):
     return np.zeros(block.nstates)      # LQR integrators start at zero
 
 
-def _comparison_record(sc, spec, timepts, inputs, x0, max_evaluations):
-    """One (scenario, controller) record of :func:`run_comparison`; a failure is a record.
+def run_one(sc, spec, timepts, inputs, x0, max_evaluations, level=1.0):
+    """One (scenario, controller, level) record; a failure is a record, never an exception.
 
-    Any exception from the build (``spec.build``, the closed loop, the
+    Any exception from the build (``spec.make``, the closed loop, the
     initial state) or from the run (the simulation, the metrics) becomes
     ``success=False`` with a ``message`` that names the exception, the stage,
-    the controller and the scenario, and the traceback under ``_traceback``.
+    the controller, the level and the scenario, and the traceback under
+    ``_traceback``.
     """
     n = sc.plant.nstates
-    rec = {"scenario": sc.name, "controller": spec.label, "success": False,
+    rec = {"scenario": sc.name, "controller": spec.label, "level": level, "success": False,
            "message": "", "solver": spec.solver}
     t0 = time.perf_counter()
-    stage = f"while building controller {spec.label!r} for scenario {sc.name!r}"
+    at = "" if spec.levels is None else f" at level {level:g}"
+    stage = f"while building controller {spec.label!r}{at} for scenario {sc.name!r}"
     try:
-        block = spec.build(sc)
+        block = spec.make(sc, level)
         cl = closed_loop(sc.plant, block)
         X0 = np.concatenate([np.asarray(x0, float), _block_initial_state(block)])
-        stage = f"while running controller {spec.label!r} on scenario {sc.name!r}"
+        stage = f"while running controller {spec.label!r}{at} on scenario {sc.name!r}"
         resp, info = simulate(cl, timepts, inputs, X0, solver=spec.solver,
                               max_evaluations=max_evaluations)
         e = np.asarray(resp.outputs[:n]) - inputs[:n]
@@ -523,7 +455,7 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None,
     table = ComparisonTable()
     for sc in scenarios:
         for spec in controllers:
-            rec = _comparison_record(sc, spec, timepts, inputs, x0, budget)
+            rec = run_one(sc, spec, timepts, inputs, x0, budget)
             table.append(rec)
             if progress:
                 status = (f"rms_last_third={rec['rms_error_last_third']:.4g}"
@@ -568,80 +500,3 @@ def plot_overlay(table, scenario, ax=None):
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     return ax
-
-
-def compare_main(out="out/compare", T=60.0, quiet=False):
-    """``python -m adaptive_nn_control compare``: the paper's comparison, files into ``out``.
-
-    Parameters
-    ----------
-    out : str or os.PathLike
-        Output folder, checked (and created if missing) before the runs.
-    T : float
-        Final time in s (the effectiveness loss happens at ``T / 2``), from
-        one step of the 0.01 s grid to
-        :data:`~adaptive_nn_control.studies.output.MAX_FINAL_TIME`.
-    quiet : bool
-        Print nothing.
-
-    Returns
-    -------
-    table : ComparisonTable
-        The exported records (as in ``comparison.json``).
-
-    Notes
-    -----
-    Writes ``comparison.md``, ``.csv``, ``.json``, one ``overlay_<scenario>.png``
-    per scenario, then ``summary.json`` (the verdict and the record of the run:
-    run id, arguments, versions, engines, times, and every file with its
-    SHA-256). The files are moved into place only when all are written (see
-    :mod:`~adaptive_nn_control.studies.output`): a run that fails or is
-    interrupted leaves the folder as it was.
-    """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .output import GRID_DT, RunOutput, check_final_time
-
-    T = check_final_time(T)
-    scenarios = paper_scenarios(t_loss=T / 2)
-    overlays = {sc.name: f"overlay_{sc.name}.png" for sc in scenarios}
-    names = ("comparison.md", "comparison.csv", "comparison.json", *overlays.values())
-    with RunOutput(out, "compare", {"T": T, "quiet": bool(quiet)}, names=names) as run:
-        t = np.linspace(0.0, T, int(round(T / GRID_DT)) + 1)
-        xd, xd_dot = paper_reference(t)
-        table = run_comparison(scenarios, paper_controller_specs(), t,
-                               np.vstack([xd, xd_dot]), [0.5, -0.5],
-                               progress=None if quiet else print)
-        clean = _export(table)
-        run.write_text("comparison.md", _comparison_markdown(clean, T, run.run_id))
-        run.write_text("comparison.csv", clean.to_csv())
-        run.write_text("comparison.json", clean.to_json())
-        for sc, name in overlays.items():
-            fig, ax = plt.subplots(figsize=(8, 4))
-            plot_overlay(table, sc, ax=ax)
-            run.write_figure(fig, name, dpi=110)
-        engines = sorted({r["engine"] for r in clean if r.get("engine")})
-        run.commit({"final_time_s": T, "verdict": verdict(clean),
-                    "failed": [f"{r['controller']} / {r['scenario']}: {r['message']}"
-                               for r in clean if not r["success"]]}, engine=engines)
-    if not quiet:
-        print(clean.to_markdown())
-        print("\n".join(verdict(clean)))
-        print(f"wrote {run.path}/{', '.join(names[:3])}, overlay_*.png, summary.json "
-              f"(run {run.run_id})")
-    return clean
-
-
-def _comparison_markdown(clean, T, run_id):
-    """The text of ``comparison.md``: verdicts, then every metric."""
-    return "".join([
-        f"# Comparison on the paper's example (T = {T:g} s)\n\n",
-        f"Run `{run_id}` (summary.json lists the files of this run).\n\n",
-        "## Verdict (RMS of |e| over the last third)\n\n",
-        "Against the model-based baselines (lqr, gainsched-lqr):\n\n",
-        "\n".join(verdict(clean, rivals=("lqr", "gainsched-lqr"))) + "\n\n",
-        "Against every controller, ablations included:\n\n",
-        "\n".join(verdict(clean)) + "\n\n## All metrics\n\n",
-        clean.to_markdown()])

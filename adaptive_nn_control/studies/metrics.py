@@ -28,6 +28,7 @@ __all__ = [
     "TrackingMetrics",
     "chattering_index",
     "control_energy",
+    "peak_control",
     "iae",
     "ise",
     "itae",
@@ -289,6 +290,31 @@ def control_energy(t, u):
     return float(trapezoid(np.sum(u * u, axis=0), t))
 
 
+def peak_control(t, u):
+    """Largest magnitude of any control channel over the run, ``max_k max_i |u_i(t_k)|``.
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+        Strictly increasing times (any spacing).
+    u : array_like, shape (T,) or (m, T)
+        Control signals, one row per channel.
+
+    Returns
+    -------
+    float
+        In units of ``u``: what an actuator must deliver at least once.
+
+    Examples
+    --------
+    >>> float(peak_control([0.0, 1.0, 2.0], [[1.0, -3.0, 2.0], [0.5, 0.5, 0.5]]))
+    3.0
+    """
+    t = _as_time(t)
+    u = _as_signal(u, t, "u")
+    return float(np.max(np.abs(u)))
+
+
 def chattering_index(t, u):
     """Total variation of the control per second of the run.
 
@@ -405,9 +431,9 @@ class TrackingMetrics:
         :func:`rms_error` over :attr:`last_third`.
     peak_error : float
         :func:`peak_error` over the whole run.
-    control_energy, chattering_index : float
-        See :func:`control_energy` and :func:`chattering_index`; NaN when no
-        control was given.
+    control_energy, peak_control, chattering_index : float
+        See :func:`control_energy`, :func:`peak_control` and
+        :func:`chattering_index`; NaN when no control was given.
     settling_time : float
         :func:`settling_time` with band :attr:`settle_band`; ``inf`` when the
         error never settled (never NaN).
@@ -426,6 +452,7 @@ class TrackingMetrics:
     rms_error_last_third: float
     peak_error: float
     control_energy: float
+    peak_control: float
     chattering_index: float
     settling_time: float
     settle_band: float
@@ -511,6 +538,7 @@ def tracking_metrics(t, e, u=None, *, settle_tol=0.05, settle_scale=None):
         rms_error_last_third=rms_error(t, e, window=last_third),
         peak_error=peak_error(t, e),
         control_energy=math.nan if u is None else control_energy(t, u),
+        peak_control=math.nan if u is None else peak_control(t, u),
         chattering_index=math.nan if u is None else chattering_index(t, u),
         settling_time=settling_time(t, e, tol, scale=settle_scale),
         settle_band=band,

@@ -1,0 +1,123 @@
+"""What the studies share: the aggressiveness levels, the builders' classes, the solvers.
+
+The builders are small module-level classes (not closures), so a study
+pickles and its runs can go to a process pool.
+"""
+
+import numpy as np
+
+from ...law.controller import NeuralSMCController
+from ..baselines import fixed_smc_baseline, neural_no_sliding_baseline
+from ..compare import with_effectiveness_loss
+
+__all__ = ["LEVELS", "QUICK_LEVELS", "LQR_SOLVER", "FIXED_SMC_SOLVER", "scaled_gains",
+           "NeuralBuild", "LQRBuild", "fixed_psi", "effectiveness_loss", "Sinusoids"]
+
+#: Aggressiveness levels of the effort sweep: multipliers of the nominal
+#: tuning, a factor 2 apart, from a quarter to sixteen times.
+LEVELS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
+
+#: The levels of ``--quick`` (tests): three, a factor 4 apart.
+QUICK_LEVELS = (0.25, 1.0, 4.0)
+
+#: LQR is smooth: a high-order method at a tight tolerance.
+LQR_SOLVER = {"method": "RK45", "rtol": 1e-6, "atol": 1e-8}
+
+#: The no-learning SMC's bounds cover a frozen model: large, so its switching
+#: is smooth (``sliding='smooth'``) and its solver stiff.
+FIXED_SMC_SOLVER = {"method": "BDF", "rtol": 1e-3, "atol": 1e-6}
+
+
+def scaled_gains(ctrl_kwargs, level):
+    """``k`` and ``c`` of the neural law times the level (both sliding poles scale)."""
+    kw = dict(ctrl_kwargs)
+    for key in ("c", "k"):
+        v = np.asarray(kw.get(key, 1.0), dtype=float) * level
+        kw[key] = float(v) if v.ndim == 0 else v
+    return kw
+
+
+class NeuralBuild:
+    """``build(scenario, level)`` of a neural controller and its ablations.
+
+    ``make(plant, name, **kwargs) -> NeuralSMCController`` builds the
+    plant's neural controller; ``variant`` is ``'exact'``, ``'smooth'``,
+    ``'no-sliding'`` or ``'fixed-smc'`` (the latter with ``domain``, the box
+    over which its fixed bounds cover the prior's error against the
+    designer's model).
+    """
+
+    def __init__(self, make, name, kwargs, variant="exact", domain=None):
+        self.make, self.name, self.kwargs = make, name, dict(kwargs)
+        self.variant, self.domain = variant, domain
+
+    def __call__(self, sc, level):
+        kw = scaled_gains(self.kwargs, level)
+        if self.variant == "smooth":
+            kw["sliding"] = "smooth"
+        ctrl = self.make(sc.plant, name=self.name, **kw)
+        if self.variant == "no-sliding":
+            return neural_no_sliding_baseline(ctrl, name=self.name)
+        if self.variant == "fixed-smc":
+            return fixed_smc_baseline(ctrl, fixed_psi(ctrl, sc.model, *self.domain),
+                                      name=self.name, sliding="smooth")
+        return ctrl
+
+
+class LQRBuild:
+    """``build(scenario, level)`` of LQR (``baseline = lqr_baseline``) or gain-scheduled LQR.
+
+    ``Q`` and ``Qi`` are multiplied by ``level ** 2`` against ``R``.
+    """
+
+    def __init__(self, baseline, Q, Qi, R, **kwargs):
+        self.baseline, self.Q, self.Qi, self.R = baseline, Q, Qi, R
+        self.kwargs = kwargs
+
+    def __call__(self, sc, level):
+        w = level ** 2
+        return self.baseline(sc.model, Q=w * np.asarray(self.Q, float),
+                             Qi=w * np.asarray(self.Qi, float), R=self.R, **self.kwargs)
+
+
+def fixed_psi(neural, model, lower, upper, num=41):
+    """Fixed bounds for the no-learning SMC: its prior's error against the designer's model.
+
+    The largest ``|f_model - f_hat|`` and ``|G_model - G_hat|`` at the
+    networks' prior weights over a grid of the box ``[lower, upper]``.
+    """
+    if not isinstance(neural, NeuralSMCController):
+        raise TypeError(f"neural: expected a NeuralSMCController; received "
+                        f"{type(neural).__name__}")
+    n = neural.law.n
+    num = num if n <= 2 else 9
+    axes = [np.linspace(lo, hi, num) for lo, hi in zip(lower, upper)]
+    X = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
+    psi = np.zeros((n, n + 1))
+    for x in X:
+        f_hat, G_hat = neural.estimates(x)
+        psi[:, 0] = np.maximum(psi[:, 0], np.abs(model.f(0.0, x, model.params) - f_hat))
+        psi[:, 1:] = np.maximum(psi[:, 1:], np.abs(model.G(0.0, x, model.params) - G_hat))
+    return psi
+
+
+def effectiveness_loss(truth, t_loss, factor=0.7):
+    """The truth plant whose G drops to ``factor`` of itself at ``t_loss``."""
+    return with_effectiveness_loss(truth, t_loss, factor)
+
+
+class Sinusoids:
+    """``reference(t) -> (xd, xd_dot)``: ``xd_i = offset_i + a_i sin(w_i t + phase_i)``."""
+
+    def __init__(self, amplitude, omega, phase=0.0, offset=0.0):
+        self.a = np.asarray(amplitude, float)
+        n = self.a.size
+        self.w = np.broadcast_to(np.asarray(omega, float), (n,)).copy()
+        self.phase = np.broadcast_to(np.asarray(phase, float), (n,)).copy()
+        self.offset = np.broadcast_to(np.asarray(offset, float), (n,)).copy()
+
+    def __call__(self, t):
+        t = np.asarray(t, float)
+        arg = self.w[:, None] * t + self.phase[:, None]
+        return (self.offset[:, None] + self.a[:, None] * np.sin(arg),
+                (self.a * self.w)[:, None] * np.cos(arg))

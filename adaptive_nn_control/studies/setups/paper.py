@@ -1,0 +1,140 @@
+"""The paper's example (47) as a comparison study.
+
+Scenarios: ``truth-known`` (the baselines designed on the true model),
+``model-mismatch`` (the designer's A and B off by 30% per entry),
+``effectiveness-loss`` (G drops to 0.7 of itself half-way) and
+``wide-range`` (twice the paper's reference amplitudes, x up to 6, where
+w3 is three times and w5 half its value at the origin, with the true
+model: only the linearization is poor).
+"""
+
+import numpy as np
+
+from ...plants import PAPER_A, paper_plant
+from ..baselines import gainsched_lqr_baseline, lqr_baseline
+from ..compare import ControllerSpec, Scenario, scaled_model
+from ..effort import Study
+from ..paper import _check_margin, paper_controller, paper_reference
+from ..._checks import real_array, real_scalar
+from .common import (FIXED_SMC_SOLVER, LEVELS, LQR_SOLVER, QUICK_LEVELS, LQRBuild,
+                     NeuralBuild, Sinusoids, effectiveness_loss)
+
+__all__ = ["PAPER_MISMATCH", "COMPARE_NEURAL", "paper_scenarios", "paper_controller_specs",
+           "paper_study"]
+
+#: Model mismatch of the paper's example: each entry of A and B off by 30%,
+#: alternating in sign (the designer over-estimates the diagonal of A and
+#: under-estimates its coupling, and mis-sizes every effectiveness).
+PAPER_MISMATCH = {"A": np.array([[1.3, 0.7], [0.7, 1.3]]),
+                  "B": np.array([[0.7, 1.3], [1.3, 0.7]])}
+
+#: The neural controller's nominal tuning in the comparison (the rest as in
+#: :data:`~adaptive_nn_control.PAPER_DEFAULTS`): a faster integral action
+#: (c = 5) and a wider boundary layer (eps = 2) than the reproduction's;
+#: k = 1. The effort sweep scales k and c together.
+COMPARE_NEURAL = {"c": 5.0, "eps": 2.0}
+
+#: The wide-range reference: twice the paper's amplitudes.
+WIDE_REFERENCE = Sinusoids([6.0, 4.0], [0.5, 0.3], [0.0, 0.5])
+
+
+def paper_scenarios(t_loss=30.0, loss_factor=0.7):
+    """The four scenarios of the paper's example (see the module documentation)."""
+    t_loss = real_scalar(t_loss, "t_loss", "a time (a number)", finite=False)
+    loss_factor = real_scalar(loss_factor, "loss_factor", "a finite value > 0")
+    if not loss_factor > 0:
+        raise ValueError(f"loss_factor: expected a finite value > 0; received {loss_factor!r}")
+    truth = paper_plant()
+    mism = scaled_model(truth, A=PAPER_A * PAPER_MISMATCH["A"], G_scale=PAPER_MISMATCH["B"])
+    return [
+        Scenario("truth-known", truth, truth, "baselines designed on the true model (47)"),
+        Scenario("model-mismatch", truth, mism,
+                 "designer's A and B off by 30% per entry (PAPER_MISMATCH)"),
+        Scenario("effectiveness-loss", effectiveness_loss(truth, t_loss, loss_factor), truth,
+                 f"G drops to {loss_factor:g} of nominal at t = {t_loss:g} s"),
+        Scenario("wide-range", truth, truth,
+                 "reference of twice the amplitude (x up to 6, z up to 4), true model",
+                 reference=WIDE_REFERENCE),
+    ]
+
+
+def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_points=None,
+                           domain=((-4.0, -4.0), (4.0, 4.0)), neural_kwargs=None,
+                           levels=LEVELS):
+    """The six controllers of the comparison, for the paper's plant.
+
+    - ``neural``: :func:`paper_controller` with bounds widened to admit a
+      30% effectiveness loss (lower margin 0.35) and :data:`COMPARE_NEURAL`
+      (``neural_kwargs`` replaces it); level a: ``k = a``, ``c = 5 a``.
+    - ``neural-smooth``: the same with ``sliding='smooth'`` (not in the
+      paper; its ultimate bound has the smoothing residual).
+    - ``neural-no-sliding``: the neural law without its sliding term.
+    - ``fixed-smc``: the neural law with no learning, psi fixed at the prior
+      model's error against the designer's model over ``domain``, smooth
+      switching and BDF (with bounds that large the paper-exact switching
+      needs about 1e4 evaluations per simulated second).
+    - ``lqr``: :func:`lqr_baseline` at the origin; level a: ``a^2 Q``,
+      ``a^2 Qi`` against R.
+    - ``gainsched-lqr``: :func:`gainsched_lqr_baseline` scheduled on x.
+
+    LQR weights (Bryson's rule: 0.05 of state error, 0.05 s of integrated
+    error, 30 units of input): ``Q = diag(400, 400)``, ``Qi = diag(400, 400)``,
+    ``R = diag(1/900, 1/900)``, unless ``lqr_weights = (Q, Qi, R)``.
+    """
+    if lqr_weights is not None:
+        if not isinstance(lqr_weights, (list, tuple)) or len(lqr_weights) != 3:
+            raise ValueError(f"lqr_weights: expected a triple (Q, Qi, R); received "
+                             f"{lqr_weights!r}")
+    Q, Qi, R = lqr_weights or ([400.0, 400.0], [400.0, 400.0], [1 / 900, 1 / 900])
+    _check_margin(bound_margin, "bound_margin")
+    dom = real_array(domain, "domain", "((x_lo, z_lo), (x_hi, z_hi))", finite=True)
+    if dom.shape != (2, 2) or not np.all(dom[0] < dom[1]):
+        raise ValueError(f"domain: expected ((x_lo, z_lo), (x_hi, z_hi)) with lower < upper; "
+                         f"received {domain!r}")
+    if neural_kwargs is not None and not isinstance(neural_kwargs, dict):
+        raise TypeError(f"neural_kwargs: expected a dict of paper_controller keywords; "
+                        f"received {type(neural_kwargs).__name__}")
+    nkw = dict(COMPARE_NEURAL if neural_kwargs is None else neural_kwargs,
+               bound_margin=bound_margin)
+    if sched_points is None:
+        points = np.linspace(-6.0, 6.0, 7)
+    else:
+        points = real_array(sched_points, "sched_points", "a 1-D array of values of x",
+                            finite=True)
+        if points.ndim != 1 or points.size < 2 or np.unique(points).size != points.size:
+            raise ValueError(f"sched_points: expected at least 2 distinct values of x (1-D); "
+                             f"received {sched_points!r}")
+    knob_nn, knob_lqr = "k and c times the level", "Q and Qi times the level squared"
+
+    def neural(label, variant, solver=None, **extra):
+        return ControllerSpec(label, NeuralBuild(paper_controller, label.replace("-", "_"),
+                                                 nkw, variant, **extra),
+                              **({} if solver is None else {"solver": solver}),
+                              levels=levels, knob=knob_nn,
+                              uses_model=variant == "fixed-smc")
+
+    return [
+        neural("neural", "exact"),
+        neural("neural-smooth", "smooth"),
+        neural("neural-no-sliding", "no-sliding"),
+        neural("fixed-smc", "fixed-smc", FIXED_SMC_SOLVER, domain=tuple(map(tuple, dom))),
+        ControllerSpec("lqr", LQRBuild(lqr_baseline, Q, Qi, R), LQR_SOLVER, levels=levels,
+                       knob=knob_lqr),
+        ControllerSpec("gainsched-lqr", LQRBuild(gainsched_lqr_baseline, Q, Qi, R,
+                                                 points=points, sched_states=("x",)),
+                       LQR_SOLVER, levels=levels, knob=knob_lqr),
+    ]
+
+
+def paper_study(T=60.0, quick=False):
+    """The paper's example as a :class:`~adaptive_nn_control.studies.effort.Study`.
+
+    ``quick``: three levels instead of seven (for tests); ``T`` the horizon
+    (the effectiveness loss at ``T / 2``).
+    """
+    T = real_scalar(T, "T", "a final time > 0 (s)", low=0.0, strict=True)
+    levels = QUICK_LEVELS if quick else LEVELS
+    return Study("paper", paper_scenarios(t_loss=T / 2), paper_controller_specs(levels=levels),
+                 paper_reference, (0.5, -0.5), T,
+                 description="the paper's example (47), reference x_d = 3 sin(0.5 t), "
+                             "z_d = 2 sin(0.3 t + 0.5)")
