@@ -61,7 +61,8 @@ from .plants.demo import (
 )
 
 # -- references -------------------------------------------------------------
-from .studies.references import command_filter, command_filter_initial_state, sample_reference, sinusoid
+from .studies.references import (Sinusoid, command_filter, command_filter_initial_state,
+                                 sample_reference, sinusoid)
 
 # -- metrics ----------------------------------------------------------------
 from .studies.metrics import (
@@ -71,6 +72,7 @@ from .studies.metrics import (
     iae,
     ise,
     itae,
+    peak_control,
     peak_error,
     response_metrics,
     rms_error,
@@ -88,6 +90,11 @@ from .studies.baselines import (
 )
 from .studies.compare import ComparisonTable, ControllerSpec, Scenario, run_comparison
 
+# -- effort-matched comparisons: Pareto fronts, equal-effort verdicts, the ready studies --
+from .studies.effort import EffortTable, Study, effort_sweep
+from .studies.pareto import Front, compare_fronts, pareto_front
+from .studies.setups import STUDIES, paper_study
+
 # -- parameter sweeps and Monte Carlo (any concurrent.futures executor, Dask too) --
 from .sim import sweep
 from .sim.sweep import SweepError, SweepTable, run_sweep
@@ -97,7 +104,7 @@ from .studies.paper_sweep import paper_scenario
 from .studies.plotting import plot_approximation, plot_tracking, save_figure
 
 # -- Lyapunov analysis -----------------------------------------------------
-from .law.analysis import UUBBound, best_weights, uub_bound
+from .law.analysis import UUBBound, best_weights, smooth_residual, uub_bound
 
 # -- the controller ------------------------------------------------------
 from .law.controller import (
@@ -133,20 +140,24 @@ __all__ = [
     "RIGID_BODY_DOMAIN", "SHORT_PERIOD_DOMAIN", "rigid_body_bounds", "rigid_body_plant",
     "short_period_bounds", "short_period_plant",
     # references
-    "command_filter", "command_filter_initial_state", "sample_reference", "sinusoid",
+    "Sinusoid", "command_filter", "command_filter_initial_state", "sample_reference",
+    "sinusoid",
     # metrics
     "TrackingMetrics", "chattering_index", "control_energy", "iae", "ise", "itae",
-    "peak_error", "response_metrics", "rms_error", "settling_time", "tracking_metrics",
+    "peak_control", "peak_error", "response_metrics", "rms_error", "settling_time", "tracking_metrics",
     # baselines and comparisons
     "fixed_smc_baseline", "gainsched_lqr_baseline", "lqr_baseline", "model_feedforward",
     "neural_no_sliding_baseline", "ComparisonTable", "ControllerSpec", "Scenario",
     "run_comparison",
+    # effort-matched comparisons
+    "EffortTable", "Study", "effort_sweep", "Front", "compare_fronts", "pareto_front",
+    "STUDIES", "paper_study",
     # sweeps
     "sweep", "SweepError", "SweepTable", "run_sweep", "paper_scenario",
     # figures
     "plot_approximation", "plot_tracking", "save_figure",
     # analysis
-    "UUBBound", "best_weights", "uub_bound",
+    "UUBBound", "best_weights", "smooth_residual", "uub_bound",
     # controller
     "ANTI_WINDUP_RULES", "NeuralSMCController", "check_in_domain", "closed_loop",
     "closed_loop_initial_state", "create_neural_smc_iosystem",

@@ -1,4 +1,4 @@
-"""Command line: ``python -m adaptive_nn_control reproduce|compare|bench``.
+"""Command line: ``python -m adaptive_nn_control reproduce|compare|readme|bench``.
 
 Exit status: 0 when the command is done; 2 for bad usage (an unknown command
 or option, or an argument the command refuses, such as ``--T 0`` or an
@@ -31,10 +31,21 @@ def _parser():
     rep = sub.add_parser("reproduce", help="reproduce the paper's example (default)")
     rep.add_argument("--out", default="out", help="output folder (default ./out)")
     rep.add_argument("--T", type=float, default=60.0, help=t_help)
-    cmp_ = sub.add_parser("compare", help="neural controller against LQR, gain scheduling "
-                                          "and ablations, on three scenarios")
+    cmp_ = sub.add_parser("compare", help="effort-matched comparison: the neural controller "
+                                          "against LQR, gain scheduling and ablations, "
+                                          "Pareto fronts on three plants")
     cmp_.add_argument("--out", default="out/compare", help="output folder (default ./out/compare)")
-    cmp_.add_argument("--T", type=float, default=60.0, help=t_help)
+    cmp_.add_argument("--T", type=float, default=None,
+                      help=f"final time in s for every study, {GRID_DT:g} to "
+                           f"{MAX_FINAL_TIME:g} (default: each study's own)")
+    cmp_.add_argument("--quick", action="store_true",
+                      help="three aggressiveness levels instead of seven")
+    cmp_.add_argument("--studies", nargs="+", default=None,
+                      help="which plants (default all: paper short-period rigid-body)")
+    cmp_.add_argument("--json", default=None, dest="json_path",
+                      help="also write the compact result file (docs/results/compare.json)")
+    sub.add_parser("readme", help="rewrite the README's generated tables from the result "
+                                  "files in docs/results/ (run in the project's folder)")
     sub.add_parser("bench", add_help=False,
                    help="benchmark: every path's cost, start-up, solvers, scaling, memory, "
                         "sweeps (options: bench --help)")
@@ -48,8 +59,16 @@ def _reproduce(args):
 
 
 def _compare(args):
-    from .studies.compare import compare_main
-    compare_main(out=args.out, T=args.T)
+    from .studies.compare_command import compare_main
+    compare_main(out=args.out, T=args.T, quick=args.quick, studies=args.studies,
+                 json_path=args.json_path)
+    return 0
+
+
+def _readme(args):
+    from .studies.readme import update
+    names = update("README.md", ".")
+    print(f"wrote the blocks {names} of README.md")
     return 0
 
 
@@ -99,7 +118,7 @@ def main(argv=None):
         return _exit_status(exc)
     if args.command is None:                   # no command: reproduce, with its defaults
         args = _parser().parse_args(["reproduce"])
-    job = {"reproduce": _reproduce, "compare": _compare}[args.command]
+    job = {"reproduce": _reproduce, "compare": _compare, "readme": _readme}[args.command]
     return _run(args.command, lambda: job(args))
 
 

@@ -29,3 +29,30 @@ def test_readme_performance_table_is_the_committed_results():
     block = text.split(TABLE_START, 1)[1].split(TABLE_END, 1)[0]
     assert block.strip() == performance_table(now, before).strip()
     assert now["quick"] is False and before["quick"] is False
+
+
+def test_every_generated_readme_block_is_the_committed_results():
+    """Each block between its markers is rendered from docs/results/ by `readme`, never typed."""
+    from adaptive_nn_control.studies import readme
+    root = pathlib.Path(__file__).parent.parent
+    text = (root / "README.md").read_text()
+    for name in readme.BLOCKS:
+        start, end = readme.start_marker(name), readme.end_marker(name)
+        assert text.count(start) == 1 and text.count(end) == 1, name
+        block = text.split(start, 1)[1].split(end, 1)[0]
+        assert block.strip() == readme.render(name, root).strip(), name
+
+
+def test_the_comparison_result_file_is_a_full_run():
+    """The committed compare.json is the default comparison (seven levels, every plant)."""
+    import json
+
+    from adaptive_nn_control.studies.setups import STUDIES
+    from adaptive_nn_control.studies.setups.common import LEVELS
+    root = pathlib.Path(__file__).parent.parent
+    res = json.loads((root / "docs/results/compare.json").read_text())
+    assert res["quick"] is False
+    assert list(res["studies"]) == list(STUDIES)
+    for st in res["studies"].values():
+        assert all(c["levels"] == list(LEVELS) for c in st["controllers"].values())
+        assert len(st["scenarios"]) == 4

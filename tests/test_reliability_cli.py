@@ -29,7 +29,7 @@ import pytest
 import adaptive_nn_control as anc
 from adaptive_nn_control import cli
 from adaptive_nn_control.sim.simulate import SimulationError
-from adaptive_nn_control.studies import bench, compare, output
+from adaptive_nn_control.studies import bench, compare_command, output
 from adaptive_nn_control.studies import reproduce as reproduce_mod
 from adaptive_nn_control.studies.output import (RunOutput, UsageError, atomic_write_text,
                                                 check_final_time, check_output_file)
@@ -90,7 +90,7 @@ CASES = [
          T_MSG + r"'60'$", "T"),
     case("reproduce-T-bool", lambda tmp: reproduce_mod.reproduce(tmp, T=True), TE,
          T_MSG + r"True$", "T"),
-    case("compare-T-below-one-step", lambda tmp: compare.compare_main(tmp, T=0.004), VE,
+    case("compare-T-below-one-step", lambda tmp: compare_command.compare_main(tmp, T=0.004), VE,
          T_MSG + r"0\.004$", "T"),
     case("check_final_time-names-the-option", lambda tmp: check_final_time(0.0, "--T"), VE,
          r"^--T: expected a final time in s of at least 0\.01", "--T"),
@@ -98,7 +98,7 @@ CASES = [
     case("reproduce-out-is-a-file", lambda tmp: reproduce_mod.reproduce(a_file(tmp), T=2),
          VE, r"^out: expected a folder; received '.*a_file', which is a file$", "out"),
     case("compare-out-under-a-file",
-         lambda tmp: compare.compare_main(a_file(tmp) / "sub", T=2), VE,
+         lambda tmp: compare_command.compare_main(a_file(tmp) / "sub", T=2), VE,
          r"^out: expected a folder that exists or can be created; received '.*a_file/sub' "
          r"\(cannot create it: not a directory\)$", "out"),
     case("reproduce-out-in-proc", lambda tmp: reproduce_mod.reproduce("/proc", T=2), VE,
@@ -113,9 +113,15 @@ CASES = [
     case("reproduce-summary-json-is-a-folder", lambda tmp: reproduce_mod.reproduce(
         with_folder_named(tmp, "summary.json"), T=2), VE,
          r"^out: expected no folder named 'summary\.json' in the output folder", "out"),
-    case("compare-csv-is-a-folder", lambda tmp: compare.compare_main(
-        with_folder_named(tmp, "comparison.csv"), T=2), VE,
-         r"^out: expected no folder named 'comparison\.csv' in the output folder", "out"),
+    case("compare-csv-is-a-folder", lambda tmp: compare_command.compare_main(
+        with_folder_named(tmp, "effort_runs.csv"), T=2), VE,
+         r"^out: expected no folder named 'effort_runs\.csv' in the output folder", "out"),
+    case("compare-unknown-study", lambda tmp: compare_command.compare_main(
+        tmp, T=2, studies=["paper", "moon"]), UsageError,
+         r"^studies: expected names from \['paper'", "studies"),
+    case("compare-json-in-proc", lambda tmp: compare_command.compare_main(
+        tmp, T=2, json_path="/proc/c.json"), VE,
+         r"^json_path: expected a folder this user can write to", "json_path"),
     case("RunOutput-unannounced-file",
          lambda tmp: run_output(tmp, names=("a.txt",)).write_text("b.txt", "x"), VE,
          r"^name: expected one of the files announced \['a\.txt'\]; received 'b\.txt'$",
@@ -140,7 +146,7 @@ def no_run(monkeypatch):
         raise AssertionError("the command ran before checking its arguments")
 
     monkeypatch.setattr(reproduce_mod, "paper_example", ran)
-    monkeypatch.setattr(compare, "run_comparison", ran)
+    monkeypatch.setattr(compare_command, "effort_sweep", ran)
     monkeypatch.setattr(bench, "run_benchmark", ran)
 
 
@@ -282,20 +288,24 @@ def test_reproduce_records_its_run_and_every_file(tmp_path, capsys):
 
 def test_compare_records_its_run(tmp_path, capsys):
     out = tmp_path / "cmp"
-    assert cli.main(["compare", "--out", str(out), "--T", "0.5"]) == 0
+    assert cli.main(["compare", "--out", str(out), "--T", "0.5", "--quick", "--studies",
+                     "paper", "--json", str(tmp_path / "c.json")]) == 0
     summary = json.loads((out / "summary.json").read_text())
     run = summary["run"]
     names = [f["name"] for f in run["files"]]
-    assert names[:3] == ["comparison.md", "comparison.csv", "comparison.json"]
-    assert sorted(names[3:]) == sorted(f"overlay_{s}.png" for s in
-                                       ("truth-known", "model-mismatch", "effectiveness-loss"))
+    scen = ("truth-known", "model-mismatch", "effectiveness-loss", "wide-range")
+    assert sorted(names) == sorted(["comparison.md", "effort_runs.csv", "effort_runs.json"] + [
+        f"{kind}_paper_{s}{ext}" for s in scen for kind, ext in
+        (("pareto", ".csv"), ("pareto", ".md"), ("fronts", ".png"), ("overlay", ".png"))])
     for f in run["files"]:
         assert _sha256(out / f["name"]) == f["sha256"]
     assert run["command"] == "compare" and run["arguments"]["T"] == 0.5
     assert run["engine"] and set(run["engine"]) <= {"compiled", "python-control"}
-    assert f"Run `{run['run_id']}`" in (out / "comparison.md").read_text()
-    assert summary["final_time_s"] == 0.5 and summary["verdict"]
-    assert len(json.loads((out / "comparison.json").read_text())) == 15
+    assert summary["verdict"]["paper"].keys() == set(scen)
+    rows = json.loads((out / "effort_runs.json").read_text())
+    assert len(rows) == 4 * 6 * 3                     # scenarios x controllers x levels
+    result = json.loads((tmp_path / "c.json").read_text())
+    assert result["run"] == run["run_id"] and result["quick"] is True
 
 
 def _interrupt(*args, **kwargs):
@@ -316,7 +326,7 @@ def test_ctrl_c_in_reproduce_leaves_the_old_files_whole(tmp_path, monkeypatch, c
 def test_ctrl_c_in_compare_leaves_the_old_files_whole(tmp_path, monkeypatch, capsys):
     out = tmp_path / "cmp"
     before = _old_run(out)
-    calls, plot_overlay = [], compare.plot_overlay
+    calls, plot_overlay = [], compare_command.plot_overlay
 
     def overlay_then_interrupt(*args, **kwargs):
         calls.append(1)
@@ -324,8 +334,9 @@ def test_ctrl_c_in_compare_leaves_the_old_files_whole(tmp_path, monkeypatch, cap
             raise KeyboardInterrupt
         return plot_overlay(*args, **kwargs)
 
-    monkeypatch.setattr(compare, "plot_overlay", overlay_then_interrupt)
-    assert cli.main(["compare", "--out", str(out), "--T", "0.2"]) == 130
+    monkeypatch.setattr(compare_command, "plot_overlay", overlay_then_interrupt)
+    assert cli.main(["compare", "--out", str(out), "--T", "0.2", "--quick", "--studies",
+                     "paper"]) == 130
     assert len(calls) == 2
     assert "interrupted" in capsys.readouterr().err
     assert _snapshot(out) == before

@@ -18,6 +18,7 @@ import pytest
 import adaptive_nn_control as anc
 from adaptive_nn_control.law import gains
 from adaptive_nn_control.studies import baselines, compare
+from adaptive_nn_control.studies.setups import paper as paper_setup
 from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, MultiResolutionRBF,
                                        NormalizedGaussianRBF, TensorProductBasis)
 
@@ -740,18 +741,18 @@ CASES = [
          VE, r"^A: expected shape \(2, 2\); received shape \(3,\)", "A"),
     case("scaled_model-G_scale-nan", lambda: compare.scaled_model(
         anc.paper_plant(), G_scale=np.nan), VE, r"^G_scale: expected finite values", "G_scale"),
-    case("paper_scenarios-loss_factor", lambda: compare.paper_scenarios(loss_factor=0), VE,
+    case("paper_scenarios-loss_factor", lambda: paper_setup.paper_scenarios(loss_factor=0), VE,
          r"^loss_factor: expected a finite value > 0; received 0", "loss_factor"),
     case("paper_controller_specs-bound_margin",
-         lambda: compare.paper_controller_specs(bound_margin=2), VE,
+         lambda: paper_setup.paper_controller_specs(bound_margin=2), VE,
          r"^bound_margin: expected 0 <= margin < 1", "bound_margin"),
-    case("paper_controller_specs-domain", lambda: compare.paper_controller_specs(domain=3), VE,
+    case("paper_controller_specs-domain", lambda: paper_setup.paper_controller_specs(domain=3), VE,
          r"^domain: expected \(\(x_lo, z_lo\), \(x_hi, z_hi\)\) with lower < upper", "domain"),
     case("paper_controller_specs-sched_points",
-         lambda: compare.paper_controller_specs(sched_points=[1.0]), VE,
+         lambda: paper_setup.paper_controller_specs(sched_points=[1.0]), VE,
          r"^sched_points: expected at least 2 distinct values", "sched_points"),
     case("paper_controller_specs-lqr_weights",
-         lambda: compare.paper_controller_specs(lqr_weights=([1, 1], [1, 1])), VE,
+         lambda: paper_setup.paper_controller_specs(lqr_weights=([1, 1], [1, 1])), VE,
          r"^lqr_weights: expected a triple \(Q, Qi, R\)", "lqr_weights"),
     case("Scenario-plant", lambda: anc.Scenario("a", 3, anc.paper_plant()), TE,
          r"^plant: expected a plant block \(a control\.NonlinearIOSystem", "plant"),

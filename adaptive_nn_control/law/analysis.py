@@ -14,7 +14,20 @@ reconstruction error on a dense grid. Then
 so ``V(t) <= V(0) e^{-ct} + lambda/c (1 - e^{-ct})`` and ``|s(t)| <= sqrt(2 V(t))``;
 eventually ``|s| <= mu = sqrt(2 lambda / c)``. This holds while the state
 stays in the domain, G stays in its bounds, and the sliding term is the
-paper-exact one (the smooth variant adds its residual to lambda).
+paper-exact one.
+
+The smooth variant (``sliding='smooth'``, not in the paper) replaces
+``sgn(s_k)`` by ``tanh(s_k / delta)``; since ``|s| - s tanh(s / delta) <=
+kappa delta``, inequality (23) then holds up to a residual in each row,
+
+    r_j = kappa delta gbar_j sum_m a_jm |q_m|,   a = M^-1 (psi * |tanh(s q^T / eps)|),
+
+with ``gbar_j`` the largest magnitude the paired entry ``g_{j,p(j)}`` can
+take within its bounds and ``q = (1, u)`` the channels of the
+certainty-equivalent control. The residual is not a constant of the
+design: it grows with psi and |u|. :func:`smooth_residual` bounds its sum
+along a trajectory (with ``|tanh| <= 1``), and ``uub_bound(...,
+residual=r)`` adds it to lambda: an *a posteriori* bound for that run.
 """
 
 import numbers
@@ -22,11 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import checked_value, real_vector
+from .._checks import checked_value, real_scalar, real_vector
 
 from .gains import KAPPA
 
-__all__ = ["best_weights", "UUBBound", "uub_bound"]
+__all__ = ["best_weights", "UUBBound", "uub_bound", "smooth_residual"]
 
 
 def _state_grid(lower, upper, num):
@@ -131,6 +144,9 @@ class UUBBound:
         Best weights, reconstruction bounds and ``max(psi*, psi0)`` (12).
     lam, c, mu : float
         lambda and c of (30), and ``mu = sqrt(2 lambda / c)``.
+    residual : float
+        The smooth variant's residual included in lambda (0 for the
+        paper-exact law).
     """
 
     ctrl: object
@@ -142,6 +158,7 @@ class UUBBound:
     mu: float
     rates: np.ndarray
     gamma_psi: np.ndarray
+    residual: float = 0.0
 
     def V(self, s, xc):
         """Lyapunov function (16) at sliding variables s and controller state xc.
@@ -164,8 +181,9 @@ class UUBBound:
         """Right-hand side of (29): an upper bound on V' along a trajectory.
 
         ``-|s|^2 + kappa eps sum psibar* - sigma sum theta~^T (theta - theta0)
-        - sigma sum psi~ (psi - psi0)``, before the squares are completed, so
-        ``V(t) - V(0) <= integral of this`` is a sharp check of the law.
+        - sigma sum psi~ (psi - psi0)`` (plus the smooth variant's residual),
+        before the squares are completed, so ``V(t) - V(0) <= integral of
+        this`` is a sharp check of the law.
         """
         law = self.ctrl.law
         P = law.parse_params({**self.ctrl.params, **(params or {})})
@@ -179,6 +197,7 @@ class UUBBound:
         sig = P["sigma"]
         k = P["k"] if s.ndim == 1 else P["k"][:, None]
         return (-np.sum(k * s * s, axis=0) + KAPPA * P["eps"] * self.psibar_star.sum()
+                + self.residual
                 - sig * np.sum(th_err * (theta - col(law.theta0)), axis=0)
                 - sig * np.sum(psi_err * (psi - col(P["psi0"].ravel())), axis=0))
 
@@ -188,11 +207,60 @@ class UUBBound:
         return V0 * decay + self.lam / self.c * (1.0 - decay)
 
 
-def uub_bound(ctrl, f, G, lower, upper, params=None, num=None):
+def smooth_residual(ctrl, psi, u_ce, params=None):
+    """The largest total residual ``sum_j r_j`` of the smooth variant over samples of a run.
+
+    Parameters
+    ----------
+    ctrl : NeuralSMCController
+        With ``sliding='smooth'``.
+    psi : array_like, shape (n * (n + 1), T) or (n, n + 1, T)
+        The adaptive bounds along the run (``ctrl.psi(xc)`` of its states).
+    u_ce : array_like, shape (n, T)
+        The certainty-equivalent control along the run (the ``u_ce[k]``
+        outputs of a controller built with ``diagnostics=True``).
+    params : dict, optional
+        Overrides of the controller's params (``delta``).
+
+    Returns
+    -------
+    float
+        ``max_t kappa delta sum_j gbar_j sum_m (M^-1 psi(t))_jm |q_m(t)|``,
+        an upper bound of the residual along the samples (``|tanh| <= 1``).
+    """
+    _check_ctrl(ctrl)
+    law = ctrl.law
+    if law.sliding != "smooth":
+        raise ValueError(f"ctrl: expected a controller with sliding='smooth'; received one "
+                         f"with sliding={law.sliding!r} (the paper-exact law has no residual)")
+    n = law.n
+    P = law.parse_params({**ctrl.params, **(params or {})})
+    u = np.asarray(u_ce, dtype=float)
+    if u.ndim == 1:
+        u = u[:, None]
+    if u.shape[0] != n or not np.all(np.isfinite(u)):
+        raise ValueError(f"u_ce: expected finite values of shape ({n}, T); received shape "
+                         f"{u.shape}")
+    ps = np.asarray(psi, dtype=float).reshape(n, n + 1, -1)
+    if ps.shape[2] != u.shape[1] or not np.all(np.isfinite(ps)):
+        raise ValueError(f"psi: expected finite values of shape ({n * (n + 1)}, "
+                         f"{u.shape[1]}) matching u_ce; received shape {np.shape(psi)}")
+    q = np.abs(np.vstack([np.ones((1, u.shape[1])), u]))             # |q_m(t)|
+    a = np.einsum("kj,jmt->kmt", law.Minv, np.maximum(ps, 0.0))      # M^-1 psi, |tanh| <= 1
+    b = np.einsum("kmt,mt->kt", a, q)                                # sum_m a_km |q_m|
+    rows = np.arange(n)
+    paired = (law.G_lower[rows, law.pairing], law.G_upper[rows, law.pairing])
+    gbar = np.maximum(np.abs(paired[0]), np.abs(paired[1]))
+    return float(np.max(KAPPA * P["delta"] * gbar @ b))
+
+
+def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
     """theta*, psi*, lambda, c and mu of a controller on a known truth.
 
     Every adaptation rate (networks and psi) must be > 0, since V divides
-    by them, and sigma must be > 0 for c > 0.
+    by them, and sigma must be > 0 for c > 0. The sliding term must be
+    the paper-exact one, or the smooth variant with its ``residual``
+    (from :func:`smooth_residual` of a run), which is added to lambda.
 
     Parameters
     ----------
@@ -203,12 +271,28 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None):
         Domain Omega.
     params : dict, optional
         Overrides of the controller's params.
+    residual : float, optional
+        For ``sliding='smooth'`` (required there, refused otherwise): the
+        bound on the residual, e.g. ``smooth_residual(ctrl, psi, u_ce)``.
 
     Returns
     -------
     UUBBound
     """
     _check_ctrl(ctrl)
+    sliding = ctrl.law.sliding
+    if sliding == "off":
+        raise ValueError("ctrl: its sliding term is off, so no ultimate bound holds (the "
+                         "Lyapunov argument needs (23))")
+    if sliding == "smooth" and residual is None:
+        raise ValueError("residual: the smooth variant's bound needs the residual of its "
+                         "tanh switching; pass residual=smooth_residual(ctrl, psi, u_ce) "
+                         "of a run")
+    if sliding == "exact" and residual is not None:
+        raise ValueError(f"residual: the paper-exact law has no residual; received "
+                         f"{residual!r}")
+    residual = 0.0 if residual is None else real_scalar(residual, "residual",
+                                                        "a finite number >= 0", low=0.0)
     if params is not None and not isinstance(params, dict):
         raise TypeError(f"params: expected a dict of overrides; received "
                         f"{type(params).__name__}")
@@ -222,10 +306,10 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None):
     theta_star, psi_star = best_weights(ctrl, f, G, lower, upper, num=num)
     psibar = np.maximum(psi_star, P["psi0"])
     sigma = P["sigma"]
-    lam = (KAPPA * P["eps"] * psibar.sum()
+    lam = (KAPPA * P["eps"] * psibar.sum() + residual
            + 0.5 * sigma * (np.sum((theta_star - law.theta0) ** 2)
                             + np.sum((psibar - P["psi0"]) ** 2)))
     c = min(2.0 * P["k"].min(), sigma * min(rates.min(), gpsi.min()))
     return UUBBound(ctrl=ctrl, theta_star=theta_star, psi_star=psi_star, psibar_star=psibar,
                     lam=float(lam), c=float(c), mu=float(np.sqrt(2 * lam / c)),
-                    rates=rates, gamma_psi=gpsi)
+                    rates=rates, gamma_psi=gpsi, residual=residual)

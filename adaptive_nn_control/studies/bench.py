@@ -48,6 +48,7 @@ from scipy.integrate import solve_ivp
 
 from .._numba import borrowed
 from ..sim.loop import rhs as loop_rhs
+from . import readme as _readme
 from .output import atomic_write_text, check_output_file
 
 __all__ = ["run_benchmark", "main", "performance_table", "update_readme"]
@@ -525,8 +526,8 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True, startup=Tru
 
 
 #: Markers around the generated performance table in the README.
-TABLE_START = "<!-- performance table: written by `python -m adaptive_nn_control bench --table` -->"
-TABLE_END = "<!-- end of performance table -->"
+TABLE_START = _readme.start_marker("performance table")
+TABLE_END = _readme.end_marker("performance table")
 
 
 def _f(v, fmt):
@@ -599,11 +600,7 @@ def performance_table(now, before=None):
 
 def update_readme(readme, now, before=None):
     """``readme``'s text with the performance table between the markers replaced."""
-    if TABLE_START not in readme or TABLE_END not in readme:
-        raise ValueError(f"readme: expected the markers {TABLE_START!r} and {TABLE_END!r}")
-    head, rest = readme.split(TABLE_START, 1)
-    _, tail = rest.split(TABLE_END, 1)
-    return head + TABLE_START + "\n" + performance_table(now, before) + TABLE_END + tail
+    return _readme.replace_block(readme, "performance table", performance_table(now, before))
 
 
 def main(argv=None):

@@ -153,8 +153,8 @@ class FrontComparison:
     overlap : (float, float) or None
         The range of effort both fronts cover.
     efforts, ratio : ndarray
-        A geometric grid over ``overlap`` and ``error_a / error_b`` on it
-        (empty without overlap).
+        A geometric grid over ``overlap``, with both fronts' points inside it,
+        and ``error_a / error_b`` on it (empty without overlap).
     crossings : list of float
         Efforts where the ratio passes through 1 (log-interpolated).
     outcome : str
@@ -216,9 +216,11 @@ def _x(r):
 
 
 def _range(lo, hi):
-    """``"1.2x to 3.4x"``, or one figure when the two agree to the digits shown."""
+    """``"1.2x to 3.4x"`` better; ``"as well as to 3.4x"`` when the low end is a tie (< 1)."""
     a, b = _x(lo), _x(hi)
-    return a if a == b else f"{a} to {b}"
+    if a == b:
+        return a
+    return f"as well as to {b}" if lo < 1 else f"{a} to {b}"
 
 
 def _span(front):
@@ -249,6 +251,10 @@ def compare_fronts(a, b, num=41, tie=TIE):
         outcome = "a dominates" if a_dom else "b dominates" if b_dom else "disjoint"
         return FrontComparison(a, b, None, np.empty(0), np.empty(0), [], outcome, a_dom, b_dom)
     E = np.geomspace(lo, hi, num) if lo > 0 and hi > lo else np.array([lo])
+    # the fronts' own points inside the overlap: the ratio is piecewise linear in
+    # log effort between them, so its extremes are on this grid
+    inner = np.concatenate([a.effort, b.effort])
+    E = np.unique(np.concatenate([E, inner[(inner >= lo) & (inner <= hi)]]))
     ratio = a.error_at(E) / b.error_at(E)
     lr = np.log(ratio)
     crossings = []

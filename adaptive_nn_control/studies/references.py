@@ -30,6 +30,7 @@ __all__ = [
     "NUMERIC_STEP",
     "command_filter",
     "command_filter_initial_state",
+    "Sinusoid",
     "sample_reference",
     "sinusoid",
 ]
@@ -502,21 +503,50 @@ def sinusoid(amplitude, omega, phase=0.0, offset=0.0):
         shapes = ", ".join(f"{k} {v.shape}" for k, v in args.items())
         raise ValueError(f"amplitude, omega, phase, offset: expected shapes that broadcast "
                          f"to (n,); received {shapes}") from None
-    A, w, p, c = (np.array(a, dtype=float) for a in (A, w, p, c))
+    ref = Sinusoid.__new__(Sinusoid)
+    ref.amplitude, ref.omega, ref.phase, ref.offset = (np.array(a, dtype=float)
+                                                       for a in (A, w, p, c))
+    return ref.value, ref.derivative
 
-    def _arg(t):
+
+class Sinusoid:
+    """A vector sinusoid reference, ``reference(t) -> (xd, xd_dot)`` (it pickles).
+
+    ``Sinusoid(amplitude, omega, phase=0.0, offset=0.0)`` takes the
+    arguments of :func:`sinusoid` (checked there); ``value(t)`` and
+    ``derivative(t)`` are the two functions :func:`sinusoid` returns, and
+    calling it gives both, the form a
+    :class:`~adaptive_nn_control.studies.effort.Study` takes.
+
+    >>> ref = Sinusoid([3.0, 2.0], [0.5, 0.3], phase=[0.0, 0.5])
+    >>> xd, xd_dot = ref(np.linspace(0.0, 1.0, 3))
+    >>> xd.shape, xd_dot.shape
+    ((2, 3), (2, 3))
+    """
+
+    def __init__(self, amplitude, omega, phase=0.0, offset=0.0):
+        checked = sinusoid(amplitude, omega, phase, offset)[0].__self__
+        self.__dict__.update(checked.__dict__)
+
+    def _arg(self, t):
         t = np.asarray(t, dtype=float)
         if t.ndim > 1:
             raise ValueError(f"t: expected a scalar or a 1-D array; received shape {t.shape}")
-        return (w[:, None] * t[None, :] + p[:, None]) if t.ndim == 1 else w * t + p
+        if t.ndim == 1:
+            return self.omega[:, None] * t[None, :] + self.phase[:, None]
+        return self.omega * t + self.phase
 
+    @staticmethod
     def _col(v, t):
         return v[:, None] if np.ndim(t) == 1 else v
 
-    def func(t):
-        return _col(c, t) + _col(A, t) * np.sin(_arg(t))
+    def value(self, t):
+        """``offset + amplitude sin(omega t + phase)``."""
+        return self._col(self.offset, t) + self._col(self.amplitude, t) * np.sin(self._arg(t))
 
-    def deriv(t):
-        return _col(A * w, t) * np.cos(_arg(t))
+    def derivative(self, t):
+        """``amplitude omega cos(omega t + phase)``."""
+        return self._col(self.amplitude * self.omega, t) * np.cos(self._arg(t))
 
-    return func, deriv
+    def __call__(self, t):
+        return self.value(t), self.derivative(t)

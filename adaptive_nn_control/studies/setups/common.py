@@ -11,7 +11,7 @@ from ..baselines import fixed_smc_baseline, neural_no_sliding_baseline
 from ..compare import with_effectiveness_loss
 
 __all__ = ["LEVELS", "QUICK_LEVELS", "LQR_SOLVER", "FIXED_SMC_SOLVER", "scaled_gains",
-           "NeuralBuild", "LQRBuild", "fixed_psi", "effectiveness_loss", "Sinusoids"]
+           "NeuralBuild", "LQRBuild", "fixed_psi", "effectiveness_loss"]
 
 #: Aggressiveness levels of the effort sweep: multipliers of the nominal
 #: tuning, a factor 2 apart, from a quarter to sixteen times.
@@ -104,20 +104,3 @@ def fixed_psi(neural, model, lower, upper, num=41):
 def effectiveness_loss(truth, t_loss, factor=0.7):
     """The truth plant whose G drops to ``factor`` of itself at ``t_loss``."""
     return with_effectiveness_loss(truth, t_loss, factor)
-
-
-class Sinusoids:
-    """``reference(t) -> (xd, xd_dot)``: ``xd_i = offset_i + a_i sin(w_i t + phase_i)``."""
-
-    def __init__(self, amplitude, omega, phase=0.0, offset=0.0):
-        self.a = np.asarray(amplitude, float)
-        n = self.a.size
-        self.w = np.broadcast_to(np.asarray(omega, float), (n,)).copy()
-        self.phase = np.broadcast_to(np.asarray(phase, float), (n,)).copy()
-        self.offset = np.broadcast_to(np.asarray(offset, float), (n,)).copy()
-
-    def __call__(self, t):
-        t = np.asarray(t, float)
-        arg = self.w[:, None] * t + self.phase[:, None]
-        return (self.offset[:, None] + self.a[:, None] * np.sin(arg),
-                (self.a * self.w)[:, None] * np.cos(arg))

@@ -16,8 +16,9 @@ from ..compare import ControllerSpec, Scenario, scaled_model
 from ..effort import Study
 from ..paper import _check_margin, paper_controller, paper_reference
 from ..._checks import real_array, real_scalar
+from ..references import Sinusoid
 from .common import (FIXED_SMC_SOLVER, LEVELS, LQR_SOLVER, QUICK_LEVELS, LQRBuild,
-                     NeuralBuild, Sinusoids, effectiveness_loss)
+                     NeuralBuild, effectiveness_loss)
 
 __all__ = ["PAPER_MISMATCH", "COMPARE_NEURAL", "paper_scenarios", "paper_controller_specs",
            "paper_study"]
@@ -35,7 +36,7 @@ PAPER_MISMATCH = {"A": np.array([[1.3, 0.7], [0.7, 1.3]]),
 COMPARE_NEURAL = {"c": 5.0, "eps": 2.0}
 
 #: The wide-range reference: twice the paper's amplitudes.
-WIDE_REFERENCE = Sinusoids([6.0, 4.0], [0.5, 0.3], [0.0, 0.5])
+WIDE_REFERENCE = Sinusoid([6.0, 4.0], [0.5, 0.3], [0.0, 0.5])
 
 
 def paper_scenarios(t_loss=30.0, loss_factor=0.7):
@@ -135,6 +136,6 @@ def paper_study(T=60.0, quick=False):
     T = real_scalar(T, "T", "a final time > 0 (s)", low=0.0, strict=True)
     levels = QUICK_LEVELS if quick else LEVELS
     return Study("paper", paper_scenarios(t_loss=T / 2), paper_controller_specs(levels=levels),
-                 paper_reference, (0.5, -0.5), T,
+                 paper_reference, (0.5, -0.5), T, extras={"domain": ((-8.0, -8.0), (8.0, 8.0))},
                  description="the paper's example (47), reference x_d = 3 sin(0.5 t), "
                              "z_d = 2 sin(0.3 t + 0.5)")
