@@ -20,7 +20,7 @@ import numpy as np
 from ..law.analysis import smooth_residual, uub_bound
 from ..law.controller import closed_loop
 from ..sim.simulate import simulate
-from .compare import ComparisonTable, _export, plot_overlay
+from .compare import ComparisonTable, _export, _json_default, plot_overlay
 from .effort import EFFORT_METRICS, ERROR_METRIC, effort_sweep
 
 __all__ = ["compare_main", "result_record", "guarantee", "SUBJECT"]
@@ -279,15 +279,7 @@ def compare_main(out="out/compare", T=None, quick=False, studies=None, quiet=Fal
         run.commit({"verdict": verdict, "studies": names}, engine=engines)
     result["run"] = run.run_id
     if json_path is not None:
-        atomic_write_text(json_path, json.dumps(result, indent=1, default=_plain) + "\n")
+        atomic_write_text(json_path, json.dumps(result, indent=1, default=_json_default) + "\n")
     echo(f"wrote {run.path}: comparison.md, pareto_*.csv/.md, fronts_*.png, overlay_*.png, "
          f"effort_runs.csv/.json, summary.json (run {run.run_id})")
     return result
-
-
-def _plain(v):
-    if isinstance(v, (np.floating, np.integer)):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    return str(v)
