@@ -6,6 +6,7 @@ from ..sim.simulate import simulate
 from .paper import paper_example
 from .output import GRID_DT, RunOutput, check_final_time
 from .plotting import plot_approximation, plot_tracking
+from .share import share_by_window, signal
 
 __all__ = ["reproduce", "summarize"]
 
@@ -14,13 +15,21 @@ def _rms(v):
     return float(np.sqrt(np.mean(np.square(v))))
 
 
-def _signals(ex, resp, base, n):
-    idx = [ex.clsys.output_index[f"{base}[{i}]"] for i in range(n)]
-    return resp.outputs[idx]
+def _number(v):
+    return "undefined" if v is None else f"{v:.3g}"
 
 
 def summarize(ex, resp, info, w3_interval=(-3.0, 3.0)):
-    """The summary figures of one run of the paper's example (a dict)."""
+    """The summary figures of one run of the paper's example (a dict).
+
+    Besides the tracking errors, the learned w3 and the run's cost:
+    ``sliding_share``, the sliding mode's share of the control per 10 s
+    window and over the last third, ``RMS |u_s| / RMS |u_ce|`` (Euclidean
+    norms over the input vector, RMS over the window; ``u* = u_ce + u_s``),
+    whether it falls as the paper says (section 4) or grows, and a sentence
+    that says so: see :func:`~adaptive_nn_control.studies.share.share_by_window`.
+    None when the controller has no diagnostic outputs.
+    """
     t = resp.time
     n = ex.plant.nstates
     x = resp.outputs[:n]
@@ -40,8 +49,10 @@ def summarize(ex, resp, info, w3_interval=(-3.0, 3.0)):
         "w3_max_error_initial": float(err0),
         "w3_max_error_final": float(err1),
         "w3_interval": list(w3_interval),
-        "max_abs_s_last_third": (float(np.abs(_signals(ex, resp, "s", n)[:, t >= 2.0 * T / 3.0]).max())
+        "max_abs_s_last_third": (float(np.abs(signal(ex, resp, "s")[:, t >= 2.0 * T / 3.0]).max())
                                  if ex.ctrl.diagnostics else None),
+        "sliding_share": (share_by_window(t, signal(ex, resp, "u_ce"), signal(ex, resp, "u_s"))
+                          if ex.ctrl.diagnostics else None),
         "rhs_evaluations": int(info["rhs_evaluations"]),
         "rhs_evaluations_per_simulated_second": info["rhs_evaluations"] / T,
         "wall_time_s": float(info["wall_time_s"]),
@@ -75,7 +86,8 @@ def reproduce(out="out", T=60.0, quiet=False):
     Returns
     -------
     summary : dict
-        What :func:`summarize` returns, and ``run``: the record of this run
+        What :func:`summarize` returns (the sliding mode's share per window
+        included), and ``run``: the record of this run
         (run id, arguments, versions, engine, times, and the files written
         with their SHA-256), as in ``summary.json``.
 
@@ -123,5 +135,11 @@ def reproduce(out="out", T=60.0, quiet=False):
             print(f"{key:>24s}: {summary[key]:.6g}")
         print(f"{'solver':>24s}: {summary['solver']}")
         print(f"{'engine':>24s}: {summary['engine']} ({summary['engine_reason']})")
+        share = summary["sliding_share"]
+        windows = ", ".join(f"{_number(w['share'])} ({w['start']:g}-{w['end']:g} s)"
+                            for w in share["windows"])
+        print(f"{'sliding share':>24s}: {windows}; last third "
+              f"{_number(share['last_third']['share'])} ({share['trend']})")
+        print(share["statement"])
         print(f"wrote {run.path}/{', '.join(FILES)}, summary.json (run {run.run_id})")
     return summary
