@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out
 
-.PHONY: demo test test-slow bench clean clean-cache
+.PHONY: demo test test-slow bench compare readme clean clean-cache
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,16 @@ test-slow: $(VENV)/.installed-test
 
 bench: $(VENV)/.installed
 	MPLBACKEND=Agg $(PY) -m adaptive_nn_control bench --json docs/results/bench.json
+
+# the effort-matched comparison of every study (about 10 minutes on 2 cores),
+# its compact result committed in docs/results/, then the README's tables from it
+compare: $(VENV)/.installed
+	MPLBACKEND=Agg $(PY) -m adaptive_nn_control compare --out $(OUT)/compare \
+		--json docs/results/compare.json
+	$(PY) -m adaptive_nn_control readme
+
+readme: $(VENV)/.installed
+	$(PY) -m adaptive_nn_control readme
 
 # numba keys a cached function on its own file only: after editing the kernel,
 # drop the compiled code so nothing stale is loaded

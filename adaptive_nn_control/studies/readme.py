@@ -105,11 +105,17 @@ def _performance(root):
     return performance_table(_load(root, "bench.json"), _load(root, "bench_before.json"))
 
 
+def _sliding_share(root):
+    from .sliding_share import sliding_share_markdown
+    return sliding_share_markdown(_load(root, "sliding_share.json"))
+
+
 #: name -> render(root): the README's generated blocks.
 BLOCKS = {
     "performance table": _performance,
     "comparison verdict": lambda root: comparison_verdict_markdown(_load(root, "compare.json")),
     "single-tuning table": lambda root: single_tuning_markdown(_load(root, "compare.json")),
+    "sliding-mode share": _sliding_share,
 }
 
 

@@ -25,6 +25,7 @@ import numpy as np
 from .._checks import real_scalar
 from ..law.controller import closed_loop_initial_state
 from ..sim.simulate import SimulationError, simulate
+from . import readme as _readme
 from .output import atomic_write_text, check_final_time, check_output_file
 from .paper import paper_example
 from .share import DEFINITION, FLAT_BAND, PAPER_CLAIM, TREND_VERB, WINDOW, case_measures, trend
@@ -36,9 +37,8 @@ __all__ = ["Case", "CASES", "FAST_CASES", "RESULT", "README_START", "README_END"
 RESULT = "docs/results/sliding_share.json"
 
 #: The markers of the README's text written by :func:`update_readme`.
-README_START = ("<!-- sliding-mode share: written by `python -m "
-                "adaptive_nn_control.studies.sliding_share --readme` -->")
-README_END = "<!-- end of sliding-mode share -->"
+README_START = _readme.start_marker("sliding-mode share")
+README_END = _readme.end_marker("sliding-mode share")
 
 #: Budget of right-hand-side evaluations per simulated second of each case: the
 #: cases that drive psi hard (every channel leaking in 10 s) chatter, and need tens
@@ -343,11 +343,7 @@ def sliding_share_markdown(result):
 
 def update_readme(readme, result):
     """``readme``'s text with :func:`sliding_share_markdown` between the markers."""
-    if README_START not in readme or README_END not in readme:
-        raise ValueError(f"readme: expected the markers {README_START!r} and {README_END!r}")
-    head, rest = readme.split(README_START, 1)
-    _, tail = rest.split(README_END, 1)
-    return head + README_START + "\n" + sliding_share_markdown(result) + README_END + tail
+    return _readme.replace_block(readme, "sliding-mode share", sliding_share_markdown(result))
 
 
 def main(argv=None):
