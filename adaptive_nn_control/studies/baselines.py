@@ -7,19 +7,21 @@ input labels. So one closed-loop builder and one reference array serve them
 all, and a user swaps controllers in the same script.
 
 The LQR baselines are designed with python-control's own tools
-(``ct.linearize``, ``ct.lqr`` with ``integral_action``,
-``ct.create_statefbk_iosystem``; the gain schedule interpolated as it does)
-on a *designer's model* passed in by the user: the baselines need a model, the
-neural controller only bounds on G.
+(``ct.linearize``, ``ct.lqr`` with ``integral_action``) on a *designer's
+model* passed in by the user: the baselines need a model, the neural
+controller only bounds on G. Each is one block, with the law that
+python-control's construction (``ct.create_statefbk_iosystem`` and
+:func:`model_feedforward`, joined by ``ct.interconnect``) gives, at a
+fraction of its cost per evaluation: sweeps run them thousands of times.
 """
 
 import control as ct
 import numpy as np
-from scipy import interpolate
 
 from .._checks import real_array, real_vector
 
 from ..law.controller import NeuralSMCController
+from ._lqr_law import Feedforward, FixedGain, IntegralLQR, ScheduledGain, TrackingError
 
 __all__ = [
     "model_feedforward",
@@ -66,79 +68,44 @@ def equilibrium_input(model, x, params=None, *, argname="x"):
 
 
 def model_feedforward(model, name="ffwd", ref="xd"):
-    """Model-inverting feedforward ``u_d = G_d(x_d)^-1 (xdot_d - f_d(x_d))``.
+    """The model-inverting feedforward ``u_d = G_m(x_d)^-1 (xdot_d - f_m(x_d))``, as a block.
 
-    A static block: inputs ``{ref}[i]``, ``{ref}_dot[i]``; outputs ``ud[i]``
-    (the desired input of ``ct.create_statefbk_iosystem``'s trajectory
-    pattern). With the true model and a feasible reference it makes the
+    A static :class:`control.NonlinearIOSystem` on the designer's model
+    ``(f_m, G_m)``: inputs ``{ref}[i]``, ``{ref}_dot[i]``; outputs ``ud[i]``,
+    the desired input of ``ct.create_statefbk_iosystem``'s trajectory
+    pattern. With the true model and a feasible reference it makes the
     reference an exact trajectory of the plant.
+
+    The LQR baselines compute the same ``u_d`` (the same function) inside
+    their single block. This block, joined by ``ct.interconnect`` with the
+    controller of ``ct.create_statefbk_iosystem``, is python-control's own
+    construction of :func:`lqr_baseline` and :func:`gainsched_lqr_baseline`;
+    ``tests/test_baselines_fast.py`` checks that both constructions give the
+    same closed-loop response.
+
+    Parameters
+    ----------
+    model : ControlAffinePlant
+        The designer's model.
+    name : str
+        Name of the block.
+    ref : str
+        Stem of the input labels (``{ref}[i]``, ``{ref}_dot[i]``).
+
+    Returns
+    -------
+    ffwd : control.NonlinearIOSystem
+        No states; a singular ``G_m(x_d)`` during a run raises a
+        ``ValueError`` naming the time, the model and ``x_d``.
     """
     n = _check_model(model)
     _check_name(name)
     _check_name(ref, "ref")
     refs = [f"{ref}[{i}]" for i in range(n)]
     refs_dot = [f"{ref}_dot[{i}]" for i in range(n)]
-    return ct.nlsys(None, _Feedforward(model, n), inputs=refs + refs_dot,
+    return ct.nlsys(None, Feedforward(model, n), inputs=refs + refs_dot,
                     outputs=[f"ud[{i}]" for i in range(n)], name=name, dt=None,
                     params=dict(model.params))
-
-
-# -- the blocks' functions: module-level functions and small classes, so blocks pickle --
-
-class _Feedforward:
-    """``u_d = G(x_d)^-1 (xdot_d - f(x_d))`` of a model, from ``u = [x_d, xdot_d]``."""
-
-    def __init__(self, model, n):
-        self.model, self.n = model, n
-
-    def __call__(self, t, x, u, params):
-        n, model = self.n, self.model
-        xd, xd_dot = u[:n], u[n:]
-        return np.linalg.solve(model.G(t, xd, params), xd_dot - model.f(t, xd, params))
-
-
-def _tracking_error(t, x, u, params):
-    """``eta' = x - x_d`` from ``u = [x, x_d]``: the integrators of the scheduled LQR."""
-    n = u.shape[0] // 2
-    return u[:n] - u[n:]
-
-
-class _ScheduledGain:
-    """The gain ``K(mu)`` interpolated between the scheduling points, as python-control does.
-
-    Linear interpolation (``interp1d`` on one scheduled state, else
-    ``LinearNDInterpolator``), the nearest point's gain where that gives NaN.
-    """
-
-    def __init__(self, points, gains):
-        gains = np.asarray(gains, dtype=float)
-        if points.shape[1] == 1:
-            self.interp = interpolate.interp1d(points[:, 0], gains, axis=0, kind="linear")
-            self.nearest = interpolate.interp1d(points[:, 0], gains, axis=0, kind="nearest")
-        else:
-            self.interp = interpolate.LinearNDInterpolator(points, gains)
-            self.nearest = interpolate.NearestNDInterpolator(points, gains)
-
-    def __call__(self, mu):
-        K = self.interp(mu)
-        return self.nearest(mu) if np.isnan(K).any() else K
-
-
-class _ScheduledFeedback:
-    """``u = u_d - K(mu) (z - z_d)`` on the stacked ``z = [x; eta]``, ``mu = x[sched]``.
-
-    Inputs ``[z_d (2n), u_d (n), z (2n)]``, as those of the block
-    ``ct.create_statefbk_iosystem`` makes for a gain schedule.
-    """
-
-    def __init__(self, gain, sched, n):
-        self.gain, self.sched, self.n = gain, np.asarray(sched, dtype=int), n
-
-    def __call__(self, t, x, u, params):
-        m = 2 * self.n
-        zd, ud, z = u[:m], u[m:m + self.n], u[-m:]
-        K = self.gain(z[self.sched])
-        return ud - K[:, 0:m] @ (z - zd)
 
 
 def _weight(W, n, nm):
@@ -178,25 +145,38 @@ def _lqr_weights(n, Q, R, Qi):
     return Qa, _weight(R, n, "R")
 
 
-def _with_feedforward(model, fb, name):
-    """Join the feedforward and a statefbk controller into one block."""
+def _lqr_gain(model, x_op, Qa, R, argname):
+    """``[K_p, K_i]``: ``ct.lqr`` with integral action on the model linearized at rest at x_op."""
     n = model.nstates
-    ff = model_feedforward(model, name=f"{name}_ffwd")
-    ins = list(model.output_labels) + [f"xd[{i}]" for i in range(n)] + \
-        [f"xd_dot[{i}]" for i in range(n)]
-    outs = list(model.input_labels)
-    return ct.interconnect([ff, fb], inplist=ins, inputs=ins, outlist=outs, outputs=outs,
-                           name=name)
+    lin = ct.linearize(model, x_op, equilibrium_input(model, x_op, argname=argname))
+    K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(n))
+    return K
+
+
+def _integral_lqr_block(model, gain, name, states):
+    """The one block of an LQR baseline: ``eta' = x - x_d``, ``u = u_d - gain(x) [x - x_d; eta]``.
+
+    Inputs: the model's outputs, ``xd[i]``, ``xd_dot[i]``; outputs the
+    model's input labels; states ``eta`` labelled ``states`` (start at zero).
+    """
+    n = model.nstates
+    ins = (list(model.output_labels) + [f"xd[{i}]" for i in range(n)]
+           + [f"xd_dot[{i}]" for i in range(n)])
+    return ct.nlsys(TrackingError(n), IntegralLQR(Feedforward(model, n), gain, n),
+                    inputs=ins, outputs=list(model.input_labels), states=states, name=name,
+                    dt=0, params=dict(model.params))
 
 
 def lqr_baseline(model, Q=None, R=None, Qi=None, x_op=None, name="lqr"):
     """LQR with integral action and model-based feedforward, at one operating point.
 
     Design: ``ct.linearize(model, x_op, u_op)`` (u_op holds x_op at rest),
-    then ``K = ct.lqr(lin, Qa, R, integral_action=I)`` with
-    ``Qa = blkdiag(Q, Qi)``, then ``ct.create_statefbk_iosystem(model, K,
-    integral_action=I)``: ``u = u_d - K_p (x - x_d) - K_i int(x - x_d)``,
-    with ``u_d`` from :func:`model_feedforward`.
+    then ``K = [K_p, K_i] = ct.lqr(lin, Qa, R, integral_action=I)`` with
+    ``Qa = blkdiag(Q, Qi)``. Law: ``u = u_d - K_p (x - x_d) - K_i eta``,
+    ``eta' = x - x_d``, with ``u_d`` of :func:`model_feedforward`: the law of
+    ``ct.create_statefbk_iosystem(model, K, integral_action=I)`` joined with
+    the feedforward, in one block (``tests/test_baselines_fast.py`` checks
+    that the two give the same closed-loop response).
 
     Parameters
     ----------
@@ -211,65 +191,26 @@ def lqr_baseline(model, Q=None, R=None, Qi=None, x_op=None, name="lqr"):
 
     Returns
     -------
-    ctrl : InterconnectedSystem
+    ctrl : control.NonlinearIOSystem
         Inputs: plant outputs, ``xd[i]``, ``xd_dot[i]``; outputs the plant's
-        input labels. Its states are the integrators (start at zero). The
+        input labels. Its states are the integrators ``{name}_fb_x[i]``
+        (start at zero), named as in python-control's construction. The
         gain is in ``ctrl.K``.
     """
     n = _check_model(model)
     _check_name(name)
     x_op = np.zeros(n) if x_op is None else _state_vector(x_op, n, "x_op")
     Qa, R = _lqr_weights(n, Q, R, Qi)
-    u_op = equilibrium_input(model, x_op, argname="x_op")
-    lin = ct.linearize(model, x_op, u_op)
-    K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(n))
-    fb, _ = ct.create_statefbk_iosystem(model, K, integral_action=np.eye(n),
-                                        name=f"{name}_fb", xd_labels="xd[{i}]",
-                                        ud_labels="ud[{i}]")
-    ctrl = _with_feedforward(model, fb, name)
+    K = _lqr_gain(model, x_op, Qa, R, "x_op")
+    ctrl = _integral_lqr_block(model, FixedGain(K), name,
+                               [f"{name}_fb_x[{i}]" for i in range(n)])
     ctrl.K = K
     return ctrl
 
 
-def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=None,
-                           other_states=None, name="gainsched_lqr"):
-    """Gain-scheduled LQR with integral action and model feedforward.
-
-    At each scheduling point the model is linearized about the equilibrium
-    there (the scheduled states at the point, the others at
-    ``other_states``, default 0, with the input that holds it at rest) and
-    ``ct.lqr(lin, Qa, R, integral_action=I)`` gives ``K_j = [K_p, K_i]``, as
-    in :func:`lqr_baseline`. They are interpolated on the measured scheduled
-    states as ``ct.create_statefbk_iosystem((gains, points),
-    gainsched_indices=...)`` does (see Notes).
-
-    Parameters
-    ----------
-    model : ControlAffinePlant
-        The designer's model.
-    points : array_like, shape (N,) or (N, len(sched_states))
-        Scheduling points.
-    sched_states : sequence of int or str
-        The scheduled states (for the paper's plant, ``('x',)``: B depends on x).
-    Q, R, Qi, other_states, name
-        As for :func:`lqr_baseline`.
-
-    Notes
-    -----
-    python-control 0.10.2 cannot combine a gain schedule with its own
-    ``integral_action``: the interpolated gain comes back with an extra
-    leading axis and the integral term fails with a shape error. So the
-    integrators live in a small block of their own here (``eta' = x - x_d``)
-    and the scheduled gain ``[K_p, K_i]`` acts on the stacked ``[x; eta]``
-    against ``[x_d; 0]``: the same law, ``u = u_d - K_p (x - x_d) - K_i eta``.
-    The scheduled feedback is a block of this module that interpolates the
-    gains as ``ct.create_statefbk_iosystem`` does (linearly, the nearest
-    point's gain where that fails), because the block python-control makes
-    is built of closures, which do not pickle.
-    """
-    n = _check_model(model)
-    _check_name(name)
-    labels = list(model.state_labels)
+def _sched_indices(sched_states, labels):
+    """The scheduled states as distinct indices into ``labels``, from indices or labels."""
+    n = len(labels)
     if isinstance(sched_states, (str, int, np.integer)):
         sched_states = (sched_states,)
     try:
@@ -294,6 +235,11 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
             raise TypeError(f"sched_states: expected state indices or labels; received {k!r}")
     if len(set(idx)) != len(idx):
         raise ValueError(f"sched_states: expected distinct states; received {sched_states!r}")
+    return idx
+
+
+def _sched_points(points, idx, labels):
+    """The scheduling points as a finite (N >= 2, len(idx)) array of distinct rows."""
     points = real_array(points, "points", "an array of scheduling points (numbers)")
     if points.ndim == 1:
         points = points[:, None]
@@ -305,6 +251,69 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
     if np.unique(points, axis=0).shape[0] != points.shape[0]:
         raise ValueError(f"points: expected distinct scheduling points; received "
                          f"{points.tolist()}")
+    k = len(idx)
+    if k > 1 and np.linalg.matrix_rank(points[1:] - points[0]) < k:
+        raise ValueError(f"points: expected points that span the {k} scheduled states (at "
+                         f"least {k + 1}, not all on one hyperplane) to interpolate between; "
+                         f"received {points.tolist()}")
+    return points
+
+
+def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=None,
+                           other_states=None, name="gainsched_lqr"):
+    """Gain-scheduled LQR with integral action and model feedforward.
+
+    At each scheduling point the model is linearized about the equilibrium
+    there (the scheduled states at the point, the others at
+    ``other_states``, default 0, with the input that holds it at rest) and
+    ``ct.lqr(lin, Qa, R, integral_action=I)`` gives ``K_j = [K_p, K_i]``, as
+    in :func:`lqr_baseline`. The law is :func:`lqr_baseline`'s,
+    ``u = u_d - K_p (x - x_d) - K_i eta``, ``eta' = x - x_d``, with
+    ``[K_p, K_i]`` interpolated at the measured scheduled states (see Notes).
+
+    Parameters
+    ----------
+    model : ControlAffinePlant
+        The designer's model.
+    points : array_like, shape (N,) or (N, len(sched_states))
+        Scheduling points.
+    sched_states : sequence of int or str
+        The scheduled states (for the paper's plant, ``('x',)``: B depends on x).
+    Q, R, Qi, other_states, name
+        As for :func:`lqr_baseline`.
+
+    Returns
+    -------
+    ctrl : control.NonlinearIOSystem
+        The signals of :func:`lqr_baseline`; its states, the integrators,
+        are ``{name}_int_{name}_eta[i]`` (start at zero), named as in
+        python-control's construction. The gains and the points, in the
+        order given, are in ``ctrl.gains`` and ``ctrl.points``.
+
+    Notes
+    -----
+    The gains are interpolated linearly between the points, with the
+    nearest point's gain where that is undefined, as
+    ``ct.create_statefbk_iosystem((gains, points), gainsched_indices=...)``
+    does: on one scheduled state, ``interp1d``'s linear formula between the
+    points and the end point's gain outside them (python-control's
+    ``interp1d`` raises there instead); on several, ``LinearNDInterpolator``
+    and ``NearestNDInterpolator`` outside the convex hull.
+
+    python-control 0.10.2 cannot combine a gain schedule with its own
+    ``integral_action`` (the interpolated gain comes back with an extra
+    leading axis and the integral term fails with a shape error), and its
+    block is built of closures, which do not pickle. Its construction is
+    therefore a gain-scheduled state feedback on the stacked ``[x; eta]``
+    against ``[x_d; 0]``, with the integrators ``eta' = x - x_d`` in a block
+    of their own and :func:`model_feedforward`; ``tests/test_baselines_fast.py``
+    checks that this block gives the same closed-loop response.
+    """
+    n = _check_model(model)
+    _check_name(name)
+    labels = list(model.state_labels)
+    idx = _sched_indices(sched_states, labels)
+    points = _sched_points(points, idx, labels)
     base = np.zeros(n) if other_states is None else _state_vector(other_states, n,
                                                                    "other_states")
     Qa, R = _lqr_weights(n, Q, R, Qi)
@@ -312,24 +321,9 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
     for mu in points:
         xe = base.copy()
         xe[idx] = mu
-        lin = ct.linearize(model, xe, equilibrium_input(model, xe, argname="points"))
-        K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(n))
-        gains.append(K)
-    eta = [f"{name}_eta[{i}]" for i in range(n)]
-    xs = list(model.output_labels)
-    xd = [f"xd[{i}]" for i in range(n)]
-    integ = ct.nlsys(_tracking_error, None, inputs=xs + xd, outputs=eta, states=eta,
-                     name=f"{name}_int", dt=0)
-    zd = xd + [f"{name}_etad[{i}]" for i in range(n)]
-    fb = ct.nlsys(None, _ScheduledFeedback(_ScheduledGain(points, gains), idx, n),
-                  inputs=zd + [f"ud[{i}]" for i in range(n)] + xs + eta,
-                  outputs=list(model.input_labels), name=f"{name}_fb")
-    ff = model_feedforward(model, name=f"{name}_ffwd")
-    ins = xs + xd + [f"xd_dot[{i}]" for i in range(n)]
-    outs = list(model.input_labels)
-    ctrl = ct.interconnect([ff, integ, fb], inplist=ins, inputs=ins, outlist=outs,
-                           outputs=outs, name=name,
-                           ignore_inputs=[f"{name}_etad[{i}]" for i in range(n)])
+        gains.append(_lqr_gain(model, xe, Qa, R, "points"))
+    ctrl = _integral_lqr_block(model, ScheduledGain(points, gains, idx), name,
+                               [f"{name}_int_{name}_eta[{i}]" for i in range(n)])
     ctrl.gains, ctrl.points = gains, points
     return ctrl
 
