@@ -11,8 +11,8 @@ import adaptive_nn_control as anc
 from adaptive_nn_control.studies.baselines import (equilibrium_input, fixed_smc_baseline,
                                            gainsched_lqr_baseline, lqr_baseline,
                                            neural_no_sliding_baseline)
-from adaptive_nn_control.studies.compare import (ControllerSpec, paper_scenarios, run_comparison,
-                                         with_effectiveness_loss)
+from adaptive_nn_control.studies.compare import ControllerSpec, run_comparison, with_effectiveness_loss
+from adaptive_nn_control.studies.setups.paper import paper_scenarios
 
 W = dict(Q=[400.0, 400.0], Qi=[400.0, 400.0], R=[1 / 900, 1 / 900])
 
@@ -112,22 +112,28 @@ def test_runner_records_failures_with_their_reason():
 
 def test_compare_cli_writes_every_file(tmp_path):
     r = subprocess.run([sys.executable, "-m", "adaptive_nn_control", "compare", "--out",
-                        str(tmp_path), "--T", "2"], capture_output=True, text=True, timeout=600)
+                        str(tmp_path), "--T", "2", "--quick", "--studies", "paper"],
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
-    recs = json.loads((tmp_path / "comparison.json").read_text())
-    assert {rec["controller"] for rec in recs} == {"neural", "lqr", "gainsched-lqr",
-                                                   "fixed-smc", "neural-no-sliding"}
-    assert {rec["scenario"] for rec in recs} == {"truth-known", "model-mismatch",
-                                                 "effectiveness-loss"}
+    recs = json.loads((tmp_path / "effort_runs.json").read_text())
+    labels = {"neural", "neural-smooth", "neural-no-sliding", "fixed-smc", "lqr",
+              "gainsched-lqr"}
+    scen = {"truth-known", "model-mismatch", "effectiveness-loss", "wide-range"}
+    assert {rec["controller"] for rec in recs} == labels
+    assert {rec["scenario"] for rec in recs} == scen
     for rec in recs:
-        for key in ("rms_error_last_third", "iae", "control_energy", "chattering_index",
-                    "success"):
+        for key in ("rms_error_last_third", "iae", "control_energy", "peak_control",
+                    "chattering_index", "level", "success"):
             assert key in rec
         assert rec["success"], rec["message"]
-    assert (tmp_path / "comparison.md").read_text().count("|") > 20
-    assert len((tmp_path / "comparison.csv").read_text().splitlines()) == 16
-    for sc in ("truth-known", "model-mismatch", "effectiveness-loss"):
-        assert (tmp_path / f"overlay_{sc}.png").stat().st_size > 0
+    report = (tmp_path / "comparison.md").read_text()
+    assert "single tuning" in report and report.count("- vs ") == len(scen) * 3 * 5
+    for sc in scen:
+        rows = (tmp_path / f"pareto_paper_{sc}.csv").read_text().splitlines()
+        fronts = {row.split(",")[0] for row in rows[1:]}
+        assert fronts == {"control_energy", "peak_control", "chattering_index"}
+        for kind in ("fronts", "overlay"):
+            assert (tmp_path / f"{kind}_paper_{sc}.png").stat().st_size > 0
 
 
 def test_verdict_names_winner_and_loser():

@@ -22,10 +22,11 @@ from scipy import interpolate
 
 import adaptive_nn_control as anc
 from adaptive_nn_control.studies import _lqr_law, compare
+from adaptive_nn_control.studies.setups import paper as paper_setup
 
 from conftest import check_raised_by_the_package, check_specific_message
 
-#: The comparison's LQR weights (compare.paper_controller_specs).
+#: The comparison's LQR weights (setups.paper.paper_controller_specs).
 W = dict(Q=[400.0, 400.0], Qi=[400.0, 400.0], R=[1 / 900, 1 / 900])
 #: Weights for the rigid body (rates in rad/s, torques in N m).
 W3 = dict(Q=[1e4] * 3, Qi=[1e3] * 3, R=[1e-2] * 3)
@@ -92,7 +93,7 @@ def python_control_gainsched_lqr(model, gains, points, sched, name="gainsched_lq
 
 def _paper_case(model_name):
     """The paper's plant, its reference over 3 s, and the designer's model."""
-    scenarios = {sc.name: sc for sc in compare.paper_scenarios()}
+    scenarios = {sc.name: sc for sc in paper_setup.paper_scenarios()}
     t = np.linspace(0.0, HORIZON, 201)
     xd, xd_dot = anc.paper_reference(t)
     sc = scenarios[model_name]
