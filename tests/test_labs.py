@@ -26,7 +26,8 @@ from adaptive_nn_control.studies import labs
 from conftest import check_raised_by_the_package, check_specific_message
 
 EXAMPLES = pathlib.Path(__file__).parent.parent / "examples"
-LABS = ("lab_boundary_layer", "lab_sigma_modification", "lab_local_vs_global")
+LABS = ("lab_boundary_layer", "lab_sigma_modification", "lab_local_vs_global",
+        "lab_neural_vs_lqr")
 
 _loaded = {}
 
@@ -114,9 +115,21 @@ def check_local_vs_global(nb):
     assert after[poly] > 5.0 * before[poly], (before, after)
 
 
+def check_neural_vs_lqr(nb):
+    """The neural-against-LQR lab's claim, from its verdicts at equal effort."""
+    outcome = {(sc, eff): o for sc, eff, o in zip(nb["scenario"], nb["effort"], nb["outcome"])}
+    # "a" is the neural controller, "b" LQR (a better: the error ratio a/b below 1)
+    assert outcome[("truth-known", "peak_control")] == "b better", outcome
+    assert outcome[("model-mismatch", "peak_control")] == "a better", outcome
+    assert outcome[("model-mismatch", "control_energy")] in ("a better", "a dominates"), outcome
+    for sc in ("truth-known", "model-mismatch"):
+        assert outcome[(sc, "chattering_index")] == "b dominates", outcome
+
+
 CHECKS = {"lab_boundary_layer": check_boundary_layer,
           "lab_sigma_modification": check_sigma_modification,
-          "lab_local_vs_global": check_local_vs_global}
+          "lab_local_vs_global": check_local_vs_global,
+          "lab_neural_vs_lqr": check_neural_vs_lqr}
 
 
 # -- the labs, fast and full ---------------------------------------------------------------
@@ -175,9 +188,19 @@ def _contrary_local_vs_global(nb):
             dict(nb, error_B_after_B=list(nb["error_B_after_A"]))]
 
 
+def _contrary_neural_vs_lqr(nb):
+    swap = {"a better": "b better", "b better": "a better", "a dominates": "b dominates",
+            "b dominates": "a dominates"}
+    return [dict(nb, outcome=[swap.get(o, o) for o in nb["outcome"]]),
+            dict(nb, outcome=["tie"] * len(nb["outcome"])),
+            dict(nb, outcome=["cross" if e == "chattering_index" else o
+                              for e, o in zip(nb["effort"], nb["outcome"])])]
+
+
 CONTRARY = {"lab_boundary_layer": _contrary_boundary_layer,
             "lab_sigma_modification": _contrary_sigma_modification,
-            "lab_local_vs_global": _contrary_local_vs_global}
+            "lab_local_vs_global": _contrary_local_vs_global,
+            "lab_neural_vs_lqr": _contrary_neural_vs_lqr}
 
 
 @pytest.mark.parametrize("name", LABS)
