@@ -600,6 +600,7 @@ def performance_table(now, before=None):
 
 def update_readme(readme, now, before=None):
     """``readme``'s text with the performance table between the markers replaced."""
+    _readme.check_markers(readme, "performance table")
     return _readme.replace_block(readme, "performance table", performance_table(now, before))
 
 

@@ -14,7 +14,7 @@ import pathlib
 
 from .output import atomic_write_text
 
-__all__ = ["BLOCKS", "render", "replace_block", "update", "start_marker", "end_marker",
+__all__ = ["BLOCKS", "render", "check_markers", "replace_block", "update", "start_marker", "end_marker",
            "comparison_verdict_markdown", "single_tuning_markdown"]
 
 COMMAND = "python -m adaptive_nn_control readme"
@@ -124,12 +124,19 @@ def render(name, root="."):
     return BLOCKS[name](root).strip() + "\n"
 
 
+def check_markers(text, name):
+    """ValueError unless ``text`` holds the markers of block ``name`` once each, in order."""
+    start, end = start_marker(name), end_marker(name)
+    if text.count(start) != 1 or text.count(end) != 1 or text.index(start) > text.index(end):
+        raise ValueError(f"readme: expected the markers {start!r} and {end!r} once each, in "
+                         f"this order")
+    return text
+
+
 def replace_block(text, name, body):
     """``text`` with the block ``name`` between its markers replaced by ``body``."""
     start, end = start_marker(name), end_marker(name)
-    if text.count(start) != 1 or text.count(end) != 1:
-        raise ValueError(f"readme: expected the markers {start!r} and {end!r} once each")
-    head, rest = text.split(start, 1)
+    head, rest = check_markers(text, name).split(start, 1)
     _, tail = rest.split(end, 1)
     return head + start + "\n" + body + end + tail
 

@@ -343,6 +343,7 @@ def sliding_share_markdown(result):
 
 def update_readme(readme, result):
     """``readme``'s text with :func:`sliding_share_markdown` between the markers."""
+    _readme.check_markers(readme, "sliding-mode share")
     return _readme.replace_block(readme, "sliding-mode share", sliding_share_markdown(result))
 
 
