@@ -20,8 +20,10 @@ LEVELS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 #: The levels of ``--quick`` (tests): three, a factor 4 apart.
 QUICK_LEVELS = (0.25, 1.0, 4.0)
 
-#: LQR is smooth: a high-order method at a tight tolerance.
-LQR_SOLVER = {"method": "RK45", "rtol": 1e-6, "atol": 1e-8}
+#: LQR is smooth but stiff at high levels (poles 16 times faster at level 16): LSODA
+#: switches to a stiff method there (about 20 000 evaluations over 60 s against
+#: 150 000 for RK45, same metrics to four digits) and stays explicit elsewhere.
+LQR_SOLVER = {"method": "LSODA", "rtol": 1e-6, "atol": 1e-8}
 
 #: The no-learning SMC's bounds cover a frozen model: large, so its switching
 #: is smooth (``sliding='smooth'``) and its solver stiff.
