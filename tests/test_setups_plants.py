@@ -38,7 +38,7 @@ PLANTS = {
 }
 
 #: A quick sweep's horizon (s) and the budget of each of its runs.
-QUICK_T, QUICK_BUDGET = 3.0, 50_000
+QUICK_T, QUICK_BUDGET = 3.0, 10_000
 
 
 @pytest.fixture(scope="module", params=sorted(PLANTS))

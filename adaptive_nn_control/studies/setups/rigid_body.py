@@ -13,9 +13,9 @@ Scenarios:
 - ``effectiveness-loss``: G drops to 0.7 of itself half-way (30% torque
   loss on every axis);
 - ``wide-range``: rates of 0.85 rad/s on every axis, where the gyroscopic
-  terms, of order ``|omega|`` against the linearization at rest (A = 0),
-  are as fast as the slower closed loops; the designer's model is the
-  mismatched one (see :func:`rigid_body_scenarios`).
+  terms of the linearization, of order ``|omega|`` (A = 0 at rest), are
+  as fast as the gentler tunings' closed loops; the designer's model is
+  the mismatched one (see :func:`rigid_body_scenarios`).
 """
 
 import itertools
@@ -62,7 +62,8 @@ RIGID_BODY_NEURAL = {"c": 1.0, "k": 1.0, "eps": 5.0, "sigma": 0.05,
 
 #: LQR weights by Bryson's rule (``1 / max^2``): 0.02 rad/s of rate error and
 #: 0.02 rad of its integral on every axis, 100 N m of torque beyond the
-#: feedforward.
+#: feedforward. The nominal closed loop's poles at rest are then between 1
+#: and 4.2 rad/s (the neural law's nominal sliding poles are at k = c = 1).
 RIGID_BODY_LQR = {"Q": (2500.0,) * 3, "Qi": (2500.0,) * 3, "R": (1e-4,) * 3}
 
 #: The nominal reference: ``omega_d,i = 0.4 sin(w_i t)``, ``w = (0.5, 0.7,
