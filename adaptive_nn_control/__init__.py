@@ -93,7 +93,8 @@ from .studies.compare import ComparisonTable, ControllerSpec, Scenario, run_comp
 # -- effort-matched comparisons: Pareto fronts, equal-effort verdicts, the ready studies --
 from .studies.effort import EffortTable, Study, effort_sweep
 from .studies.pareto import Front, compare_fronts, pareto_front
-from .studies.setups import STUDIES, paper_study
+from .studies.setups import (STUDIES, paper_study, rigid_body_controller, rigid_body_study,
+                             short_period_controller, short_period_study)
 
 # -- parameter sweeps and Monte Carlo (any concurrent.futures executor, Dask too) --
 from .sim import sweep
@@ -151,7 +152,8 @@ __all__ = [
     "run_comparison",
     # effort-matched comparisons
     "EffortTable", "Study", "effort_sweep", "Front", "compare_fronts", "pareto_front",
-    "STUDIES", "paper_study",
+    "STUDIES", "paper_study", "short_period_study", "rigid_body_study",
+    "short_period_controller", "rigid_body_controller",
     # sweeps
     "sweep", "SweepError", "SweepTable", "run_sweep", "paper_scenario",
     # figures

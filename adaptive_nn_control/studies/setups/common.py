@@ -4,10 +4,13 @@ The builders are small module-level classes (not closures), so a study
 pickles and its runs can go to a process pool.
 """
 
+import copy
+
 import numpy as np
 
+from ..._checks import real_array, real_scalar
 from ...law.controller import NeuralSMCController
-from ..baselines import fixed_smc_baseline, neural_no_sliding_baseline
+from ..baselines import _lqr_weights, fixed_smc_baseline, neural_no_sliding_baseline
 from ..compare import with_effectiveness_loss
 
 __all__ = ["LEVELS", "QUICK_LEVELS", "LQR_SOLVER", "FIXED_SMC_SOLVER", "scaled_gains",
@@ -106,3 +109,83 @@ def fixed_psi(neural, model, lower, upper, num=41):
 def effectiveness_loss(truth, t_loss, factor=0.7):
     """The truth plant whose G drops to ``factor`` of itself at ``t_loss``."""
     return with_effectiveness_loss(truth, t_loss, factor)
+
+
+# -- the argument checks the plants' set-ups share --------------------------------
+
+#: Keywords of the neural builders that each spec sets itself.
+_SET_BY_SPECS = ("plant", "name", "sliding")
+
+
+def _check_fraction(value, argname):
+    v = real_scalar(value, argname, f"0 <= {argname} < 1")
+    if not 0.0 <= v < 1.0:
+        raise ValueError(f"{argname}: expected 0 <= {argname} < 1; received {value!r}")
+    return v
+
+
+def _check_bounds_hold(plant, G_lower, G_upper, states, argname="bounds"):
+    """Raise ``ValueError`` unless the plant's G lies in ``[G_lower, G_upper]`` at ``states``.
+
+    A construction-time check of the bounds a neural controller is given,
+    on the plant it is built for: ``plant.G(0, x, plant.params)`` at each
+    row ``x`` of ``states`` (shape (N, n)). The message names the first
+    entry and state where G leaves its bounds.
+    """
+    for x in np.asarray(states, dtype=float):
+        G = np.asarray(plant.G(0.0, x, plant.params), dtype=float)
+        tol = 1e-9 * np.maximum(np.abs(G_lower), np.abs(G_upper))
+        out = np.argwhere((G < G_lower - tol) | (G > G_upper + tol))
+        if out.size:
+            j, k = (int(i) for i in out[0])
+            raise ValueError(
+                f"{argname}: expected bounds that hold for plant {plant.name!r}; its "
+                f"G[{j},{k}] = {G[j, k]:.6g} at x = {x.tolist()} lies outside "
+                f"[{G_lower[j, k]:.6g}, {G_upper[j, k]:.6g}] (pass bounds=(G_lower, "
+                f"G_upper) of this plant)")
+
+
+def _check_bounds_pair(bounds, n):
+    """``bounds = (G_lower, G_upper)`` as two finite (n, n) arrays."""
+    what = f"a pair (G_lower, G_upper) of {n} x {n} arrays"
+    try:
+        L, U = bounds
+    except (TypeError, ValueError):
+        raise TypeError(f"bounds: expected {what}; received {bounds!r}") from None
+    return (real_array(L, "bounds", what, finite=True, shape=(n, n)),
+            real_array(U, "bounds", what, finite=True, shape=(n, n)))
+
+
+def _check_lqr_weights(lqr_weights, n, default):
+    """``(Q, Qi, R)`` of the LQR baselines, each checked as ``lqr_baseline`` checks it."""
+    if lqr_weights is None:
+        return default["Q"], default["Qi"], default["R"]
+    if not isinstance(lqr_weights, (list, tuple)) or len(lqr_weights) != 3:
+        raise ValueError(f"lqr_weights: expected a triple (Q, Qi, R); received "
+                         f"{lqr_weights!r}")
+    Q, Qi, R = lqr_weights
+    try:
+        _lqr_weights(n, Q, R, Qi)
+    except (TypeError, ValueError) as exc:
+        raise type(exc)(f"lqr_weights: {exc}") from None
+    return tuple(None if W is None else np.array(W, dtype=float) for W in (Q, Qi, R))
+
+
+def _check_neural_kwargs(neural_kwargs, make, **fixed):
+    """``neural_kwargs`` with ``fixed`` added, checked by building ``make(**them)`` once."""
+    if neural_kwargs is None:
+        neural_kwargs = {}
+    elif not isinstance(neural_kwargs, dict):
+        raise TypeError(f"neural_kwargs: expected a dict of {make.__name__} keywords; "
+                        f"received {type(neural_kwargs).__name__}")
+    taken = sorted(set(neural_kwargs) & {*_SET_BY_SPECS, *fixed})
+    if taken:
+        raise ValueError(f"neural_kwargs: expected keywords of {make.__name__} other than "
+                         f"{sorted({*_SET_BY_SPECS, *fixed})} (the specs set those); "
+                         f"received {taken}")
+    kw = {**copy.deepcopy(neural_kwargs), **fixed}
+    try:
+        make(**kw)
+    except (TypeError, ValueError) as exc:
+        raise type(exc)(f"neural_kwargs: {exc}") from None
+    return kw

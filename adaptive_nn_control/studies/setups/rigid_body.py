@@ -33,9 +33,9 @@ from ..effort import Study
 from ..paper import _check_rate
 from ..._checks import real_array, real_scalar
 from .common import (FIXED_SMC_SOLVER, LEVELS, LQR_SOLVER, QUICK_LEVELS, LQRBuild,
-                     NeuralBuild, Sinusoids, effectiveness_loss)
-from .short_period import (_check_bounds_hold, _check_bounds_pair, _check_fraction,
-                           _check_lqr_weights, _check_neural_kwargs)
+                     NeuralBuild, _check_bounds_hold, _check_bounds_pair, _check_fraction,
+                     _check_lqr_weights, _check_neural_kwargs, effectiveness_loss)
+from ..references import Sinusoid
 
 __all__ = ["RIGID_BODY_MISMATCH", "RIGID_BODY_NEURAL", "RIGID_BODY_LQR",
            "RIGID_BODY_REFERENCE", "RIGID_BODY_WIDE_REFERENCE", "rigid_body_controller",
@@ -68,10 +68,10 @@ RIGID_BODY_LQR = {"Q": (2500.0,) * 3, "Qi": (2500.0,) * 3, "R": (1e-4,) * 3}
 
 #: The nominal reference: ``omega_d,i = 0.4 sin(w_i t)``, ``w = (0.5, 0.7,
 #: 0.9)`` rad/s.
-RIGID_BODY_REFERENCE = Sinusoids([0.4, 0.4, 0.4], [0.5, 0.7, 0.9])
+RIGID_BODY_REFERENCE = Sinusoid([0.4, 0.4, 0.4], [0.5, 0.7, 0.9])
 
 #: The wide-range reference: the same with amplitude 0.85 rad/s.
-RIGID_BODY_WIDE_REFERENCE = Sinusoids([0.85, 0.85, 0.85], [0.5, 0.7, 0.9])
+RIGID_BODY_WIDE_REFERENCE = Sinusoid([0.85, 0.85, 0.85], [0.5, 0.7, 0.9])
 
 #: The networks' knots on every rate: 7 on [-1.5, 1.5] (0.5 rad/s apart).
 _RATE_BASIS = (-1.5, 1.5, 7)

@@ -20,8 +20,6 @@ The nominal reference stays below the stall (alpha from -0.02 to 0.18 rad),
 near the LQR's trim :data:`SHORT_PERIOD_TRIM`.
 """
 
-import copy
-
 import numpy as np
 
 from ...bases import HatBasis
@@ -29,13 +27,15 @@ from ...law.controller import NeuralSMCController
 from ...law.networks import Network
 from ...plants import SHORT_PERIOD_DOMAIN, short_period_bounds, short_period_plant
 from ...plants.demo import SHORT_PERIOD_DEFAULTS
-from ..baselines import _lqr_weights, gainsched_lqr_baseline, lqr_baseline
+from ..baselines import gainsched_lqr_baseline, lqr_baseline
 from ..compare import ControllerSpec, Scenario
 from ..effort import Study
 from ..paper import _check_rate
 from ..._checks import real_array, real_scalar, real_vector
 from .common import (FIXED_SMC_SOLVER, LEVELS, LQR_SOLVER, QUICK_LEVELS, LQRBuild,
-                     NeuralBuild, Sinusoids, effectiveness_loss)
+                     NeuralBuild, _check_bounds_hold, _check_bounds_pair, _check_fraction,
+                     _check_lqr_weights, _check_neural_kwargs, effectiveness_loss)
+from ..references import Sinusoid
 
 __all__ = ["SHORT_PERIOD_MISMATCH", "SHORT_PERIOD_NEURAL", "SHORT_PERIOD_LQR",
            "SHORT_PERIOD_TRIM", "SHORT_PERIOD_REFERENCE", "SHORT_PERIOD_WIDE_REFERENCE",
@@ -76,23 +76,16 @@ SHORT_PERIOD_TRIM = (0.1, 0.0)
 
 #: The nominal reference: ``alpha_d = 0.08 + 0.1 sin(0.4 t)`` and
 #: ``q_d = 0.04 cos(0.4 t)`` (its derivative), below the stall.
-SHORT_PERIOD_REFERENCE = Sinusoids([0.1, 0.04], 0.4, [0.0, np.pi / 2], [0.08, 0.0])
+SHORT_PERIOD_REFERENCE = Sinusoid([0.1, 0.04], 0.4, [0.0, np.pi / 2], [0.08, 0.0])
 
 #: The wide-range reference: ``alpha_d = 0.1 + 0.25 sin(0.3 t)`` (from -0.15
 #: to 0.35 rad, 0.1 rad past the stall) and ``q_d = 0.075 cos(0.3 t)``.
-SHORT_PERIOD_WIDE_REFERENCE = Sinusoids([0.25, 0.075], 0.3, [0.0, np.pi / 2], [0.1, 0.0])
+SHORT_PERIOD_WIDE_REFERENCE = Sinusoid([0.25, 0.075], 0.3, [0.0, np.pi / 2], [0.1, 0.0])
 
 #: The networks' bases: alpha on [-0.3, 0.5] (knots 0.05 rad apart, twice
 #: the stall break's width), q on [-1.5, 1.5] (q enters f linearly).
 _ALPHA_BASIS = (-0.3, 0.5, 17)
 _Q_BASIS = (-1.5, 1.5, 7)
-
-
-def _check_fraction(value, argname):
-    v = real_scalar(value, argname, f"0 <= {argname} < 1")
-    if not 0.0 <= v < 1.0:
-        raise ValueError(f"{argname}: expected 0 <= {argname} < 1; received {value!r}")
-    return v
 
 
 def _check_short_period_plant(plant):
@@ -108,38 +101,6 @@ def _check_short_period_plant(plant):
                         f"{type(plant).__name__} with states "
                         f"{list(getattr(plant, 'state_labels', []) or [])}")
     return plant
-
-
-def _check_bounds_hold(plant, G_lower, G_upper, states, argname="bounds"):
-    """Raise ``ValueError`` unless the plant's G lies in ``[G_lower, G_upper]`` at ``states``.
-
-    A construction-time check of the bounds a neural controller is given,
-    on the plant it is built for: ``plant.G(0, x, plant.params)`` at each
-    row ``x`` of ``states`` (shape (N, n)). The message names the first
-    entry and state where G leaves its bounds.
-    """
-    for x in np.asarray(states, dtype=float):
-        G = np.asarray(plant.G(0.0, x, plant.params), dtype=float)
-        tol = 1e-9 * np.maximum(np.abs(G_lower), np.abs(G_upper))
-        out = np.argwhere((G < G_lower - tol) | (G > G_upper + tol))
-        if out.size:
-            j, k = (int(i) for i in out[0])
-            raise ValueError(
-                f"{argname}: expected bounds that hold for plant {plant.name!r}; its "
-                f"G[{j},{k}] = {G[j, k]:.6g} at x = {x.tolist()} lies outside "
-                f"[{G_lower[j, k]:.6g}, {G_upper[j, k]:.6g}] (pass bounds=(G_lower, "
-                f"G_upper) of this plant)")
-
-
-def _check_bounds_pair(bounds, n):
-    """``bounds = (G_lower, G_upper)`` as two finite (n, n) arrays."""
-    what = f"a pair (G_lower, G_upper) of {n} x {n} arrays"
-    try:
-        L, U = bounds
-    except (TypeError, ValueError):
-        raise TypeError(f"bounds: expected {what}; received {bounds!r}") from None
-    return (real_array(L, "bounds", what, finite=True, shape=(n, n)),
-            real_array(U, "bounds", what, finite=True, shape=(n, n)))
 
 
 def _short_period_bounds(plant, bounds, bound_margin):
@@ -279,45 +240,6 @@ def short_period_scenarios(t_loss=15.0, loss_factor=0.7):
                  "alpha from -0.15 to 0.35 rad, through and past the stall break at 0.25, "
                  "mismatched model", reference=SHORT_PERIOD_WIDE_REFERENCE),
     ]
-
-
-def _check_lqr_weights(lqr_weights, n, default):
-    """``(Q, Qi, R)`` of the LQR baselines, each checked as ``lqr_baseline`` checks it."""
-    if lqr_weights is None:
-        return default["Q"], default["Qi"], default["R"]
-    if not isinstance(lqr_weights, (list, tuple)) or len(lqr_weights) != 3:
-        raise ValueError(f"lqr_weights: expected a triple (Q, Qi, R); received "
-                         f"{lqr_weights!r}")
-    Q, Qi, R = lqr_weights
-    try:
-        _lqr_weights(n, Q, R, Qi)
-    except (TypeError, ValueError) as exc:
-        raise type(exc)(f"lqr_weights: {exc}") from None
-    return tuple(None if W is None else np.array(W, dtype=float) for W in (Q, Qi, R))
-
-
-#: Keywords of the neural builders that each spec sets itself.
-_SET_BY_SPECS = ("plant", "name", "sliding")
-
-
-def _check_neural_kwargs(neural_kwargs, make, **fixed):
-    """``neural_kwargs`` with ``fixed`` added, checked by building ``make(**them)`` once."""
-    if neural_kwargs is None:
-        neural_kwargs = {}
-    elif not isinstance(neural_kwargs, dict):
-        raise TypeError(f"neural_kwargs: expected a dict of {make.__name__} keywords; "
-                        f"received {type(neural_kwargs).__name__}")
-    taken = sorted(set(neural_kwargs) & {*_SET_BY_SPECS, *fixed})
-    if taken:
-        raise ValueError(f"neural_kwargs: expected keywords of {make.__name__} other than "
-                         f"{sorted({*_SET_BY_SPECS, *fixed})} (the specs set those); "
-                         f"received {taken}")
-    kw = {**copy.deepcopy(neural_kwargs), **fixed}
-    try:
-        make(**kw)
-    except (TypeError, ValueError) as exc:
-        raise type(exc)(f"neural_kwargs: {exc}") from None
-    return kw
 
 
 def short_period_controller_specs(lqr_weights=None, bound_margin=0.35, sched_points=None,
