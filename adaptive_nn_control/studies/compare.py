@@ -373,8 +373,9 @@ def run_one(sc, spec, timepts, inputs, x0, max_evaluations, level=1.0):
         cl = closed_loop(sc.plant, block)
         X0 = np.concatenate([np.asarray(x0, float), _block_initial_state(block)])
         stage = f"while running controller {spec.label!r}{at} on scenario {sc.name!r}"
-        resp, info = simulate(cl, timepts, inputs, X0, solver=spec.solver,
-                              max_evaluations=max_evaluations)
+        with np.errstate(over="ignore", invalid="ignore"):   # a divergence is the record
+            resp, info = simulate(cl, timepts, inputs, X0, solver=spec.solver,
+                                  max_evaluations=max_evaluations)
         e = np.asarray(resp.outputs[:n]) - inputs[:n]
         u = np.asarray(resp.outputs[n:2 * n])
         m = tracking_metrics(timepts, e, u)

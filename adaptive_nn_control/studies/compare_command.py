@@ -22,6 +22,7 @@ from ..law.controller import closed_loop
 from ..sim.simulate import simulate
 from .compare import ComparisonTable, _export, _json_default, plot_overlay
 from .effort import EFFORT_METRICS, ERROR_METRIC, effort_sweep
+from .pareto import compare_fronts
 
 __all__ = ["compare_main", "result_record", "guarantee", "SUBJECT"]
 
@@ -99,10 +100,23 @@ def result_record(study, table, guar):
                               "sentence": sentence}
                              for s, rival, c, sentence in table.verdict(SUBJECT, effort=eff)
                              if s == sc.name]
+        schedule = {}
+        labels = {s.label for s in study.controllers}
+        if {"gainsched-lqr", "lqr"} <= labels:
+            for eff, words in EFFORT_METRICS.items():
+                fr = table.fronts(sc.name, eff)
+                a, b = fr["gainsched-lqr"], fr["lqr"]
+                if len(a) and len(b):
+                    c = compare_fronts(a, b)
+                    schedule[eff] = {"outcome": c.outcome,
+                                     "ratio_min": float(c.ratio.min()) if c.ratio.size else None,
+                                     "ratio_max": float(c.ratio.max()) if c.ratio.size else None,
+                                     "sentence": c.describe(words, "RMS error, last third")}
         failed = [f"{r['controller']} at level {r['level']:g}: {r['message']}"
                   for r in table if r["scenario"] == sc.name and not r["success"]]
         scen[sc.name] = {"description": sc.description, "single_tuning": single,
-                         "fronts": fronts, "verdict": verdicts, "failed": failed}
+                         "fronts": fronts, "verdict": verdicts, "failed": failed,
+                         "schedule_vs_lqr": schedule}
     return {"description": study.description, "T": study.T,
             "controllers": {s.label: {"knob": s.knob, "levels": list(s.sweep_levels)}
                             for s in study.controllers},
@@ -178,6 +192,11 @@ def _report(records, tables, T_note):
             for eff, words in EFFORT_METRICS.items():
                 lines.append(f"At equal {words}:\n")
                 lines += [f"- vs {v['rival']}: {v['sentence']}" for v in srec["verdict"][eff]]
+                lines.append("")
+            if srec["schedule_vs_lqr"]:
+                lines.append("Gain scheduling against LQR:\n")
+                lines += [f"- at equal {EFFORT_METRICS[eff]}: {v['sentence']}"
+                          for eff, v in srec["schedule_vs_lqr"].items()]
                 lines.append("")
             if srec["failed"]:
                 lines.append("Failed runs: " + "; ".join(srec["failed"]) + "\n")

@@ -40,14 +40,25 @@ _EFFORTS = {"control_energy": "energy", "peak_control": "peak \\|u\\|",
             "chattering_index": "chattering"}
 
 
-def _cell(v, subject="neural"):
+def _factor(v):
+    """A factor to two significant figures, without an exponent: 0.85, 3.2, 45, 2200."""
+    v = float(f"{v:.2g}")
+    return f"{v:g}" if v < 100 else f"{v:.0f}"
+
+
+def _span(lo, hi):
+    """``"3.2-11x"``; ``"up to 1.1x"`` when the low end is a tie (at most 1.05)."""
+    a, b = _factor(lo), _factor(hi)
+    if a == b:
+        return f"{a}x"
+    return f"up to {b}x" if lo <= 1.05 else f"{a}-{b}x"
+
+
+def _cell(v, subject="neural", rival=None):
     """A verdict in a few words: who tracks better at equal effort, by how much."""
     out, lo, hi = v["outcome"], v.get("ratio_min"), v.get("ratio_max")
-    rival = v["rival"]
-
-    def span(a, b):
-        a, b = f"{a:.2g}", f"{b:.2g}"
-        return f"{a}x" if a == b else f"{a}-{b}x"
+    rival = v["rival"] if rival is None else rival
+    span = _span
 
     if out == "a better":
         return f"**{subject}** {span(max(1.0, 1 / hi), 1 / lo)}"
@@ -56,7 +67,7 @@ def _cell(v, subject="neural"):
     if out == "tie":
         return "tie"
     if out == "cross":
-        return f"cross ({span(1 / lo, 1 / lo)} / {span(hi, hi)})"
+        return f"cross ({_factor(1 / lo)}x / {_factor(hi)}x)"
     return {"a dominates": f"**{subject}** dominates", "b dominates": f"{rival} dominates",
             "disjoint": "no common range"}.get(out, out)
 
@@ -74,6 +85,15 @@ def comparison_verdict_markdown(result):
                 by_rival = {v["rival"]: v for v in srec["verdict"][eff]}
                 cells = [_cell(by_rival[r]) if r in by_rival else "" for r in rivals]
                 out.append(f"| {sc} | {words} | " + " | ".join(cells) + " |")
+        sched = [(sc, eff, srec["schedule_vs_lqr"][eff]) for sc, srec in st["scenarios"].items()
+                 for eff in _EFFORTS if eff in srec.get("schedule_vs_lqr", {})]
+        if sched:
+            wide = {eff: v for sc, eff, v in sched if sc == "wide-range"}
+            if wide:
+                out.append("\nGain scheduling against LQR in wide-range: " + "; ".join(
+                    f"at equal {_EFFORTS[eff].replace(chr(92), '')} "
+                    f"{_cell(v, 'gainsched-lqr', 'lqr')}"
+                    for eff, v in wide.items()) + ".")
         g = st.get("guarantee") or {}
         if "exact" in g and "smooth" in g:
             e, s = g["exact"], g["smooth"]

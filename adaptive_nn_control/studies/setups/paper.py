@@ -4,8 +4,10 @@ Scenarios: ``truth-known`` (the baselines designed on the true model),
 ``model-mismatch`` (the designer's A and B off by 30% per entry),
 ``effectiveness-loss`` (G drops to 0.7 of itself half-way) and
 ``wide-range`` (twice the paper's reference amplitudes, x up to 6, where
-w3 is three times and w5 half its value at the origin, with the true
-model: only the linearization is poor).
+w3 is three times and w5 half its value at the origin, with the
+designer's model of ``model-mismatch``: with the true model the baselines'
+model-inverting feedforward would make the reference an exact trajectory,
+and the linearization would matter only for the error's dynamics).
 """
 
 import numpy as np
@@ -53,9 +55,9 @@ def paper_scenarios(t_loss=30.0, loss_factor=0.7):
                  "designer's A and B off by 30% per entry (PAPER_MISMATCH)"),
         Scenario("effectiveness-loss", effectiveness_loss(truth, t_loss, loss_factor), truth,
                  f"G drops to {loss_factor:g} of nominal at t = {t_loss:g} s"),
-        Scenario("wide-range", truth, truth,
-                 "reference of twice the amplitude (x up to 6, z up to 4), true model",
-                 reference=WIDE_REFERENCE),
+        Scenario("wide-range", truth, mism,
+                 "reference of twice the amplitude (x up to 6, z up to 4), the designer's "
+                 "model of model-mismatch", reference=WIDE_REFERENCE),
     ]
 
 

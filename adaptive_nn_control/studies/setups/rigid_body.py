@@ -324,6 +324,6 @@ def rigid_body_study(T=30.0, quick=False):
     levels = QUICK_LEVELS if quick else LEVELS
     return Study("rigid-body", rigid_body_scenarios(t_loss=T / 2),
                  rigid_body_controller_specs(levels=levels), RIGID_BODY_REFERENCE,
-                 (0.2, -0.1, 0.1), T,
+                 (0.2, -0.1, 0.1), T, extras={"domain": RIGID_BODY_DOMAIN},
                  description="the rigid body's rates, reference omega_d = 0.4 sin(w t), "
                              "w = (0.5, 0.7, 0.9) rad/s")

@@ -320,6 +320,6 @@ def short_period_study(T=30.0, quick=False):
     levels = QUICK_LEVELS if quick else LEVELS
     return Study("short-period", short_period_scenarios(t_loss=T / 2),
                  short_period_controller_specs(levels=levels), SHORT_PERIOD_REFERENCE,
-                 (0.05, 0.0), T,
+                 (0.05, 0.0), T, extras={"domain": SHORT_PERIOD_DOMAIN},
                  description="the short-period plant, reference alpha_d = 0.08 + "
                              "0.1 sin(0.4 t), q_d = 0.04 cos(0.4 t)")
