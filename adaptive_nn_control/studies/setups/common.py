@@ -10,10 +10,12 @@ import numpy as np
 
 from ..._checks import real_array, real_scalar
 from ...law.controller import NeuralSMCController
-from ..baselines import _lqr_weights, fixed_smc_baseline, neural_no_sliding_baseline
-from ..compare import with_effectiveness_loss
+from ..baselines import (_lqr_weights, fixed_smc_baseline, gainsched_lqr_baseline,
+                         lqr_baseline, neural_no_sliding_baseline)
+from ..compare import ControllerSpec, with_effectiveness_loss
 
-__all__ = ["LEVELS", "QUICK_LEVELS", "LQR_SOLVER", "FIXED_SMC_SOLVER", "scaled_gains",
+__all__ = ["LEVELS", "QUICK_LEVELS", "LQR_SOLVER", "FIXED_SMC_SOLVER", "KNOB_NEURAL",
+           "KNOB_LQR", "study_controllers", "sched_points_1d", "scaled_gains",
            "NeuralBuild", "LQRBuild", "fixed_psi", "effectiveness_loss"]
 
 #: Aggressiveness levels of the effort sweep: multipliers of the nominal
@@ -31,6 +33,55 @@ LQR_SOLVER = {"method": "LSODA", "rtol": 1e-6, "atol": 1e-8}
 #: The no-learning SMC's bounds cover a frozen model: large, so its switching
 #: is smooth (``sliding='smooth'``) and its solver stiff.
 FIXED_SMC_SOLVER = {"method": "BDF", "rtol": 1e-3, "atol": 1e-6}
+
+
+#: What a level scales, in words.
+KNOB_NEURAL = "k and c times the level"
+KNOB_LQR = "Q and Qi times the level squared"
+
+
+def study_controllers(make, neural_kwargs, domain, Q, Qi, R, levels, points, sched_states,
+                      x_op=None):
+    """The six controllers of every study, with the levels of their knobs.
+
+    ``neural`` (``make(plant, name=..., **neural_kwargs)``, the paper-exact
+    law), ``neural-smooth``, ``neural-no-sliding`` and ``fixed-smc`` (its
+    fixed bounds over the box ``domain = (lower, upper)``), then ``lqr`` at
+    ``x_op`` (default: the model's origin) and ``gainsched-lqr`` on
+    ``sched_states`` at ``points``, both with weights ``Q``, ``Qi``, ``R``.
+    """
+    def neural(label, variant, solver=None, **extra):
+        return ControllerSpec(label, NeuralBuild(make, label.replace("-", "_"), neural_kwargs,
+                                                 variant, **extra),
+                              **({} if solver is None else {"solver": solver}),
+                              levels=levels, knob=KNOB_NEURAL,
+                              uses_model=variant == "fixed-smc")
+
+    lo, hi = (tuple(float(v) for v in np.ravel(b)) for b in domain)
+    lqr_kw = {} if x_op is None else {"x_op": x_op}
+    return [
+        neural("neural", "exact"),
+        neural("neural-smooth", "smooth"),
+        neural("neural-no-sliding", "no-sliding"),
+        neural("fixed-smc", "fixed-smc", FIXED_SMC_SOLVER, domain=(lo, hi)),
+        ControllerSpec("lqr", LQRBuild(lqr_baseline, Q, Qi, R, **lqr_kw), LQR_SOLVER,
+                       levels=levels, knob=KNOB_LQR),
+        ControllerSpec("gainsched-lqr", LQRBuild(gainsched_lqr_baseline, Q, Qi, R,
+                                                 points=points, sched_states=sched_states),
+                       LQR_SOLVER, levels=levels, knob=KNOB_LQR),
+    ]
+
+
+def sched_points_1d(value, default, state):
+    """Scheduling points on one state: ``default`` for None, else at least 2 distinct values."""
+    if value is None:
+        return np.asarray(default, dtype=float)
+    points = real_array(value, "sched_points", f"a 1-D array of values of {state}",
+                        finite=True)
+    if points.ndim != 1 or points.size < 2 or np.unique(points).size != points.size:
+        raise ValueError(f"sched_points: expected at least 2 distinct values of {state} "
+                         f"(1-D); received {value!r}")
+    return points
 
 
 def scaled_gains(ctrl_kwargs, level):

@@ -13,14 +13,13 @@ and the linearization would matter only for the error's dynamics).
 import numpy as np
 
 from ...plants import PAPER_A, paper_plant
-from ..baselines import gainsched_lqr_baseline, lqr_baseline
-from ..compare import ControllerSpec, Scenario, scaled_model
+from ..compare import Scenario, scaled_model
 from ..effort import Study
 from ..paper import _check_margin, paper_controller, paper_reference
 from ..._checks import real_array, real_scalar
 from ..references import Sinusoid
-from .common import (FIXED_SMC_SOLVER, LEVELS, LQR_SOLVER, QUICK_LEVELS, LQRBuild,
-                     NeuralBuild, effectiveness_loss)
+from .common import (LEVELS, QUICK_LEVELS, effectiveness_loss, sched_points_1d,
+                     study_controllers)
 
 __all__ = ["PAPER_MISMATCH", "COMPARE_NEURAL", "paper_scenarios", "paper_controller_specs",
            "paper_study"]
@@ -99,34 +98,8 @@ def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_poi
                         f"received {type(neural_kwargs).__name__}")
     nkw = dict(COMPARE_NEURAL if neural_kwargs is None else neural_kwargs,
                bound_margin=bound_margin)
-    if sched_points is None:
-        points = np.linspace(-6.0, 6.0, 7)
-    else:
-        points = real_array(sched_points, "sched_points", "a 1-D array of values of x",
-                            finite=True)
-        if points.ndim != 1 or points.size < 2 or np.unique(points).size != points.size:
-            raise ValueError(f"sched_points: expected at least 2 distinct values of x (1-D); "
-                             f"received {sched_points!r}")
-    knob_nn, knob_lqr = "k and c times the level", "Q and Qi times the level squared"
-
-    def neural(label, variant, solver=None, **extra):
-        return ControllerSpec(label, NeuralBuild(paper_controller, label.replace("-", "_"),
-                                                 nkw, variant, **extra),
-                              **({} if solver is None else {"solver": solver}),
-                              levels=levels, knob=knob_nn,
-                              uses_model=variant == "fixed-smc")
-
-    return [
-        neural("neural", "exact"),
-        neural("neural-smooth", "smooth"),
-        neural("neural-no-sliding", "no-sliding"),
-        neural("fixed-smc", "fixed-smc", FIXED_SMC_SOLVER, domain=tuple(map(tuple, dom))),
-        ControllerSpec("lqr", LQRBuild(lqr_baseline, Q, Qi, R), LQR_SOLVER, levels=levels,
-                       knob=knob_lqr),
-        ControllerSpec("gainsched-lqr", LQRBuild(gainsched_lqr_baseline, Q, Qi, R,
-                                                 points=points, sched_states=("x",)),
-                       LQR_SOLVER, levels=levels, knob=knob_lqr),
-    ]
+    points = sched_points_1d(sched_points, np.linspace(-6.0, 6.0, 7), "x")
+    return study_controllers(paper_controller, nkw, dom, Q, Qi, R, levels, points, ("x",))
 
 
 def paper_study(T=60.0, quick=False):

@@ -27,14 +27,13 @@ from ...law.networks import Network
 from ...law.controller import NeuralSMCController
 from ...plants import RIGID_BODY_DOMAIN, rigid_body_bounds, rigid_body_plant
 from ...plants.demo import WIE_INERTIA
-from ..baselines import gainsched_lqr_baseline, lqr_baseline
-from ..compare import ControllerSpec, Scenario
+from ..compare import Scenario
 from ..effort import Study
 from ..paper import _check_rate
 from ..._checks import real_array, real_scalar
-from .common import (FIXED_SMC_SOLVER, LEVELS, LQR_SOLVER, QUICK_LEVELS, LQRBuild,
-                     NeuralBuild, _check_bounds_hold, _check_bounds_pair, _check_fraction,
-                     _check_lqr_weights, _check_neural_kwargs, effectiveness_loss)
+from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pair,
+                     _check_fraction, _check_lqr_weights, _check_neural_kwargs,
+                     effectiveness_loss, study_controllers)
 from ..references import Sinusoid
 
 __all__ = ["RIGID_BODY_MISMATCH", "RIGID_BODY_NEURAL", "RIGID_BODY_LQR",
@@ -286,28 +285,8 @@ def rigid_body_controller_specs(lqr_weights=None, bound_margin=0.35, sched_point
             raise ValueError(f"sched_points: expected at least 4 distinct points (p, q, r), "
                              f"shape (N, 3), in RIGID_BODY_DOMAIN [-1, 1]^3; received "
                              f"{sched_points!r}")
-    knob_nn, knob_lqr = "k and c times the level", "Q and Qi times the level squared"
-
-    def neural(label, variant, solver=None, **extra):
-        return ControllerSpec(label, NeuralBuild(rigid_body_controller,
-                                                 label.replace("-", "_"), nkw, variant,
-                                                 **extra),
-                              **({} if solver is None else {"solver": solver}),
-                              levels=levels, knob=knob_nn,
-                              uses_model=variant == "fixed-smc")
-
-    return [
-        neural("neural", "exact"),
-        neural("neural-smooth", "smooth"),
-        neural("neural-no-sliding", "no-sliding"),
-        neural("fixed-smc", "fixed-smc", FIXED_SMC_SOLVER,
-               domain=(tuple(lo.tolist()), tuple(hi.tolist()))),
-        ControllerSpec("lqr", LQRBuild(lqr_baseline, Q, Qi, R), LQR_SOLVER, levels=levels,
-                       knob=knob_lqr),
-        ControllerSpec("gainsched-lqr", LQRBuild(gainsched_lqr_baseline, Q, Qi, R,
-                                                 points=points, sched_states=("p", "q", "r")),
-                       LQR_SOLVER, levels=levels, knob=knob_lqr),
-    ]
+    return study_controllers(rigid_body_controller, nkw, (lo, hi), Q, Qi, R, levels, points,
+                             ("p", "q", "r"))
 
 
 def rigid_body_study(T=30.0, quick=False):

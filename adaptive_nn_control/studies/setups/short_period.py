@@ -27,14 +27,13 @@ from ...law.controller import NeuralSMCController
 from ...law.networks import Network
 from ...plants import SHORT_PERIOD_DOMAIN, short_period_bounds, short_period_plant
 from ...plants.demo import SHORT_PERIOD_DEFAULTS
-from ..baselines import gainsched_lqr_baseline, lqr_baseline
-from ..compare import ControllerSpec, Scenario
+from ..compare import Scenario
 from ..effort import Study
 from ..paper import _check_rate
-from ..._checks import real_array, real_scalar, real_vector
-from .common import (FIXED_SMC_SOLVER, LEVELS, LQR_SOLVER, QUICK_LEVELS, LQRBuild,
-                     NeuralBuild, _check_bounds_hold, _check_bounds_pair, _check_fraction,
-                     _check_lqr_weights, _check_neural_kwargs, effectiveness_loss)
+from ..._checks import real_scalar, real_vector
+from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pair,
+                     _check_fraction, _check_lqr_weights, _check_neural_kwargs,
+                     effectiveness_loss, sched_points_1d, study_controllers)
 from ..references import Sinusoid
 
 __all__ = ["SHORT_PERIOD_MISMATCH", "SHORT_PERIOD_NEURAL", "SHORT_PERIOD_LQR",
@@ -274,36 +273,9 @@ def short_period_controller_specs(lqr_weights=None, bound_margin=0.35, sched_poi
     if np.any(x_op < lo) or np.any(x_op > hi):
         raise ValueError(f"trim: expected a point of SHORT_PERIOD_DOMAIN ({lo.tolist()} to "
                          f"{hi.tolist()}); received {x_op.tolist()}")
-    if sched_points is None:
-        points = np.linspace(*_ALPHA_BASIS)
-    else:
-        points = real_array(sched_points, "sched_points", "a 1-D array of values of alpha",
-                            finite=True)
-        if points.ndim != 1 or points.size < 2 or np.unique(points).size != points.size:
-            raise ValueError(f"sched_points: expected at least 2 distinct values of alpha "
-                             f"(1-D); received {sched_points!r}")
-    knob_nn, knob_lqr = "k and c times the level", "Q and Qi times the level squared"
-
-    def neural(label, variant, solver=None, **extra):
-        return ControllerSpec(label, NeuralBuild(short_period_controller,
-                                                 label.replace("-", "_"), nkw, variant,
-                                                 **extra),
-                              **({} if solver is None else {"solver": solver}),
-                              levels=levels, knob=knob_nn,
-                              uses_model=variant == "fixed-smc")
-
-    return [
-        neural("neural", "exact"),
-        neural("neural-smooth", "smooth"),
-        neural("neural-no-sliding", "no-sliding"),
-        neural("fixed-smc", "fixed-smc", FIXED_SMC_SOLVER,
-               domain=(tuple(lo.tolist()), tuple(hi.tolist()))),
-        ControllerSpec("lqr", LQRBuild(lqr_baseline, Q, Qi, R, x_op=x_op), LQR_SOLVER,
-                       levels=levels, knob=knob_lqr),
-        ControllerSpec("gainsched-lqr", LQRBuild(gainsched_lqr_baseline, Q, Qi, R,
-                                                 points=points, sched_states=("alpha",)),
-                       LQR_SOLVER, levels=levels, knob=knob_lqr),
-    ]
+    points = sched_points_1d(sched_points, np.linspace(*_ALPHA_BASIS), "alpha")
+    return study_controllers(short_period_controller, nkw, (lo, hi), Q, Qi, R, levels, points,
+                             ("alpha",), x_op=x_op)
 
 
 def short_period_study(T=30.0, quick=False):
