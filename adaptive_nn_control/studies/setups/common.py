@@ -12,10 +12,10 @@ from ..._checks import real_array, real_scalar
 from ...law.controller import NeuralSMCController
 from ..baselines import (_lqr_weights, fixed_smc_baseline, gainsched_lqr_baseline,
                          lqr_baseline, neural_no_sliding_baseline)
-from ..compare import ControllerSpec, with_effectiveness_loss
+from ..compare import ControllerSpec, Scenario, with_effectiveness_loss
 
 __all__ = ["LEVELS", "QUICK_LEVELS", "LQR_SOLVER", "FIXED_SMC_SOLVER", "KNOB_NEURAL",
-           "KNOB_LQR", "study_controllers", "sched_points_1d", "scaled_gains",
+           "KNOB_LQR", "study_scenarios", "study_controllers", "sched_points_1d", "scaled_gains",
            "NeuralBuild", "LQRBuild", "fixed_psi", "effectiveness_loss"]
 
 #: Aggressiveness levels of the effort sweep: multipliers of the nominal
@@ -38,6 +38,30 @@ FIXED_SMC_SOLVER = {"method": "BDF", "rtol": 1e-3, "atol": 1e-6}
 #: What a level scales, in words.
 KNOB_NEURAL = "k and c times the level"
 KNOB_LQR = "Q and Qi times the level squared"
+
+
+def study_scenarios(truth, model, t_loss, loss_factor, wide_reference, *, truth_text,
+                    mismatch_text, wide_text):
+    """The four scenarios of every study.
+
+    ``truth-known`` (the baselines designed on ``truth``), ``model-mismatch``
+    (on ``model``), ``effectiveness-loss`` (G of the truth drops to
+    ``loss_factor`` of itself at ``t_loss``; the baselines on the truth) and
+    ``wide-range`` (``wide_reference``, the baselines on ``model``: with the
+    true model their model-inverting feedforward would make the reference an
+    exact trajectory, and the linearization would matter only for the
+    error's dynamics).
+    """
+    t_loss = real_scalar(t_loss, "t_loss", "a time (a number)", finite=False)
+    loss_factor = real_scalar(loss_factor, "loss_factor", "a finite value > 0", low=0.0,
+                              strict=True)
+    return [
+        Scenario("truth-known", truth, truth, truth_text),
+        Scenario("model-mismatch", truth, model, mismatch_text),
+        Scenario("effectiveness-loss", effectiveness_loss(truth, t_loss, loss_factor), truth,
+                 f"G drops to {loss_factor:g} of nominal at t = {t_loss:g} s"),
+        Scenario("wide-range", truth, model, wide_text, reference=wide_reference),
+    ]
 
 
 def study_controllers(make, neural_kwargs, domain, Q, Qi, R, levels, points, sched_states,

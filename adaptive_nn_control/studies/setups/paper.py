@@ -13,13 +13,13 @@ and the linearization would matter only for the error's dynamics).
 import numpy as np
 
 from ...plants import PAPER_A, paper_plant
-from ..compare import Scenario, scaled_model
+from ..compare import scaled_model
 from ..effort import Study
 from ..paper import _check_margin, paper_controller, paper_reference
 from ..._checks import real_array, real_scalar
 from ..references import Sinusoid
-from .common import (LEVELS, QUICK_LEVELS, effectiveness_loss, sched_points_1d,
-                     study_controllers)
+from .common import (LEVELS, QUICK_LEVELS, sched_points_1d, study_controllers,
+                     study_scenarios)
 
 __all__ = ["PAPER_MISMATCH", "COMPARE_NEURAL", "paper_scenarios", "paper_controller_specs",
            "paper_study"]
@@ -42,22 +42,14 @@ WIDE_REFERENCE = Sinusoid([6.0, 4.0], [0.5, 0.3], [0.0, 0.5])
 
 def paper_scenarios(t_loss=30.0, loss_factor=0.7):
     """The four scenarios of the paper's example (see the module documentation)."""
-    t_loss = real_scalar(t_loss, "t_loss", "a time (a number)", finite=False)
-    loss_factor = real_scalar(loss_factor, "loss_factor", "a finite value > 0")
-    if not loss_factor > 0:
-        raise ValueError(f"loss_factor: expected a finite value > 0; received {loss_factor!r}")
     truth = paper_plant()
     mism = scaled_model(truth, A=PAPER_A * PAPER_MISMATCH["A"], G_scale=PAPER_MISMATCH["B"])
-    return [
-        Scenario("truth-known", truth, truth, "baselines designed on the true model (47)"),
-        Scenario("model-mismatch", truth, mism,
-                 "designer's A and B off by 30% per entry (PAPER_MISMATCH)"),
-        Scenario("effectiveness-loss", effectiveness_loss(truth, t_loss, loss_factor), truth,
-                 f"G drops to {loss_factor:g} of nominal at t = {t_loss:g} s"),
-        Scenario("wide-range", truth, mism,
-                 "reference of twice the amplitude (x up to 6, z up to 4), the designer's "
-                 "model of model-mismatch", reference=WIDE_REFERENCE),
-    ]
+    return study_scenarios(
+        truth, mism, t_loss, loss_factor, WIDE_REFERENCE,
+        truth_text="baselines designed on the true model (47)",
+        mismatch_text="designer's A and B off by 30% per entry (PAPER_MISMATCH)",
+        wide_text="reference of twice the amplitude (x up to 6, z up to 4), the designer's "
+                  "model of model-mismatch")
 
 
 def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_points=None,

@@ -27,13 +27,12 @@ from ...law.networks import Network
 from ...law.controller import NeuralSMCController
 from ...plants import RIGID_BODY_DOMAIN, rigid_body_bounds, rigid_body_plant
 from ...plants.demo import WIE_INERTIA
-from ..compare import Scenario
 from ..effort import Study
 from ..paper import _check_rate
 from ..._checks import real_array, real_scalar
 from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pair,
                      _check_fraction, _check_lqr_weights, _check_neural_kwargs,
-                     effectiveness_loss, study_controllers)
+                     study_controllers, study_scenarios)
 from ..references import Sinusoid
 
 __all__ = ["RIGID_BODY_MISMATCH", "RIGID_BODY_NEURAL", "RIGID_BODY_LQR",
@@ -224,21 +223,13 @@ def rigid_body_scenarios(t_loss=15.0, loss_factor=0.7):
     -------
     list of Scenario
     """
-    t_loss = real_scalar(t_loss, "t_loss", "a time (a number)", finite=False)
-    loss_factor = real_scalar(loss_factor, "loss_factor", "a finite value > 0", low=0.0,
-                              strict=True)
-    truth = rigid_body_plant()
-    model = rigid_body_plant(WIE_INERTIA * RIGID_BODY_MISMATCH, name="rigid_body_model")
-    return [
-        Scenario("truth-known", truth, truth, "baselines designed on the true inertia"),
-        Scenario("model-mismatch", truth, model,
-                 "designer's inertia off by 20-30% per entry (RIGID_BODY_MISMATCH)"),
-        Scenario("effectiveness-loss", effectiveness_loss(truth, t_loss, loss_factor), truth,
-                 f"G drops to {loss_factor:g} of nominal at t = {t_loss:g} s"),
-        Scenario("wide-range", truth, model,
-                 "rates of 0.85 rad/s on every axis, mismatched inertia",
-                 reference=RIGID_BODY_WIDE_REFERENCE),
-    ]
+    return study_scenarios(
+        rigid_body_plant(), rigid_body_plant(WIE_INERTIA * RIGID_BODY_MISMATCH,
+                                             name="rigid_body_model"),
+        t_loss, loss_factor, RIGID_BODY_WIDE_REFERENCE,
+        truth_text="baselines designed on the true inertia",
+        mismatch_text="designer's inertia off by 20-30% per entry (RIGID_BODY_MISMATCH)",
+        wide_text="rates of 0.85 rad/s on every axis, mismatched inertia")
 
 
 def rigid_body_controller_specs(lqr_weights=None, bound_margin=0.35, sched_points=None,

@@ -27,13 +27,12 @@ from ...law.controller import NeuralSMCController
 from ...law.networks import Network
 from ...plants import SHORT_PERIOD_DOMAIN, short_period_bounds, short_period_plant
 from ...plants.demo import SHORT_PERIOD_DEFAULTS
-from ..compare import Scenario
 from ..effort import Study
 from ..paper import _check_rate
 from ..._checks import real_scalar, real_vector
 from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pair,
                      _check_fraction, _check_lqr_weights, _check_neural_kwargs,
-                     effectiveness_loss, sched_points_1d, study_controllers)
+                     sched_points_1d, study_controllers, study_scenarios)
 from ..references import Sinusoid
 
 __all__ = ["SHORT_PERIOD_MISMATCH", "SHORT_PERIOD_NEURAL", "SHORT_PERIOD_LQR",
@@ -223,22 +222,13 @@ def short_period_scenarios(t_loss=15.0, loss_factor=0.7):
     -------
     list of Scenario
     """
-    t_loss = real_scalar(t_loss, "t_loss", "a time (a number)", finite=False)
-    loss_factor = real_scalar(loss_factor, "loss_factor", "a finite value > 0", low=0.0,
-                              strict=True)
-    truth = short_period_plant()
-    model = _mismatched_model()
-    return [
-        Scenario("truth-known", truth, truth, "baselines designed on the true model"),
-        Scenario("model-mismatch", truth, model,
-                 "designer's Z, M, Mq, pitch-up and effectiveness coefficients off by 20-30% "
-                 "(SHORT_PERIOD_MISMATCH)"),
-        Scenario("effectiveness-loss", effectiveness_loss(truth, t_loss, loss_factor), truth,
-                 f"G drops to {loss_factor:g} of nominal at t = {t_loss:g} s"),
-        Scenario("wide-range", truth, model,
-                 "alpha from -0.15 to 0.35 rad, through and past the stall break at 0.25, "
-                 "mismatched model", reference=SHORT_PERIOD_WIDE_REFERENCE),
-    ]
+    return study_scenarios(
+        short_period_plant(), _mismatched_model(), t_loss, loss_factor,
+        SHORT_PERIOD_WIDE_REFERENCE, truth_text="baselines designed on the true model",
+        mismatch_text="designer's Z, M, Mq, pitch-up and effectiveness coefficients off by "
+                      "20-30% (SHORT_PERIOD_MISMATCH)",
+        wide_text="alpha from -0.15 to 0.35 rad, through and past the stall break at 0.25, "
+                  "mismatched model")
 
 
 def short_period_controller_specs(lqr_weights=None, bound_margin=0.35, sched_points=None,
