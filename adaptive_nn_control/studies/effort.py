@@ -156,7 +156,7 @@ def effort_run(study, scenario, controller, level, max_evaluations="auto", keep_
     t, inputs, x0 = study.setting(sc)
     budget = evaluation_budget(t[-1] - t[0], max_evaluations)
     rec = run_one(sc, spec, t, inputs, x0, budget, level=level)
-    for key in ("scenario", "controller", "level", "_traceback"):   # the run's parameters
+    for key in ("scenario", "controller", "level"):     # the run's parameters, not metrics
         rec.pop(key, None)
     if not keep_error:
         rec.pop("_time", None)
