@@ -37,23 +37,22 @@ def test_readme_example_runs_every_run(own_study):
     assert all(r["success"] for r in table), [r["message"] for r in table]
 
 
-@pytest.mark.parametrize("effort", ["control_energy", "peak_control", "chattering_index"])
-def test_the_verdict_holds_at_tunings_it_has_not_seen(own_study, effort):
-    """What a reviewer does: run other tunings and compare at equal effort.
+def _check_at_unseen_tunings(study, table, scenario, effort, rival="lqr"):
+    """What a reviewer does: run other tunings and compare them at equal effort.
 
     A rival's run inside the common effort range must not beat the subject's
     front (beyond a tie) where the verdict says the subject tracks better, and
-    conversely.
+    conversely. The unseen tunings are the geometric midpoints of the levels.
     """
-    study, table = own_study
-    sc = study.scenarios[0]
+    sc = study.scenario(scenario)
     t, inputs, x0 = study.setting(sc)
     fronts = table.fronts(sc.name, effort)
-    [(_, _, cmp_, sentence)] = table.verdict("neural", effort=effort)
-    assert cmp_.overlap is not None, sentence      # this example's fronts share a range
+    [(_, _, cmp_, sentence)] = [v for v in table.verdict("neural", effort=effort)
+                                if v[0] == scenario and v[1] == rival]
+    assert cmp_.overlap is not None, sentence      # these fronts share a range
     lo, hi = cmp_.overlap
     checked = 0
-    for label, rival, claim in (("lqr", "neural", "a better"), ("neural", "lqr", "b better")):
+    for label, other, claim in ((rival, "neural", "a better"), ("neural", rival, "b better")):
         spec = study.controller(label)
         for level in np.sqrt(np.array(spec.sweep_levels[:-1]) * spec.sweep_levels[1:]):
             rec = run_one(sc, spec, t, inputs, x0, 10 ** 6, level=float(level))
@@ -61,12 +60,34 @@ def test_the_verdict_holds_at_tunings_it_has_not_seen(own_study, effort):
             e = rec[effort]
             if cmp_.outcome == claim and lo <= e <= hi:
                 checked += 1
-                assert rec["rms_error_last_third"] >= fronts[rival].error_at(e) / TIE, \
+                assert rec["rms_error_last_third"] >= fronts[other].error_at(e) / TIE, \
                     (label, level, e, sentence)
     if cmp_.outcome in ("a better", "b better"):
         assert checked >= 1, sentence               # the claim met at least one unseen run
     else:
         assert cmp_.outcome in ("tie", "cross"), cmp_.outcome
+
+
+@pytest.mark.parametrize("effort", ["control_energy", "peak_control", "chattering_index"])
+def test_the_verdict_holds_at_tunings_it_has_not_seen(own_study, effort):
+    """On the README's plant outside the package."""
+    study, table = own_study
+    _check_at_unseen_tunings(study, table, "model-mismatch", effort)
+
+
+@pytest.fixture(scope="module")
+def paper_mismatch():
+    st = paper_study()
+    st.scenarios = [st.scenario("model-mismatch")]
+    st.controllers = [st.controller("neural"), st.controller("lqr")]
+    return st, anc.effort_sweep(st, max_workers=2)
+
+
+@pytest.mark.parametrize("effort", ["control_energy", "peak_control"])
+def test_the_papers_verdict_holds_at_tunings_it_has_not_seen(paper_mismatch, effort):
+    """On the paper's plant under model mismatch, the verdict the README reports."""
+    study, table = paper_mismatch
+    _check_at_unseen_tunings(study, table, "model-mismatch", effort)
 
 
 def test_shared_runs_and_pool_equal_serial():
