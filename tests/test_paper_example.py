@@ -68,3 +68,26 @@ def test_example_object_has_what_input_output_response_needs():
     _, G_hat = ex.ctrl.estimates([1.0, -1.0])
     assert np.all((G_hat >= L) & (G_hat <= U))
     assert ex.ctrl.pairing == (1, 0)
+
+
+def test_paper_bounds_widen_outwards_whatever_the_sign_of_an_entry():
+    """The margin moves each side away from the range: a negative entry's interval widens too."""
+    rng = np.random.default_rng(20261215)
+    xs = np.linspace(-8.0, 8.0, 1601)
+    entries = ((0, 0, "w2"), (0, 1, "w3"), (1, 0, "w5"), (1, 1, "w6"))
+    for _ in range(8):
+        scale = rng.choice([-1.0, 1.0], size=(2, 2)) * rng.uniform(0.5, 2.0, size=(2, 2))
+        plant = anc.paper_plant(G_scale=scale)
+        for margin in (0.0, 0.2, (0.35, 0.1)):
+            m_lo, m_hi = (margin, margin) if np.ndim(margin) == 0 else margin
+            L, U = anc.paper_bounds(margin, plant=plant)
+            for j, k, nm in entries:
+                v = plant.truth[nm](xs)
+                assert L[j, k] <= v.min() and U[j, k] >= v.max()          # contains the range
+                assert np.isclose(v.min() - L[j, k], m_lo * abs(v.min()))  # outwards, by m |g|
+                assert np.isclose(U[j, k] - v.max(), m_hi * abs(v.max()))
+    # the paper's own entries are positive: the bounds are (1 - m) min and (1 + m) max
+    L, U = anc.paper_bounds(0.2)
+    for j, k, nm in entries:
+        v = anc.paper_plant().truth[nm](xs)
+        assert np.isclose(L[j, k], 0.8 * v.min()) and np.isclose(U[j, k], 1.2 * v.max())

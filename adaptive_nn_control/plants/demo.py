@@ -32,6 +32,7 @@ __all__ = [
     "rigid_body_plant",
     "short_period_bounds",
     "short_period_plant",
+    "widen_bounds",
 ]
 
 
@@ -98,9 +99,22 @@ def _check_domain(domain, n, name="domain"):
     return lo, hi
 
 
-def _widen(gmin, gmax, margin):
-    """Widen each entry's range by ``margin`` times its magnitude, outwards."""
-    return gmin - margin * np.abs(gmin), gmax + margin * np.abs(gmax)
+def widen_bounds(gmin, gmax, margin):
+    """Bounds that contain each entry's range ``[gmin, gmax]``, widened outwards.
+
+    ``lower = gmin - m_lo |gmin|`` and ``upper = gmax + m_hi |gmax|``, with
+    ``margin = m`` (both sides) or a pair ``(m_lo, m_hi)``: each side moves
+    away from the range by its margin times its own magnitude, whatever the
+    signs (so a negative entry's interval widens too, and a range that
+    contains 0 keeps it inside).
+
+    >>> L, U = widen_bounds(np.array([-2.0, 1.0]), np.array([-1.0, 3.0]), 0.5)
+    >>> L.tolist(), U.tolist()
+    ([-3.0, 0.5], [-0.5, 4.5])
+    """
+    m_lo, m_hi = (margin, margin) if np.ndim(margin) == 0 else margin
+    gmin, gmax = np.asarray(gmin, dtype=float), np.asarray(gmax, dtype=float)
+    return gmin - m_lo * np.abs(gmin), gmax + m_hi * np.abs(gmax)
 
 
 # -- short-period aircraft model ---------------------------------------------
@@ -394,7 +408,7 @@ def short_period_bounds(margin=0.2, domain=SHORT_PERIOD_DOMAIN, **kwargs):
             g = truth[f"g{j}{k}"]
             gmin[j, k] = _refined_extremum(g, alphas, +1.0)
             gmax[j, k] = _refined_extremum(g, alphas, -1.0)
-    return _widen(gmin, gmax, margin)
+    return widen_bounds(gmin, gmax, margin)
 
 
 def _refined_extremum(g, grid, sign):
@@ -568,4 +582,4 @@ def rigid_body_bounds(margin=0.2, J=WIE_INERTIA):
     margin = _check_margin(margin)
     Jinv = np.linalg.inv(_check_inertia(J))
     Jinv = 0.5 * (Jinv + Jinv.T)
-    return _widen(Jinv, Jinv.copy(), margin)
+    return widen_bounds(Jinv, Jinv.copy(), margin)

@@ -12,6 +12,7 @@ from ..law.controller import (NeuralSMCController, check_in_domain, closed_loop,
                          closed_loop_initial_state)
 from ..law.networks import Network
 from ..plants import paper_plant
+from ..plants.demo import widen_bounds
 from ..sim.simulate import DEFAULT_SOLVER, simulate
 
 __all__ = ["PaperExample", "paper_bounds", "paper_controller", "paper_example",
@@ -88,10 +89,15 @@ def _check_paper_plant(plant):
 def paper_bounds(margin=PAPER_DEFAULTS["bound_margin"], domain=(-8.0, 8.0), plant=None):
     """Bounds on G for the paper's example, from (47) over the domain.
 
-    Each entry's range over ``x in domain`` is widened by a relative margin:
-    ``lower = (1 - margin) min g``, ``upper = (1 + margin) max g``; a pair
-    ``(lower_margin, upper_margin)`` widens the two sides differently (a
-    lower margin of 0.35 admits a 30% loss of control effectiveness). With
+    Each entry's range over ``x in domain`` is widened outwards by a relative
+    margin (:func:`~adaptive_nn_control.plants.demo.widen_bounds`):
+    ``lower = min g - margin |min g|``, ``upper = max g + margin |max g|``; a
+    pair ``(lower_margin, upper_margin)`` widens the two sides differently (a
+    lower margin of 0.35 admits a 30% loss of control effectiveness). For
+    the entries of (47), all positive, this is ``(1 - margin) min g`` and
+    ``(1 + margin) max g``; for an entry of a perturbed plant that is
+    negative (``paper_plant(G_scale=...)`` with a negative factor) the
+    interval widens too, where the older form narrowed it. With
     ``margin = 0`` the constant entries w2, w6 get degenerate intervals
     (their estimates are pinned to the truth); the default 0.2 leaves every
     entry something to learn and keeps the M-matrix margin comfortable
@@ -105,12 +111,11 @@ def paper_bounds(margin=PAPER_DEFAULTS["bound_margin"], domain=(-8.0, 8.0), plan
     lo, hi = _check_domain(domain)
     plant = paper_plant() if plant is None else _check_paper_plant(plant)
     xs = np.linspace(lo, hi, 1601)
-    L, U = np.zeros((2, 2)), np.zeros((2, 2))
+    gmin, gmax = np.zeros((2, 2)), np.zeros((2, 2))
     for j, k, nm in _G_ENTRIES:
         v = plant.truth[nm](xs)
-        L[j, k] = (1 - lo_m) * v.min()
-        U[j, k] = (1 + hi_m) * v.max()
-    return L, U
+        gmin[j, k], gmax[j, k] = v.min(), v.max()
+    return widen_bounds(gmin, gmax, (lo_m, hi_m))
 
 
 def paper_reference(t):
