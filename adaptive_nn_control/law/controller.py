@@ -241,6 +241,12 @@ class NeuralSMCController(ct.NonlinearIOSystem):
             raise ValueError(f"name: controller params {clash} collide with the plant's "
                              f"params; choose another controller name than {name!r}")
         self.law = law
+        # what the constructor was given besides the tunables (in params) and the
+        # networks (in law), so that a controller like this one can be built again
+        self._construction = dict(G_lower=G_lower, G_upper=G_upper, pairing=_resolved_pairing(law),
+                                  sliding=sliding, f0=f0, G0=G0, projection=projection,
+                                  u_max=u_max, anti_windup=anti_windup,
+                                  diagnostics=bool(diagnostics), ref=ref)
         self.plant = plant          # for its signal labels only; the law never calls it
         self.plant_outputs = list(plant.output_labels)
         self.ref_labels = [f"{ref}[{i}]" for i in range(n)]
@@ -364,6 +370,30 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         sl = self.law.networks[self._net_index(name)]["theta"]
         return self._own_state(xc)[self.law.sl_theta][sl]
 
+    def export_weights(self, xc, path=None):
+        """What this controller has learned: each network's weights and psi, by name.
+
+        ``xc``: one controller state, or a response of a loop holding this
+        controller (its last state). Returns ``{network name: weights (k,),
+        ..., 'psi': (n, n+1)}``; with ``path``, also saves it there as an
+        ``.npz`` file (numpy's format; ``np.load`` reads it back). See
+        :func:`~adaptive_nn_control.law.weights_io.export_weights`.
+        """
+        from .weights_io import export_weights
+        return export_weights(self, xc, path)
+
+    def with_weights(self, weights, name=None):
+        """A controller like this one that starts from saved weights and psi.
+
+        ``weights``: the dict of :meth:`export_weights`, or the path of its
+        ``.npz`` file, checked against this controller's network names and
+        shapes. The saved weights and psi become the new controller's priors
+        (theta0, psi0), which are also the targets of the sigma-leakage.
+        See :func:`~adaptive_nn_control.law.weights_io.with_weights`.
+        """
+        from .weights_io import with_weights
+        return with_weights(self, weights, name)
+
     def networks_with_weights(self, xc):
         """``(f_nets, G_nets)`` like this controller's, with the weights of ``xc`` as priors.
 
@@ -469,6 +499,11 @@ def create_neural_smc_iosystem(plant, f_nets=None, G_nets=None, G_lower=None,
     _check_plant_for_builder(plant)
     ctrl = NeuralSMCController(plant, f_nets, G_nets, G_lower, G_upper, name=name, **kwargs)
     return ctrl, closed_loop(plant, ctrl, name=clsys_name)
+
+
+def _resolved_pairing(law):
+    """The pairing a law resolved (a tuple), so that a rebuilt controller keeps it."""
+    return tuple(int(i) for i in law.pairing)
 
 
 def closed_loop(plant, ctrl, name=None):
