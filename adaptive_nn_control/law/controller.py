@@ -243,10 +243,11 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         self.law = law
         # what the constructor was given besides the tunables (in params) and the
         # networks (in law), so that a controller like this one can be built again
-        self._construction = dict(G_lower=G_lower, G_upper=G_upper, pairing=_resolved_pairing(law),
-                                  sliding=sliding, f0=f0, G0=G0, projection=projection,
-                                  u_max=u_max, anti_windup=anti_windup,
-                                  diagnostics=bool(diagnostics), ref=ref)
+        self._construction = dict(G_lower=G_lower, G_upper=G_upper,
+                                  pairing=_resolved_pairing(law), sliding=sliding, f0=f0,
+                                  G0=G0, projection=projection, u_max=u_max,
+                                  anti_windup=anti_windup, diagnostics=bool(diagnostics),
+                                  ref=ref)
         self.plant = plant          # for its signal labels only; the law never calls it
         self.plant_outputs = list(plant.output_labels)
         self.ref_labels = [f"{ref}[{i}]" for i in range(n)]
