@@ -6,7 +6,11 @@ from the scenario (the neural controllers ignore the model and use only
 their bounds on G). Every block has the same signals (plant outputs,
 ``xd[i]``, ``xd_dot[i]`` in; plant input labels out), so one closed-loop
 builder and one reference serve them all. Each run goes through
-``ct.input_output_response`` with the solver settings its controller needs.
+:func:`~adaptive_nn_control.simulate` (the compiled engine where it can run
+the loop, else ``ct.input_output_response``) with the solver settings its
+controller needs, and a spec with ``levels`` is built at any of them
+(:meth:`ControllerSpec.make`): the effort-matched comparison of
+:mod:`.effort` runs every level, :func:`run_comparison` the nominal one.
 """
 
 import csv
