@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._checks import checked_value, real_scalar, real_vector
+from .._checks import checked_value, real_array, real_scalar, real_vector
 
 from .gains import KAPPA
 
@@ -234,17 +234,22 @@ def smooth_residual(ctrl, psi, u_ce, params=None):
         raise ValueError(f"ctrl: expected a controller with sliding='smooth'; received one "
                          f"with sliding={law.sliding!r} (the paper-exact law has no residual)")
     n = law.n
+    if params is not None and not isinstance(params, dict):
+        raise TypeError(f"params: expected a dict of overrides; received "
+                        f"{type(params).__name__}")
     P = law.parse_params({**ctrl.params, **(params or {})})
-    u = np.asarray(u_ce, dtype=float)
+    u = real_array(u_ce, "u_ce", f"finite values of shape ({n}, T)", finite=True)
     if u.ndim == 1:
         u = u[:, None]
-    if u.shape[0] != n or not np.all(np.isfinite(u)):
-        raise ValueError(f"u_ce: expected finite values of shape ({n}, T); received shape "
-                         f"{u.shape}")
-    ps = np.asarray(psi, dtype=float).reshape(n, n + 1, -1)
-    if ps.shape[2] != u.shape[1] or not np.all(np.isfinite(ps)):
-        raise ValueError(f"psi: expected finite values of shape ({n * (n + 1)}, "
-                         f"{u.shape[1]}) matching u_ce; received shape {np.shape(psi)}")
+    if u.ndim != 2 or u.shape[0] != n or u.shape[1] == 0:
+        raise ValueError(f"u_ce: expected finite values of shape ({n}, T), T >= 1; received "
+                         f"shape {np.shape(u_ce)}")
+    what = f"finite values of shape ({n * (n + 1)}, {u.shape[1]}) matching u_ce"
+    ps = real_array(psi, "psi", what, finite=True)
+    if ps.size != n * (n + 1) * u.shape[1] or ps.ndim not in (2, 3) or \
+            ps.shape[-1] != u.shape[1]:
+        raise ValueError(f"psi: expected {what}; received shape {ps.shape}")
+    ps = ps.reshape(n, n + 1, -1)
     q = np.abs(np.vstack([np.ones((1, u.shape[1])), u]))             # |q_m(t)|
     a = np.einsum("kj,jmt->kmt", law.Minv, np.maximum(ps, 0.0))      # M^-1 psi, |tanh| <= 1
     b = np.einsum("kmt,mt->kt", a, q)                                # sum_m a_km |q_m|

@@ -146,6 +146,7 @@ class ControllerSpec:
         if not isinstance(self.solver, dict):
             raise TypeError(f"solver: expected a dict of solve_ivp settings (method, rtol, "
                             f"...); received {type(self.solver).__name__}")
+        self.solver = dict(self.solver)     # the spec's own: the caller's dict is not kept
         method = self.solver.get("method", "RK45")
         if isinstance(method, str) and method not in SOLVE_IVP_METHODS:
             raise ValueError(f"solver['method']: expected one of {list(SOLVE_IVP_METHODS)}; "
@@ -176,10 +177,14 @@ class ControllerSpec:
 
     def make(self, scenario, level=1.0):
         """The controller block for ``scenario`` at ``level`` (1: the nominal tuning)."""
+        level = real_scalar(level, "level", "a finite level > 0", low=0.0, strict=True)
+        if self.levels is None and level != 1.0:
+            raise ValueError(f"level: spec {self.label!r} has a single tuning (no "
+                             f"levels); received level {level!r}")
+        if not isinstance(scenario, Scenario):
+            raise TypeError(f"scenario: expected a Scenario; received "
+                            f"{type(scenario).__name__}")
         if self.levels is None:
-            if level != 1.0:
-                raise ValueError(f"level: spec {self.label!r} has a single tuning (no "
-                                 f"levels); received level {level!r}")
             return self.build(scenario)
         return self.build(scenario, level)
 
@@ -364,7 +369,7 @@ def run_one(sc, spec, timepts, inputs, x0, max_evaluations, level=1.0):
     """
     n = sc.plant.nstates
     rec = {"scenario": sc.name, "controller": spec.label, "level": level, "success": False,
-           "message": "", "solver": spec.solver}
+           "message": "", "solver": dict(spec.solver)}
     t0 = time.perf_counter()
     at = "" if spec.levels is None else f" at level {level:g}"
     stage = f"while building controller {spec.label!r}{at} for scenario {sc.name!r}"

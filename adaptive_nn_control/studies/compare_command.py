@@ -222,7 +222,8 @@ def compare_main(out="out/compare", T=None, quick=False, studies=None, quiet=Fal
     quick : bool
         Three aggressiveness levels instead of seven (for tests and a first look).
     studies : list of str, optional
-        Names from :data:`~adaptive_nn_control.studies.setups.STUDIES` (default all).
+        Names from :data:`~adaptive_nn_control.studies.setups.STUDIES` (default all);
+        a name given twice is run once.
     quiet : bool
         Print nothing.
     json_path : str or os.PathLike, optional
@@ -245,7 +246,10 @@ def compare_main(out="out/compare", T=None, quick=False, studies=None, quiet=Fal
 
     if T is not None:
         T = check_final_time(T)
-    names = list(STUDIES) if studies is None else list(studies)
+    if isinstance(studies, str):
+        raise UsageError(f"studies: expected a list of names from {list(STUDIES)}; received "
+                         f"the string {studies!r} (wrap it in a list)")
+    names = list(STUDIES) if studies is None else list(dict.fromkeys(studies))   # once each
     unknown = [s for s in names if s not in STUDIES]
     if unknown or not names:
         raise UsageError(f"studies: expected names from {list(STUDIES)}; received {names!r}")

@@ -38,10 +38,16 @@ from .pareto import Front, compare_fronts
 from .paper_sweep import evaluation_budget
 
 __all__ = ["Study", "EffortTable", "effort_sweep", "effort_run", "ERROR_METRIC",
-           "EFFORT_METRICS"]
+           "ERROR_METRICS", "EFFORT_METRICS", "MAX_GRID_POINTS"]
 
 #: The error metric of the fronts: RMS of |e| over the last third.
 ERROR_METRIC = "rms_error_last_third"
+
+#: The error metrics a front may be drawn on (the tracking-error fields of the records).
+ERROR_METRICS = ("rms_error_last_third", "rms_error", "iae", "ise", "itae", "peak_error")
+
+#: The largest time grid of a study (``T / dt + 1`` points): a bound on memory.
+MAX_GRID_POINTS = 10 ** 6
 
 #: The effort metrics, each with its name in words.
 EFFORT_METRICS = {"control_energy": "control energy", "peak_control": "peak |u|",
@@ -69,6 +75,12 @@ class Study:
     dt : float
         Grid step of the reference and of the recorded outputs.
     description : str
+    extras : dict
+        Anything the study's commands need besides (e.g. ``"domain"``).
+
+    Every scenario's reference is evaluated on the grid at construction, so
+    a reference of the wrong shape, or not finite, fails here and not in
+    every run.
     """
 
     name: str
@@ -102,6 +114,15 @@ class Study:
         if not self.dt < self.T:
             raise ValueError(f"dt: expected a step smaller than T = {self.T:g}; received "
                              f"{self.dt:g}")
+        if self.T / self.dt + 1 > MAX_GRID_POINTS:
+            raise ValueError(f"dt: expected a grid of at most {MAX_GRID_POINTS} points over "
+                             f"T = {self.T:g} s; received dt = {self.dt:g} "
+                             f"({self.T / self.dt + 1:.3g} points)")
+        if not isinstance(self.description, str):
+            raise TypeError(f"description: expected a string; received "
+                            f"{type(self.description).__name__}")
+        if not isinstance(self.extras, dict):
+            raise TypeError(f"extras: expected a dict; received {type(self.extras).__name__}")
         self.x0 = real_array(self.x0, "x0", "the initial plant state (numbers)", finite=True)
         for sc in self.scenarios:
             n = sc.plant.nstates
@@ -109,6 +130,7 @@ class Study:
             if np.shape(x0) != (n,):
                 raise ValueError(f"x0: expected shape ({n},) for scenario {sc.name!r}; "
                                  f"received shape {np.shape(x0)}")
+            self.setting(sc)
 
     @property
     def timepts(self):
@@ -118,15 +140,28 @@ class Study:
         """``(timepts, inputs, x0)`` of a scenario: its reference ``[xd; xd_dot]`` and start."""
         t = self.timepts
         ref = self.reference if scenario.reference is None else scenario.reference
-        xd, xd_dot = ref(t)
         n = scenario.plant.nstates
-        inputs = np.vstack([np.asarray(xd, float).reshape(n, -1),
-                            np.asarray(xd_dot, float).reshape(n, -1)])
-        if inputs.shape != (2 * n, t.size) or not np.all(np.isfinite(inputs)):
-            raise ValueError(f"reference: expected finite (xd, xd_dot) of shape ({n}, "
-                             f"{t.size}) each for scenario {scenario.name!r}; received "
-                             f"shape {inputs.shape}")
-        x0 = self.x0 if scenario.x0 is None else np.asarray(scenario.x0, float)
+        what = (f"a pair (xd, xd_dot) of finite arrays of shape ({n}, {t.size}) each for "
+                f"scenario {scenario.name!r}")
+        try:
+            out = ref(t)
+        except Exception as exc:
+            raise ValueError(f"reference: expected {what}; calling it on the grid raised "
+                             f"{type(exc).__name__}: {exc}") from exc
+        if not isinstance(out, (tuple, list)) or len(out) != 2:
+            raise ValueError(f"reference: expected {what}; received "
+                             f"{type(out).__name__}" + (f" of length {len(out)}" if
+                                                        isinstance(out, (tuple, list)) else ""))
+        xd, xd_dot = (real_array(v, "reference", what) for v in out)
+        if xd.size != n * t.size or xd_dot.size != n * t.size:
+            raise ValueError(f"reference: expected {what}; received shapes {xd.shape} and "
+                             f"{xd_dot.shape}")
+        inputs = np.vstack([xd.reshape(n, -1), xd_dot.reshape(n, -1)])
+        if not np.all(np.isfinite(inputs)):
+            bad = np.flatnonzero(~np.all(np.isfinite(inputs), axis=0))[0]
+            raise ValueError(f"reference: expected {what}; received a non-finite value at "
+                             f"t = {t[bad]:g} s")
+        x0 = (self.x0 if scenario.x0 is None else scenario.x0).copy()
         return t, inputs, x0
 
     def scenario(self, name):
@@ -190,6 +225,8 @@ class EffortTable(ComparisonTable):
     def fronts(self, scenario, effort="control_energy", error=ERROR_METRIC):
         """Each controller's :class:`~adaptive_nn_control.studies.pareto.Front` in a scenario."""
         _check_metric(effort, "effort", EFFORT_METRICS)
+        _check_metric(error, "error", ERROR_METRICS)
+        _check_metric(scenario, "scenario", self.scenarios())
         out = {}
         for label in self.controllers():
             rows = [r for r in self if r["scenario"] == scenario and r["controller"] == label
@@ -216,12 +253,18 @@ class EffortTable(ComparisonTable):
         Returns a list of ``(scenario, rival, FrontComparison or None, sentence)``.
         """
         words = EFFORT_METRICS[_check_metric(effort, "effort", EFFORT_METRICS)]
+        labels = self.controllers()
+        _check_metric(subject, "subject", labels)
+        if rivals is not None:
+            if isinstance(rivals, str):
+                raise TypeError(f"rivals: expected None or a list of controller labels; "
+                                f"received the string {rivals!r} (wrap it in a list)")
+            rivals = list(rivals)
+            for r in rivals:
+                _check_metric(r, "rivals", labels)
         out = []
         for sc in self.scenarios():
             fronts = self.fronts(sc, effort, error)
-            if subject not in fronts:
-                raise ValueError(f"subject: {subject!r} is not a controller of the table; "
-                                 f"expected one of {list(fronts)}")
             others = [c for c in fronts if c != subject and (rivals is None or c in rivals)]
             for rival in others:
                 a, b = fronts[subject], fronts[rival]
@@ -235,6 +278,7 @@ class EffortTable(ComparisonTable):
 
 
 def _check_metric(name, argname, allowed):
+    """``name`` if it is one of ``allowed`` (metric names, labels); else ValueError."""
     if not isinstance(name, str) or name not in allowed:
         raise ValueError(f"{argname}: expected one of {list(allowed)}; received {name!r}")
     return name
@@ -276,6 +320,7 @@ def effort_sweep(study, *, executor=None, max_workers=None, progress=None, max_w
     """
     if not isinstance(study, Study):
         raise TypeError(f"study: expected a Study; received {type(study).__name__}")
+    evaluation_budget(study.T, max_evaluations)      # checked once, not in every run
     serial = isinstance(executor, str) and executor == "serial"
     if not serial:
         _check_study_pickles(study)

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import real_array
+from .._checks import integer, real_array, real_scalar
 
 __all__ = ["pareto_front", "Front", "FrontComparison", "compare_fronts", "TIE"]
 
@@ -78,13 +78,14 @@ def pareto_front(effort, error):
     return np.array(keep, dtype=int)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Front:
     """One controller's front: efforts increasing, errors decreasing.
 
     ``Front(label, effort, error)`` keeps the non-dominated points of the
     given ones (:func:`pareto_front`); ``levels`` (optional, same length as
     the given points) are the tunings behind them and are filtered alike.
+    Fronts compare by identity (``==`` of arrays has no single truth value).
     """
 
     label: str
@@ -93,6 +94,8 @@ class Front:
     levels: np.ndarray = field(default=None)
 
     def __post_init__(self):
+        if not isinstance(self.label, str) or not self.label:
+            raise TypeError(f"label: expected a non-empty string; received {self.label!r}")
         effort, error = _points(self.effort, self.error)
         keep = pareto_front(effort, error)
         if self.levels is not None:
@@ -119,7 +122,7 @@ class Front:
         Raises ValueError for an effort outside the span: a front says
         nothing beyond its own points.
         """
-        E = np.asarray(effort, dtype=float)
+        E = real_array(effort, "effort", "an effort or an array of efforts (numbers)")
         lo, hi = self.span if len(self) else (np.nan, np.nan)
         if not len(self) or np.any(~(E >= lo * (1 - 1e-12)) | ~(E <= hi * (1 + 1e-12))):
             raise ValueError(f"effort: expected values inside the front's span {self.span} "
@@ -143,7 +146,7 @@ class Front:
         return True
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FrontComparison:
     """Two fronts side by side (made by :func:`compare_fronts`).
 
@@ -192,18 +195,20 @@ class FrontComparison:
         olo, ohi = self.overlap
         where = (f"at equal {effort_name} ({_g(olo)} to {_g(ohi)})" if _g(olo) != _g(ohi)
                  else f"where the fronts meet, at {effort_name} {_g(olo)} only")
-        lo, hi = float(self.ratio.min()), float(self.ratio.max())
+        lo, hi = np.float64(self.ratio.min()), np.float64(self.ratio.max())
+        with np.errstate(divide="ignore"):      # a front at zero error: a ratio 0 or inf
+            inv_lo, inv_hi = 1 / lo, 1 / hi
         if self.outcome == "tie":
             return f"{where}, {a} and {b} track alike (error ratio {lo:.2f} to {hi:.2f}){dom}"
         if self.outcome == "a better":
-            return (f"{where}, {a} tracks {_range(1 / hi, 1 / lo)} better than {b} "
+            return (f"{where}, {a} tracks {_range(inv_hi, inv_lo)} better than {b} "
                     f"({error_name}){dom}")
         if self.outcome == "b better":
             return (f"{where}, {b} tracks {_range(lo, hi)} better than {a} "
                     f"({error_name}){dom}")
         cross = ", ".join(_g(c) for c in self.crossings)
         return (f"{where}, the fronts cross at {effort_name} {cross}: {a} is up to "
-                f"{_x(1 / lo)} better where it wins, {b} up to {_x(hi)} better where it wins "
+                f"{_x(inv_lo)} better where it wins, {b} up to {_x(hi)} better where it wins "
                 f"({error_name}){dom}")
 
 
@@ -212,7 +217,7 @@ def _g(v):
 
 
 def _x(r):
-    return f"{r:.3g}x"
+    return f"{r:.3g}x" if np.isfinite(r) else "infinitely"
 
 
 def _range(lo, hi):
@@ -228,6 +233,25 @@ def _span(front):
     return _g(lo) if np.isclose(lo, hi) else f"{_g(lo)} to {_g(hi)}"
 
 
+def _crossing_weight(l0, l1):
+    """Where between two log-ratios of opposite sign the line through them is 0 (0 to 1).
+
+    An infinite end (one front at zero error) puts the crossing at the other end.
+    """
+    if np.isinf(l0) and np.isinf(l1):
+        return 0.5
+    if np.isinf(l0) or np.isinf(l1):
+        return 1.0 if np.isinf(l0) else 0.0
+    return l0 / (l0 - l1)
+
+
+def _ratio(ra, rb):
+    """``ra / rb`` elementwise, with 0 / 0 = 1 (both track exactly) and x / 0 = inf."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = ra / rb
+    return np.where((ra == 0) & (rb == 0), 1.0, ratio)
+
+
 def compare_fronts(a, b, num=41, tie=TIE):
     """Compare two fronts at equal effort; see :class:`FrontComparison`.
 
@@ -237,8 +261,13 @@ def compare_fronts(a, b, num=41, tie=TIE):
     num : int
         Points of the geometric grid over the common effort range.
     tie : float
-        Ratios in ``[1 / tie, tie]`` count as equal.
+        Ratios in ``[1 / tie, tie]`` count as equal (>= 1).
+
+    Where both fronts reach zero error the ratio is 1 (equal); where only
+    one does, it is 0 or inf (that front is better by any factor).
     """
+    num = integer(num, "num", "an integer >= 2 (points of the grid)", low=2)
+    tie = real_scalar(tie, "tie", "a finite ratio >= 1", low=1.0)
     for f, nm in ((a, "a"), (b, "b")):
         if not isinstance(f, Front):
             raise TypeError(f"{nm}: expected a Front; received {type(f).__name__}")
@@ -255,12 +284,13 @@ def compare_fronts(a, b, num=41, tie=TIE):
     # log effort between them, so its extremes are on this grid
     inner = np.concatenate([a.effort, b.effort])
     E = np.unique(np.concatenate([E, inner[(inner >= lo) & (inner <= hi)]]))
-    ratio = a.error_at(E) / b.error_at(E)
-    lr = np.log(ratio)
+    ratio = _ratio(a.error_at(E), b.error_at(E))
+    with np.errstate(divide="ignore"):
+        lr = np.log(ratio)
     crossings = []
     for i in range(E.size - 1):
         if (lr[i] < 0) != (lr[i + 1] < 0) and lr[i] != lr[i + 1]:
-            w = lr[i] / (lr[i] - lr[i + 1])
+            w = _crossing_weight(lr[i], lr[i + 1])
             crossings.append(float(np.exp((1 - w) * np.log(E[i]) + w * np.log(E[i + 1]))))
     if np.all(np.abs(lr) <= np.log(tie)):
         outcome = "tie"

@@ -529,7 +529,7 @@ class Sinusoid:
         self.__dict__.update(checked.__dict__)
 
     def _arg(self, t):
-        t = np.asarray(t, dtype=float)
+        t = real_array(t, "t", "a time or a 1-D array of times (finite numbers)", finite=True)
         if t.ndim > 1:
             raise ValueError(f"t: expected a scalar or a 1-D array; received shape {t.shape}")
         if t.ndim == 1:
