@@ -8,6 +8,8 @@ command's list of studies.
 """
 
 import json
+import pathlib
+import shutil
 import pickle
 
 import numpy as np
@@ -310,3 +312,41 @@ def test_compare_runs_a_study_named_twice_once(tmp_path, monkeypatch):
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["studies"] == ["tiny"]            # the record says what was run
     assert summary["run"]["arguments"]["studies"] == ["tiny"]
+
+
+def test_a_front_from_zero_effort_interpolates_between_its_points():
+    """log(0) has no line through it: the first segment is linear, not the far end's error."""
+    a = anc.Front("a", [0.0, 1.0, 2.0], [2.0, 1.0, 0.5])
+    inside = a.error_at([0.25, 0.5, 0.75])
+    assert np.all((inside > 1.0) & (inside < 2.0)) and np.all(np.diff(inside) < 0)
+    cmp_ = anc.compare_fronts(a, anc.Front("z", [0.0, 2.0], [3.0, 0.2]))
+    assert np.all(np.isfinite(cmp_.ratio)) and cmp_.outcome == "cross"
+    assert all(0.0 < c < 2.0 for c in cmp_.crossings), cmp_.crossings
+    assert "nan" not in cmp_.describe()
+
+
+# -- the readme command outside the project's folder -----------------------------------
+
+def _readme_cli(folder, monkeypatch, capsys):
+    from adaptive_nn_control.cli import main
+    monkeypatch.chdir(folder)
+    status = main(["readme"])
+    return status, capsys.readouterr().err
+
+
+def test_readme_in_a_folder_without_readme_is_one_line(tmp_path, monkeypatch, capsys):
+    status, err = _readme_cli(tmp_path, monkeypatch, capsys)
+    assert status == 2 and err.count("\n") == 1, err
+    assert "readme: expected the project's README.md" in err and "project's folder" in err
+
+
+def test_readme_without_results_or_markers_leaves_the_file_as_it_was(tmp_path, monkeypatch,
+                                                                     capsys):
+    (tmp_path / "README.md").write_text("my own notes\n")
+    status, err = _readme_cli(tmp_path, monkeypatch, capsys)
+    assert status == 2 and err.count("\n") == 1 and "root: expected the result file" in err
+    results = pathlib.Path(__file__).parent.parent / "docs" / "results"
+    shutil.copytree(results, tmp_path / "docs" / "results")
+    status, err = _readme_cli(tmp_path, monkeypatch, capsys)
+    assert status == 2 and err.count("\n") == 1 and "readme: expected the markers" in err, err
+    assert (tmp_path / "README.md").read_text() == "my own notes\n"

@@ -119,7 +119,8 @@ class Front:
     def error_at(self, effort):
         """Error of the front at efforts inside its span (log-log interpolation).
 
-        Raises ValueError for an effort outside the span: a front says
+        A segment that starts at zero effort or ends at zero error has no
+        log-log line: it is interpolated linearly. Raises ValueError for an effort outside the span: a front says
         nothing beyond its own points.
         """
         E = real_array(effort, "effort", "an effort or an array of efforts (numbers)")
@@ -129,10 +130,14 @@ class Front:
                              f"of {self.label!r}; received {E.tolist()}")
         if len(self) == 1:
             return np.full(E.shape, float(self.error[0]))
-        with np.errstate(divide="ignore"):
-            le, lr = np.log(self.effort), np.log(self.error)
-            y = np.interp(np.log(np.clip(E, lo, hi)), le, lr)
-        return np.exp(y)
+        E = np.clip(E, lo, hi)
+        k = np.clip(np.searchsorted(self.effort, E, side="right") - 1, 0, len(self) - 2)
+        x0, x1, y0, y1 = self.effort[k], self.effort[k + 1], self.error[k], self.error[k + 1]
+        linear = y0 + (E - x0) / (x1 - x0) * (y1 - y0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w = np.log(E / x0) / np.log(x1 / x0)
+            loglog = y0 * (y1 / y0) ** w
+        return np.where((x0 > 0) & (y1 > 0), loglog, linear)
 
     def dominates(self, other):
         """True if every point of ``other`` is dominated by a point of this front."""
@@ -279,7 +284,8 @@ def compare_fronts(a, b, num=41, tie=TIE):
     if not lo <= hi:
         outcome = "a dominates" if a_dom else "b dominates" if b_dom else "disjoint"
         return FrontComparison(a, b, None, np.empty(0), np.empty(0), [], outcome, a_dom, b_dom)
-    E = np.geomspace(lo, hi, num) if lo > 0 and hi > lo else np.array([lo])
+    E = (np.array([lo]) if not hi > lo else np.geomspace(lo, hi, num) if lo > 0
+         else np.linspace(lo, hi, num))
     # the fronts' own points inside the overlap: the ratio is piecewise linear in
     # log effort between them, so its extremes are on this grid
     inner = np.concatenate([a.effort, b.effort])
@@ -291,7 +297,8 @@ def compare_fronts(a, b, num=41, tie=TIE):
     for i in range(E.size - 1):
         if (lr[i] < 0) != (lr[i + 1] < 0) and lr[i] != lr[i + 1]:
             w = _crossing_weight(lr[i], lr[i + 1])
-            crossings.append(float(np.exp((1 - w) * np.log(E[i]) + w * np.log(E[i + 1]))))
+            crossings.append(float(E[i] ** (1 - w) * E[i + 1] ** w if E[i] > 0
+                                   else (1 - w) * E[i] + w * E[i + 1]))
     if np.all(np.abs(lr) <= np.log(tie)):
         outcome = "tie"
     elif np.all(lr <= np.log(tie)):

@@ -12,7 +12,7 @@ disagree.
 import json
 import pathlib
 
-from .output import atomic_write_text
+from .output import UsageError, atomic_write_text
 
 __all__ = ["BLOCKS", "render", "check_markers", "replace_block", "update", "start_marker", "end_marker",
            "comparison_verdict_markdown", "single_tuning_markdown"]
@@ -29,7 +29,12 @@ def end_marker(name):
 
 
 def _load(root, name):
-    with open(pathlib.Path(root) / "docs" / "results" / name) as fh:
+    path = pathlib.Path(root) / "docs" / "results" / name
+    if not path.is_file():
+        raise UsageError(f"root: expected the result file {path} (committed in the project; "
+                         f"run {COMMAND} in the project's folder); received {str(root)!r}, "
+                         f"which has no such file")
+    with open(path) as fh:
         return json.load(fh)
 
 
@@ -145,10 +150,11 @@ def render(name, root="."):
 
 
 def check_markers(text, name):
-    """ValueError unless ``text`` holds the markers of block ``name`` once each, in order."""
+    """UsageError (a ValueError) unless ``text`` holds the markers of block ``name`` once
+    each, in order."""
     start, end = start_marker(name), end_marker(name)
     if text.count(start) != 1 or text.count(end) != 1 or text.index(start) > text.index(end):
-        raise ValueError(f"readme: expected the markers {start!r} and {end!r} once each, in "
+        raise UsageError(f"readme: expected the markers {start!r} and {end!r} once each, in "
                          f"this order")
     return text
 
@@ -162,7 +168,14 @@ def replace_block(text, name, body):
 
 
 def update(readme="README.md", root="."):
-    """Rewrite every generated block of ``readme`` from the result files under ``root``."""
+    """Rewrite every generated block of ``readme`` from the result files under ``root``.
+
+    Every block is rendered before the file is written (atomically), so a
+    missing result file or marker leaves ``readme`` as it was.
+    """
+    if not pathlib.Path(readme).is_file():
+        raise UsageError(f"readme: expected the project's README.md (run {COMMAND} in the "
+                         f"project's folder); received {str(readme)!r}, which is not a file")
     with open(readme) as fh:
         text = fh.read()
     for name in BLOCKS:
