@@ -21,7 +21,9 @@ __all__ = ["real_array", "real_scalar", "integer", "real_values", "real_vector",
            "checked_value"]
 
 
-def _kind_error(value, argname, what):
+def _kind_error(value, argname, what, shown=None):
+    """TypeError naming ``argname``; the reason from ``value``'s kind, ``shown`` (default
+    ``value``) in the message."""
     try:
         kind = "U" if isinstance(value, (str, bytes)) else np.asarray(value).dtype.kind
     except Exception:           # ragged nested sequences, ...
@@ -29,10 +31,19 @@ def _kind_error(value, argname, what):
     why = {"b": " (a bool is not a number here)", "U": " (a string is not converted)",
            "S": " (a string is not converted)",
            "c": " (complex numbers are not accepted)"}.get(kind, "")
-    shown = repr(value)
+    shown = repr(value if shown is None else shown)
     if len(shown) > 120:
         shown = shown[:117] + "..."
     return TypeError(f"{argname}: expected {what}; received {shown}{why}")
+
+
+def _holds_bool(value):
+    """True if the (nested) sequence of numbers ``value`` has a bool among its entries.
+
+    numpy turns ``[True, 2.0]`` into ``[1.0, 2.0]``; a bool there is a slip as anywhere.
+    """
+    return any(isinstance(v, (bool, np.bool_)) for v in
+               np.array(value, dtype=object).reshape(-1))
 
 
 def real_array(value, argname, what="a number or an array of numbers", finite=False,
@@ -51,6 +62,8 @@ def real_array(value, argname, what="a number or an array of numbers", finite=Fa
         raise _kind_error(value, argname, what) from None
     if arr.dtype.kind not in "iuf":
         raise _kind_error(value, argname, what) from None
+    if isinstance(value, (list, tuple)) and _holds_bool(value):
+        raise _kind_error(np.array(value, dtype=bool), argname, what, shown=value)
     arr = arr.astype(float)
     if shape is not None and arr.shape != tuple(shape):
         raise ValueError(f"{argname}: expected shape {tuple(shape)} ({what}); received shape "

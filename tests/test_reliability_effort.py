@@ -133,6 +133,12 @@ CASES = [
         reference=_ref(lambda t: np.zeros((3, t.size))))]), VE,
          r"^reference: expected a pair .* for scenario 'a'; received shapes \(3, 51\)",
          "reference"),
+    # ControllerSpec: a bool among the levels is a slip (numpy would make it 1.0)
+    case("levels-bool-among-numbers", lambda: anc.ControllerSpec(
+        "n", neural, levels=[True, 2.0]), TE, r"^levels: expected .*; received \[True, 2\.0\] \(a bool is not a number here\)",
+         "levels"),
+    case("front-effort-bool-among-numbers", lambda: anc.Front("a", [True, 2.0], [1.0, 0.5]),
+         TE, r"^effort: expected .*\(a bool is not a number here\)", "effort"),
     # ControllerSpec.make
     case("make-level-string", lambda: spec().make(scenario(), "2"), TE,
          r"^level: expected a finite level > 0; received '2'", "level"),
@@ -211,6 +217,11 @@ CASES = [
          r"^t: expected a time or a 1-D array of times", "t"),
     case("sinusoid-t-nan", lambda: anc.Sinusoid([1.0], [1.0])(np.array([0.0, np.nan])), VE,
          r"^t: expected finite values; received \[0\.0, nan\]", "t"),
+    # the ready studies
+    case("paper-study-quick-string", lambda: anc.paper_study(quick="yes"), TE,
+         r"^quick: expected True or False; received 'yes'", "quick"),
+    case("paper-study-quick-none", lambda: anc.paper_study(quick=None), TE,
+         r"^quick: expected True or False; received None", "quick"),
     # the compare command
     case("compare-studies-string", lambda: compare_main(studies="paper", quiet=True), VE,
          r"^studies: expected a list of names from \[.*\]; received the string 'paper'",

@@ -101,6 +101,8 @@ def paper_study(T=60.0, quick=False):
     (the effectiveness loss at ``T / 2``).
     """
     T = real_scalar(T, "T", "a final time > 0 (s)", low=0.0, strict=True)
+    if not isinstance(quick, bool):
+        raise TypeError(f"quick: expected True or False; received {quick!r}")
     levels = QUICK_LEVELS if quick else LEVELS
     return Study("paper", paper_scenarios(t_loss=T / 2), paper_controller_specs(levels=levels),
                  paper_reference, (0.5, -0.5), T, extras={"domain": ((-8.0, -8.0), (8.0, 8.0))},
