@@ -126,7 +126,8 @@ CASES = [
          r"^reference: expected a pair .*; calling it on the grid raised ZeroDivisionError",
          "reference"),
     case("study-reference-complex", lambda: study(reference=_ref(lambda t: t + 1j)), TE,
-         r"(?s)^reference: expected a pair .*\(complex numbers are not accepted\)", "reference"),
+         r"(?s)^reference: expected a pair .*\(complex numbers are not accepted\)",
+         "reference"),
     case("study-reference-strings", lambda: study(reference=lambda t: ("a", "b")), TE,
          r"^reference: expected a pair .*\(a string is not converted\)", "reference"),
     case("study-scenario-own-reference", lambda: study(scenarios=[scenario(
@@ -135,7 +136,8 @@ CASES = [
          "reference"),
     # ControllerSpec: a bool among the levels is a slip (numpy would make it 1.0)
     case("levels-bool-among-numbers", lambda: anc.ControllerSpec(
-        "n", neural, levels=[True, 2.0]), TE, r"^levels: expected .*; received \[True, 2\.0\] \(a bool is not a number here\)",
+        "n", neural, levels=[True, 2.0]), TE,
+         r"^levels: expected .*; received \[True, 2\.0\] \(a bool is not a number here\)",
          "levels"),
     case("front-effort-bool-among-numbers", lambda: anc.Front("a", [True, 2.0], [1.0, 0.5]),
          TE, r"^effort: expected .*\(a bool is not a number here\)", "effort"),
