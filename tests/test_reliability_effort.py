@@ -363,3 +363,18 @@ def test_readme_without_results_or_markers_leaves_the_file_as_it_was(tmp_path, m
     status, err = _readme_cli(tmp_path, monkeypatch, capsys)
     assert status == 2 and err.count("\n") == 1 and "readme: expected the markers" in err, err
     assert (tmp_path / "README.md").read_text() == "my own notes\n"
+
+
+def test_effort_runs_json_is_strict_json_when_a_run_never_settles():
+    """JSON has no inf or NaN: ``Infinity`` in effort_runs.json broke strict readers; null,
+    as in a sweep's table."""
+    table = _table()
+    table[0]["settling_time"] = float("inf")
+    table[1]["settling_time"] = np.float64("nan")
+
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+
+    rows = json.loads(table.to_json(), parse_constant=refuse)
+    assert rows[0]["settling_time"] is None and rows[1]["settling_time"] is None
+    assert rows[2]["control_energy"] == table[2]["control_energy"]

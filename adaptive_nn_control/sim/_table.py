@@ -22,6 +22,18 @@ def _plain(value):
     return value
 
 
+def json_value(v):
+    """A cell for JSON: plain Python values, non-finite floats as null (JSON has no inf)."""
+    v = _plain(v)
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, (list, tuple)):
+        return [json_value(x) for x in v]
+    if isinstance(v, dict):
+        return {str(k): json_value(x) for k, x in v.items()}
+    return v
+
+
 def _is_number(value):
     return isinstance(value, (numbers.Number, np.number, np.bool_)) and \
         not isinstance(value, complex)
@@ -146,17 +158,7 @@ class SweepTable:
 
     def to_json(self, path=None, indent=2):
         """The rows as a JSON list of objects (non-finite floats as null); also written to ``path``."""
-        def clean(v):
-            v = _plain(v)
-            if isinstance(v, float) and not math.isfinite(v):
-                return None
-            if isinstance(v, (list, tuple)):
-                return [clean(x) for x in v]
-            if isinstance(v, dict):
-                return {str(k): clean(x) for k, x in v.items()}
-            return v
-
-        text = json.dumps([{k: clean(v) for k, v in r.items()} for r in self.rows],
+        text = json.dumps([{k: json_value(v) for k, v in r.items()} for r in self.rows],
                           indent=indent, default=str)
         if path is not None:
             with open(path, "w") as fh:

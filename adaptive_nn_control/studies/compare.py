@@ -25,6 +25,7 @@ from .paper_sweep import evaluation_budget
 from .metrics import tracking_metrics
 from ..plants import control_affine_plant
 from ..plants._portable import Portable
+from ..sim._table import json_value
 from ..sim.simulate import DEFAULT_SOLVER, SOLVE_IVP_METHODS, simulate
 
 __all__ = ["Scenario", "ControllerSpec", "ComparisonTable", "run_comparison", "run_one",
@@ -298,7 +299,10 @@ class ComparisonTable(list):
         return buf.getvalue()
 
     def to_json(self):
-        return json.dumps(list(self), indent=2, default=_json_default)
+        """The records as strict JSON, non-finite numbers as null like a sweep's table (a run
+        that never settles has ``settling_time`` inf; JSON has no inf)."""
+        rows = [{k: json_value(v) for k, v in r.items()} for r in self]
+        return json.dumps(rows, indent=2, default=_json_default, allow_nan=False)
 
 
 def verdict(table, metric="rms_error_last_third", subject="neural", rivals=None):
