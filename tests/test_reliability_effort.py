@@ -378,3 +378,19 @@ def test_effort_runs_json_is_strict_json_when_a_run_never_settles():
     rows = json.loads(table.to_json(), parse_constant=refuse)
     assert rows[0]["settling_time"] is None and rows[1]["settling_time"] is None
     assert rows[2]["control_energy"] == table[2]["control_energy"]
+
+
+def test_a_failing_bound_is_recorded_and_the_finished_runs_are_kept(monkeypatch):
+    """guarantee() raising must not lose the study's sweep: the record says why instead."""
+    from adaptive_nn_control.studies import compare_command, readme
+
+    def fails(study, T=None):
+        raise RuntimeError("the smooth run went over its budget")
+
+    monkeypatch.setattr(compare_command, "guarantee", fails)
+    g = compare_command._guarantee_or_error(anc.paper_study(T=1.0, quick=True))
+    assert g == {"error": "RuntimeError: the smooth run went over its budget"}
+    record = {"studies": {"paper": {"description": "d", "T": 1.0, "controllers": {},
+                                    "scenarios": {}, "guarantee": g, "distinct_runs": 0}}}
+    text = readme.comparison_verdict_markdown(record)
+    assert "Ultimate bound (30): not computed (RuntimeError: the smooth run" in text

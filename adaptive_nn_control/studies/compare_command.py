@@ -83,6 +83,14 @@ def guarantee(study, T=None):
     return out
 
 
+def _guarantee_or_error(study):
+    """:func:`guarantee`, or ``{"error": message}``: a bound that fails loses no finished run."""
+    try:
+        return guarantee(study)
+    except Exception as exc:            # noqa: BLE001 - recorded, the sweep's results are kept
+        return {"error": f"{type(exc).__name__}: {exc}"}
+
+
 def result_record(study, table, guar):
     """The compact record of one study: fronts, verdicts, single-tuning errors, guarantee."""
     scen = {}
@@ -180,7 +188,9 @@ def _report(records, tables, T_note):
     for name, rec in records.items():
         lines.append(f"\n## {name}: {rec['description']} (T = {rec['T']:g} s)\n")
         g = rec["guarantee"]
-        if g:
+        if "error" in g:
+            lines.append(f"Ultimate bound (30): not computed ({g['error']}).\n")
+        elif g:
             lines.append("Ultimate bound (30) at the nominal tuning, on the truth over the "
                          "networks' domain: " + "; ".join(
                              f"{k}: lambda {v['lambda']:.3g}, c {v['c']:.3g}, mu "
@@ -276,7 +286,7 @@ def compare_main(out="out/compare", T=None, quick=False, studies=None, quiet=Fal
             tables[nm] = table
             echo(f"{nm}: {len(table)} runs in {table.elapsed_s:.1f} s "
                  f"({sum(1 for r in table if not r['success'])} failed)")
-            records[nm] = result_record(st, table, guarantee(st))
+            records[nm] = result_record(st, table, _guarantee_or_error(st))
             all_rows += list(table)
             for sc in st.scenarios:
                 base = f"{_slug(nm)}_{_slug(sc.name)}"

@@ -100,7 +100,9 @@ def comparison_verdict_markdown(result):
                     f"{_cell(v, 'gainsched-lqr', 'lqr')}"
                     for eff, v in wide.items()) + ".")
         g = st.get("guarantee") or {}
-        if "exact" in g and "smooth" in g:
+        if "error" in g:
+            out.append(f"\nUltimate bound (30): not computed ({g['error']}).")
+        elif "exact" in g and "smooth" in g:
             e, s = g["exact"], g["smooth"]
             out.append(f"\nUltimate bound (30) at the nominal tuning: mu = {e['mu']:.4g} "
                        f"(paper-exact), {s['mu']:.4g} (smooth, delta = {s['delta']:g}: its "
