@@ -63,12 +63,11 @@ def _cell(v, subject="neural", rival=None):
     """A verdict in a few words: who tracks better at equal effort, by how much."""
     out, lo, hi = v["outcome"], v.get("ratio_min"), v.get("ratio_max")
     rival = v["rival"] if rival is None else rival
-    span = _span
 
     if out == "a better":
-        return f"**{subject}** {span(max(1.0, 1 / hi), 1 / lo)}"
+        return f"**{subject}** {_span(max(1.0, 1 / hi), 1 / lo)}"
     if out == "b better":
-        return f"{rival} {span(max(1.0, lo), hi)}"
+        return f"{rival} {_span(max(1.0, lo), hi)}"
     if out == "tie":
         return "tie"
     if out == "cross":

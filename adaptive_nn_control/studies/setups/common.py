@@ -15,7 +15,7 @@ from ..baselines import (_lqr_weights, fixed_smc_baseline, gainsched_lqr_baselin
 from ..compare import ControllerSpec, Scenario, with_effectiveness_loss
 
 __all__ = ["LEVELS", "QUICK_LEVELS", "LQR_SOLVER", "FIXED_SMC_SOLVER", "KNOB_NEURAL",
-           "KNOB_LQR", "study_scenarios", "study_controllers", "sched_points_1d", "scaled_gains",
+           "KNOB_LQR", "study_scenarios", "study_controllers", "check_study_plant", "sched_points_1d", "scaled_gains",
            "NeuralBuild", "LQRBuild", "fixed_psi", "effectiveness_loss"]
 
 #: Aggressiveness levels of the effort sweep: multipliers of the nominal
@@ -187,6 +187,26 @@ def effectiveness_loss(truth, t_loss, factor=0.7):
 
 
 # -- the argument checks the plants' set-ups share --------------------------------
+
+def check_study_plant(plant, what, make, labels, truth=()):
+    """``plant``, if it is the study's plant or one like it; else TypeError naming ``plant``.
+
+    Like it: a ``G``, the states ``labels`` and (if given) the ``truth``
+    functions, as ``make()`` and ``with_effectiveness_loss(make(), ...)`` have.
+    """
+    labels, truth = list(labels), list(truth)
+    have = getattr(plant, "truth", None)
+    ok = (callable(getattr(plant, "G", None)) and getattr(plant, "nstates", None) == len(labels)
+          and list(getattr(plant, "state_labels", [])) == labels
+          and (not truth or (isinstance(have, dict) and all(nm in have for nm in truth))))
+    if not ok:
+        need = f", truth functions {truth}" if truth else ""
+        raise TypeError(f"plant: expected the {what} plant (states {labels}{need}, e.g. "
+                        f"{make}() or with_effectiveness_loss({make}(), ...)); received "
+                        f"{type(plant).__name__} with states "
+                        f"{list(getattr(plant, 'state_labels', []) or [])}")
+    return plant
+
 
 #: Keywords of the neural builders that each spec sets itself.
 _SET_BY_SPECS = ("plant", "name", "sliding")

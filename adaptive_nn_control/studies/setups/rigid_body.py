@@ -32,7 +32,7 @@ from ..paper import _check_rate
 from ..._checks import real_array, real_scalar
 from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pair,
                      _check_fraction, _check_lqr_weights, _check_neural_kwargs,
-                     study_controllers, study_scenarios)
+                     check_study_plant, study_controllers, study_scenarios)
 from ..references import Sinusoid
 
 __all__ = ["RIGID_BODY_MISMATCH", "RIGID_BODY_NEURAL", "RIGID_BODY_LQR",
@@ -82,13 +82,7 @@ _G_PRIOR_OFFSET = 0.5
 
 def _check_rigid_body_plant(plant):
     """The rigid-body plant or one like it: states (p, q, r) and a G."""
-    if (not callable(getattr(plant, "G", None)) or getattr(plant, "nstates", None) != 3
-            or list(getattr(plant, "state_labels", [])) != ["p", "q", "r"]):
-        raise TypeError(f"plant: expected the rigid-body plant (states ['p', 'q', 'r'], "
-                        f"e.g. rigid_body_plant() or with_effectiveness_loss("
-                        f"rigid_body_plant(), ...)); received {type(plant).__name__} with "
-                        f"states {list(getattr(plant, 'state_labels', []) or [])}")
-    return plant
+    return check_study_plant(plant, "rigid-body", "rigid_body_plant", ["p", "q", "r"])
 
 
 def _rigid_body_bounds(plant, bounds, bound_margin):

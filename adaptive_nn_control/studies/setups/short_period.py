@@ -32,7 +32,8 @@ from ..paper import _check_rate
 from ..._checks import real_scalar, real_vector
 from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pair,
                      _check_fraction, _check_lqr_weights, _check_neural_kwargs,
-                     sched_points_1d, study_controllers, study_scenarios)
+                     check_study_plant, sched_points_1d, study_controllers,
+                     study_scenarios)
 from ..references import Sinusoid
 
 __all__ = ["SHORT_PERIOD_MISMATCH", "SHORT_PERIOD_NEURAL", "SHORT_PERIOD_LQR",
@@ -88,17 +89,8 @@ _Q_BASIS = (-1.5, 1.5, 7)
 
 def _check_short_period_plant(plant):
     """The short-period plant or one like it: states (alpha, q) and the truth of G."""
-    truth = getattr(plant, "truth", None)
-    need = ["g00", "g01", "g10", "g11"]
-    if (not callable(getattr(plant, "G", None)) or getattr(plant, "nstates", None) != 2
-            or list(getattr(plant, "state_labels", [])) != ["alpha", "q"]
-            or not isinstance(truth, dict) or any(nm not in truth for nm in need)):
-        raise TypeError(f"plant: expected the short-period plant (states ['alpha', 'q'], "
-                        f"truth functions {need}, e.g. short_period_plant() or "
-                        f"with_effectiveness_loss(short_period_plant(), ...)); received "
-                        f"{type(plant).__name__} with states "
-                        f"{list(getattr(plant, 'state_labels', []) or [])}")
-    return plant
+    return check_study_plant(plant, "short-period", "short_period_plant", ["alpha", "q"],
+                             truth=["g00", "g01", "g10", "g11"])
 
 
 def _short_period_bounds(plant, bounds, bound_margin):
