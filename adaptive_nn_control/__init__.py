@@ -23,6 +23,7 @@ from .law.networks import Network, fit_weights
 
 # -- plants --------------------------------------------------------------
 from .plants import ControlAffinePlant, control_affine_plant, paper_plant
+from .sim.sampled_plant import SAMPLED_SOLVER, SampledPlant, sampled_plant
 
 # -- gains and the M-matrix condition ------------------------------------
 from .law.gains import KAPPA, comparison_matrix, find_pairing, m_matrix_margin, sliding_control
@@ -105,11 +106,13 @@ from .studies.paper_sweep import paper_scenario
 from .studies.plotting import plot_approximation, plot_tracking, save_figure
 
 # -- Lyapunov analysis -----------------------------------------------------
-from .law.analysis import UUBBound, best_weights, smooth_residual, uub_bound
+from .law.analysis import (LyapunovFunction, UUBBound, best_weights, lyapunov_function,
+                           smooth_residual, uub_bound)
 
 # -- the controller ------------------------------------------------------
 from .law.controller import (
     ANTI_WINDUP_RULES,
+    MODIFICATIONS,
     NeuralSMCController,
     check_in_domain,
     closed_loop,
@@ -126,7 +129,8 @@ __all__ = [
     # networks
     "Network", "fit_weights",
     # plants
-    "ControlAffinePlant", "control_affine_plant", "paper_plant",
+    "ControlAffinePlant", "control_affine_plant", "paper_plant", "SAMPLED_SOLVER",
+    "SampledPlant", "sampled_plant",
     # gains
     "KAPPA", "comparison_matrix", "find_pairing", "m_matrix_margin", "sliding_control",
     # fused closed loop
@@ -159,8 +163,9 @@ __all__ = [
     # figures
     "plot_approximation", "plot_tracking", "save_figure",
     # analysis
-    "UUBBound", "best_weights", "smooth_residual", "uub_bound",
+    "LyapunovFunction", "UUBBound", "best_weights", "lyapunov_function", "smooth_residual",
+    "uub_bound",
     # controller
-    "ANTI_WINDUP_RULES", "NeuralSMCController", "check_in_domain", "closed_loop",
-    "closed_loop_initial_state", "create_neural_smc_iosystem",
+    "ANTI_WINDUP_RULES", "MODIFICATIONS", "NeuralSMCController", "check_in_domain",
+    "closed_loop", "closed_loop_initial_state", "create_neural_smc_iosystem",
 ]

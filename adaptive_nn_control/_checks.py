@@ -9,6 +9,7 @@ package that takes numbers coerces them here:
 
 - :func:`real_array` and :func:`real_scalar` for arguments;
 - :func:`integer` for counts and indices (``2.0`` and ``True`` are refused);
+- :func:`sample_period` for a block's timebase (``dt``);
 - :func:`real_values` for what a user's function returns (f(x), G(x), a
   basis), and :func:`checked_value` to call it with clear errors.
 """
@@ -17,8 +18,8 @@ import numbers
 
 import numpy as np
 
-__all__ = ["real_array", "real_scalar", "integer", "real_values", "real_vector",
-           "checked_value"]
+__all__ = ["real_array", "real_scalar", "integer", "sample_period", "real_values",
+           "real_vector", "checked_value"]
 
 
 def _kind_error(value, argname, what, shown=None):
@@ -90,6 +91,24 @@ def real_scalar(value, argname, what="a number", *, finite=True, low=None, stric
         raise ValueError(f"{argname}: expected {what}; received {value!r}")
     if (low is not None and (v <= low if strict else v < low)) or (high is not None
                                                                 and v > high):
+        raise ValueError(f"{argname}: expected {what}; received {value!r}")
+    return v
+
+
+def sample_period(value, argname="dt", continuous=True):
+    """A block's timebase: 0 for continuous time (if ``continuous``), else a period > 0 in s.
+
+    python-control's other timebases are refused: ``dt=True`` (discrete with
+    an unspecified period, which no plant can be sampled at) and ``None``
+    (either), as are a negative, NaN or infinite period.
+    """
+    what = ("0 (continuous time) or a sample period > 0 in seconds" if continuous
+            else "a sample period > 0 in seconds")
+    if value is True or value is None:
+        raise ValueError(f"{argname}: expected {what}; received {value!r} (python-control's "
+                         "unspecified timebase: give the period)")
+    v = real_scalar(value, argname, what, low=0.0, strict=not continuous)
+    if v == 0.0 and not continuous:
         raise ValueError(f"{argname}: expected {what}; received {value!r}")
     return v
 

@@ -825,7 +825,7 @@ CASES = [
          r"^ctrl: expected a NeuralSMCController; received int", "ctrl"),
     case("uub_bound-sigma-0", lambda: anc.uub_bound(ctrl1(sigma=0), lambda x: -x,
                                                     lambda x: np.eye(1), [-1.0], [1.0]), VE,
-         r"every rate, every gamma_psi and sigma must be > 0", "sigma"),
+         r"sigma and every network's sigma must be > 0", "sigma"),
     case("best_weights-lower-above-upper", lambda: anc.best_weights(
         ctrl1(), lambda x: -x, lambda x: np.eye(1), [1.0], [-1.0]), VE,
          r"^lower, upper: expected lower < upper in every state", "lower"),

@@ -16,6 +16,14 @@ eventually ``|s| <= mu = sqrt(2 lambda / c)``. This holds while the state
 stays in the domain, G stays in its bounds, and the sliding term is the
 paper-exact one.
 
+Each network may leak with its own sigma_i (``Network(..., sigma=)``,
+params ``<name>_sigma_<network>``); then ``c = min(2 min k, min_i sigma_i
+Gamma_i, sigma min gamma_psi)`` and lambda sums ``sigma_i |theta*_i -
+theta0_i|^2``. The envelope is sigma-modification's. With e-modification
+(the leakage scaled by |s_j|) or none, :func:`lyapunov_function` gives V and
+the bound (29) on V' (:meth:`LyapunovFunction.dissipation_bound`), which
+holds for all three, but no constant c.
+
 The smooth variant (``sliding='smooth'``, not in the paper) replaces
 ``sgn(s_k)`` by ``tanh(s_k / delta)``; since ``|s| - s tanh(s / delta) <=
 kappa delta``, inequality (23) then holds up to a residual in each row,
@@ -39,7 +47,8 @@ from .._checks import checked_value, real_array, real_scalar, real_vector
 
 from .gains import KAPPA
 
-__all__ = ["best_weights", "UUBBound", "uub_bound", "smooth_residual"]
+__all__ = ["best_weights", "LyapunovFunction", "UUBBound", "lyapunov_function", "uub_bound",
+           "smooth_residual"]
 
 
 def _state_grid(lower, upper, num):
@@ -135,27 +144,25 @@ def _truth_values(fun, X, shape, name):
 
 
 @dataclass
-class UUBBound:
-    """The Lyapunov bound (29)-(30) of one controller on one truth model.
+class LyapunovFunction:
+    """The Lyapunov function (16) of one controller on one truth model, and the bound (29) on V'.
+
+    Holds for every learning modification; :func:`lyapunov_function` makes
+    it. With sigma-modification :func:`uub_bound` adds the envelope (30)
+    (:class:`UUBBound`).
 
     Attributes
     ----------
     theta_star, psi_star, psibar_star
         Best weights, reconstruction bounds and ``max(psi*, psi0)`` (12).
-    lam, c, mu : float
-        lambda and c of (30), and ``mu = sqrt(2 lambda / c)``.
     residual : float
-        The smooth variant's residual included in lambda (0 for the
-        paper-exact law).
+        The smooth variant's residual (0 for the paper-exact law).
     """
 
     ctrl: object
     theta_star: np.ndarray
     psi_star: np.ndarray
     psibar_star: np.ndarray
-    lam: float
-    c: float
-    mu: float
     rates: np.ndarray
     gamma_psi: np.ndarray
     residual: float = 0.0
@@ -180,10 +187,14 @@ class UUBBound:
     def dissipation_bound(self, s, xc, params=None):
         """Right-hand side of (29): an upper bound on V' along a trajectory.
 
-        ``-|s|^2 + kappa eps sum psibar* - sigma sum theta~^T (theta - theta0)
-        - sigma sum psi~ (psi - psi0)`` (plus the smooth variant's residual),
-        before the squares are completed, so ``V(t) - V(0) <= integral of
-        this`` is a sharp check of the law.
+        ``-s^T K s + kappa eps sum psibar* - sum_i l_j(i) sigma_i theta~_i
+        (theta_i - theta0_i) - sum_jm l_j sigma psi~_jm (psi_jm - psi0_jm)``
+        (plus the smooth variant's residual), before the squares are
+        completed, so ``V(t) - V(0) <= integral of this`` is a sharp check
+        of the law. ``sigma_i`` is the leakage of weight i's network; the
+        modification sets ``l_j``: 1 for 'sigma', ``|s_j|`` for 'e', 0 for
+        'none' (the learning terms cancel exactly, (25)-(26), and what is
+        left is the leakage). For a run with the adaptation switch at 1.
         """
         law = self.ctrl.law
         P = law.parse_params({**self.ctrl.params, **(params or {})})
@@ -194,12 +205,34 @@ class UUBBound:
         psi = xc[law.sl_psi]
         th_err = theta - col(self.theta_star)
         psi_err = psi - col(self.psibar_star.ravel())
-        sig = P["sigma"]
+        leak = {"sigma": np.ones_like(s), "e": np.abs(s), "none": np.zeros_like(s)}[
+            law.modification]                                    # l_j, (n,) or (n, T)
+        rows = np.repeat([d["row"] for d in law.networks],
+                         [d["theta"].stop - d["theta"].start for d in law.networks]).astype(int)
+        leak_theta = leak[rows] * col(P["sigma_theta"])
+        leak_psi = np.repeat(leak, law.n + 1, axis=0) * P["sigma"]
         k = P["k"] if s.ndim == 1 else P["k"][:, None]
         return (-np.sum(k * s * s, axis=0) + KAPPA * P["eps"] * self.psibar_star.sum()
                 + self.residual
-                - sig * np.sum(th_err * (theta - col(law.theta0)), axis=0)
-                - sig * np.sum(psi_err * (psi - col(P["psi0"].ravel())), axis=0))
+                - np.sum(leak_theta * th_err * (theta - col(law.theta0)), axis=0)
+                - np.sum(leak_psi * psi_err * (psi - col(P["psi0"].ravel())), axis=0))
+
+
+@dataclass
+class UUBBound(LyapunovFunction):
+    """The Lyapunov bound (29)-(30) of one controller on one truth model (sigma-modification).
+
+    Attributes
+    ----------
+    lam, c, mu : float
+        lambda and c of (30), and ``mu = sqrt(2 lambda / c)``.
+
+    and those of :class:`LyapunovFunction`.
+    """
+
+    lam: float = 0.0
+    c: float = 1.0
+    mu: float = 0.0
 
     def envelope(self, t, V0):
         """``V(0) e^{-ct} + lambda/c (1 - e^{-ct})``: the bound on V(t)."""
@@ -259,31 +292,8 @@ def smooth_residual(ctrl, psi, u_ce, params=None):
     return float(np.max(KAPPA * P["delta"] * gbar @ b))
 
 
-def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
-    """theta*, psi*, lambda, c and mu of a controller on a known truth.
-
-    Every adaptation rate (networks and psi) must be > 0, since V divides
-    by them, and sigma must be > 0 for c > 0. The sliding term must be
-    the paper-exact one, or the smooth variant with its ``residual``
-    (from :func:`smooth_residual` of a run), which is added to lambda.
-
-    Parameters
-    ----------
-    ctrl : NeuralSMCController
-    f, G : callable
-        Truth of the full state.
-    lower, upper : array_like, shape (n,)
-        Domain Omega.
-    params : dict, optional
-        Overrides of the controller's params.
-    residual : float, optional
-        For ``sliding='smooth'`` (required there, refused otherwise): the
-        bound on the residual, e.g. ``smooth_residual(ctrl, psi, u_ce)``.
-
-    Returns
-    -------
-    UUBBound
-    """
+def _lyapunov_parts(ctrl, f, G, lower, upper, params, num, residual):
+    """The checks both :func:`lyapunov_function` and :func:`uub_bound` make, and theta*, psi*."""
     _check_ctrl(ctrl)
     sliding = ctrl.law.sliding
     if sliding == "off":
@@ -303,18 +313,86 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
                         f"{type(params).__name__}")
     law = ctrl.law
     P = law.parse_params({**ctrl.params, **(params or {})})
-    rates = P["rate_theta"]
-    gpsi = P["gamma_psi"]
-    if np.any(rates <= 0) or np.any(gpsi <= 0) or P["sigma"] <= 0:
-        raise ValueError("uub_bound: every rate, every gamma_psi and sigma must be > 0 "
-                         "(V divides by the rates; c = min(2, sigma * rate) needs sigma > 0)")
+    if np.any(P["rate_theta"] <= 0) or np.any(P["gamma_psi"] <= 0):
+        raise ValueError("params: every rate and every gamma_psi must be > 0 (V divides by "
+                         "the rates)")
     theta_star, psi_star = best_weights(ctrl, f, G, lower, upper, num=num)
     psibar = np.maximum(psi_star, P["psi0"])
-    sigma = P["sigma"]
+    return P, residual, theta_star, psi_star, psibar
+
+
+def lyapunov_function(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
+    """V (16) and the bound (29) on V' of a controller on a known truth, for any modification.
+
+    With sigma-modification (29) gives the exponential envelope (30), which
+    :func:`uub_bound` computes. With e-modification the leakage is scaled
+    by ``|s_j|``: V' < 0 wherever |s| or the weight errors are large, so the
+    trajectories are ultimately bounded, but V' <= -c V + lambda holds with
+    no constant c. With no modification (29) reads ``V' <= -s^T K s +
+    kappa eps sum psibar*``: s is driven into a ball, but nothing bounds the
+    weights when it is there (they can drift). Arguments as for
+    :func:`uub_bound`.
+
+    Returns
+    -------
+    LyapunovFunction
+    """
+    P, residual, theta_star, psi_star, psibar = _lyapunov_parts(
+        ctrl, f, G, lower, upper, params, num, residual)
+    return LyapunovFunction(ctrl=ctrl, theta_star=theta_star, psi_star=psi_star,
+                            psibar_star=psibar, rates=P["rate_theta"],
+                            gamma_psi=P["gamma_psi"], residual=residual)
+
+
+def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
+    """theta*, psi*, lambda, c and mu of a controller on a known truth.
+
+    Every adaptation rate (networks and psi) must be > 0, since V divides
+    by them, and every leakage (each network's sigma and psi's) must be > 0
+    for c > 0, with sigma-modification (the envelope (30) is its result;
+    see :func:`lyapunov_function` for 'e' and 'none'). The sliding term must
+    be the paper-exact one, or the smooth variant with its ``residual``
+    (from :func:`smooth_residual` of a run), which is added to lambda. With
+    per-network leakages ``sigma_i``,
+
+        c = min(2 min k, min_i sigma_i Gamma_i, sigma min gamma_psi)
+        lambda = kappa eps sum psibar* + residual
+                 + 1/2 (sum_i sigma_i |theta*_i - theta0_i|^2 + sigma sum |psibar* - psi0|^2)
+
+    Parameters
+    ----------
+    ctrl : NeuralSMCController
+    f, G : callable
+        Truth of the full state.
+    lower, upper : array_like, shape (n,)
+        Domain Omega.
+    params : dict, optional
+        Overrides of the controller's params.
+    residual : float, optional
+        For ``sliding='smooth'`` (required there, refused otherwise): the
+        bound on the residual, e.g. ``smooth_residual(ctrl, psi, u_ce)``.
+
+    Returns
+    -------
+    UUBBound
+    """
+    _check_ctrl(ctrl)
+    law = ctrl.law
+    if law.modification != "sigma":
+        raise ValueError(f"ctrl: its modification is {law.modification!r}; the envelope (30) "
+                         "is sigma-modification's (lyapunov_function gives V and (29) for "
+                         "every modification)")
+    P, residual, theta_star, psi_star, psibar = _lyapunov_parts(
+        ctrl, f, G, lower, upper, params, num, residual)
+    rates, gpsi, sig_theta, sigma = P["rate_theta"], P["gamma_psi"], P["sigma_theta"], P["sigma"]
+    if sigma <= 0 or np.any(sig_theta <= 0):
+        raise ValueError("params: sigma and every network's sigma must be > 0 (c = min(2 k, "
+                         "sigma rate) needs leakage everywhere)")
     lam = (KAPPA * P["eps"] * psibar.sum() + residual
-           + 0.5 * sigma * (np.sum((theta_star - law.theta0) ** 2)
-                            + np.sum((psibar - P["psi0"]) ** 2)))
-    c = min(2.0 * P["k"].min(), sigma * min(rates.min(), gpsi.min()))
+           + 0.5 * (np.sum(sig_theta * (theta_star - law.theta0) ** 2)
+                    + sigma * np.sum((psibar - P["psi0"]) ** 2)))
+    c = min(2.0 * P["k"].min(), float(np.min(sig_theta * rates)) if rates.size else np.inf,
+            sigma * gpsi.min())
     return UUBBound(ctrl=ctrl, theta_star=theta_star, psi_star=psi_star, psibar_star=psibar,
                     lam=float(lam), c=float(c), mu=float(np.sqrt(2 * lam / c)),
                     rates=rates, gamma_psi=gpsi, residual=residual)

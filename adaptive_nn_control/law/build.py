@@ -26,13 +26,19 @@ from . import kernel, packed
 from .gains import check_bounds, find_pairing
 from .networks import Network
 
-__all__ = ["NeuralSMCLaw", "SLIDING_MODES", "PARAM_NAMES", "bounds_and_pairing",
+__all__ = ["NeuralSMCLaw", "SLIDING_MODES", "MODIFICATIONS", "PARAM_NAMES", "bounds_and_pairing",
            "network_layout", "state_layout"]
 
 SLIDING_MODES = ("exact", "smooth", "off")
 
+#: Learning modifications: the leakage of (27)-(28) as the paper has it
+#: ('sigma'), scaled by |s_j| ('e', Narendra and Annaswamy's
+#: e-modification), or none (the pure gradient, which lets weights drift).
+MODIFICATIONS = ("sigma", "e", "none")
+
 #: Controller tunables held in ``params`` (each prefixed, e.g. ``nsmc_eps``),
-#: plus one ``rate_<network>`` per network.
+#: plus one ``rate_<network>`` and one ``sigma_<network>`` per network (the
+#: latter None by default: the network leaks with ``sigma``).
 PARAM_NAMES = ("c", "k", "eps", "sigma", "gamma_psi", "psi0", "delta")
 
 #: Width of the smooth projection's boundary layer, as a fraction of the box.
@@ -42,6 +48,7 @@ PROJECTION_LAYER = 0.1
 _KINDS = {"gaussian": kernel.GAUSSIAN, "normalized_gaussian": kernel.NORMALIZED_GAUSSIAN,
           "hat": kernel.HAT}
 _SLIDING = {"exact": kernel.EXACT, "smooth": kernel.SMOOTH, "off": kernel.OFF}
+_MODIFICATION = {"sigma": kernel.SIGMA_MOD, "e": kernel.E_MOD, "none": kernel.NO_LEAKAGE}
 
 
 def _as_list(item):
@@ -290,7 +297,8 @@ class NeuralSMCLaw(Portable):
                  c=1.0, k=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
                  pairing="auto", sliding="exact", f0=None, G0=None,
                  projection=True, prefix="nsmc_", x_probe=None, u_max=None,
-                 freeze=True, aw_layer=0.05, diagnostics=True):
+                 freeze=True, aw_layer=0.05, diagnostics=True, modification="sigma",
+                 adapt_input=False):
         # the tunables, captured before any loop variable can shadow them
         tunables = dict(c=c, k=k, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0,
                         delta=delta)
@@ -300,6 +308,13 @@ class NeuralSMCLaw(Portable):
         if sliding not in SLIDING_MODES:
             raise ValueError(f"sliding: expected one of {SLIDING_MODES}; received {sliding!r}")
         self.sliding = sliding
+        if not isinstance(modification, str) or modification not in MODIFICATIONS:
+            raise ValueError(f"modification: expected one of {MODIFICATIONS}; received "
+                             f"{modification!r}")
+        self.modification = modification
+        if not isinstance(adapt_input, (bool, np.bool_)):
+            raise TypeError(f"adapt_input: expected True or False; received {adapt_input!r}")
+        self.adapt_input = bool(adapt_input)
 
         # 1. bounds, pairing and comparison matrix (stabilizability, (46))
         (self.G_lower, self.G_upper, self.pairing, self.M, self.rho, self.Minv,
@@ -351,7 +366,8 @@ class NeuralSMCLaw(Portable):
             diag_sign=_floats(self.diag_sign), sliding=_SLIDING[sliding],
             u_max=_floats([] if u_max is None else u_max), freeze=bool(freeze),
             aw_layer=float(aw_layer), diagnostics=bool(diagnostics),
-            domain_lower=_floats(self.domain_lower), domain_upper=_floats(self.domain_upper))
+            domain_lower=_floats(self.domain_lower), domain_upper=_floats(self.domain_upper),
+            modification=_MODIFICATION[modification], adapt_input=self.adapt_input)
         self.packed = packed.pack(self.feature_map, self.spec)   # for cheap calls
         self.n_outputs = kernel.n_outputs(n, diagnostics, u_max is not None)
         self._zeros_f = np.zeros(n)
@@ -365,6 +381,7 @@ class NeuralSMCLaw(Portable):
         self.defaults = {prefix + key: tunables[key] for key in PARAM_NAMES}
         for d in self.networks:
             self.defaults[prefix + "rate_" + d["name"]] = d["rate"]
+            self.defaults[prefix + "sigma_" + d["name"]] = d["network"].sigma
         self._keys = set(self.defaults)
         self._cache = (None, None)
         parsed = self.parse_params(self.defaults)
@@ -378,6 +395,8 @@ class NeuralSMCLaw(Portable):
             self.defaults[prefix + key] = val
         for d, r in zip(self.networks, parsed["rates"]):
             self.defaults[prefix + "rate_" + d["name"]] = float(r)
+            own = d["network"].sigma
+            self.defaults[prefix + "sigma_" + d["name"]] = None if own is None else float(own)
         self._cache = (None, None)
 
     def _check_priors_in_boxes(self):
@@ -452,12 +471,19 @@ class NeuralSMCLaw(Portable):
         }
         rates = np.array([float(arr("rate_" + d["name"], (), 0.0)) for d in self.networks])
         out["rates"] = rates
-        # per-weight rates, laid out like theta
-        out["rate_theta"] = np.repeat(rates, [d["theta"].stop - d["theta"].start
-                                              for d in self.networks]).astype(float)
+        # each network's leakage: its own sigma_<name>, else sigma
+        sigmas = np.array([out["sigma"] if get("sigma_" + d["name"]) is None
+                           else float(arr("sigma_" + d["name"], (), 0.0))
+                           for d in self.networks])
+        out["sigmas"] = sigmas
+        # per-weight rates and leakages, laid out like theta
+        sizes = [d["theta"].stop - d["theta"].start for d in self.networks]
+        out["rate_theta"] = np.repeat(rates, sizes).astype(float)
+        out["sigma_theta"] = np.repeat(sigmas, sizes).astype(float)
         out["kernel"] = kernel.Tunables(
             c=out["c"], k=out["k"], eps=out["eps"], sigma=out["sigma"], delta=out["delta"],
-            gamma_psi=out["gamma_psi"], psi0=out["psi0"], rate=out["rate_theta"])
+            gamma_psi=out["gamma_psi"], psi0=out["psi0"], rate=out["rate_theta"],
+            sigma_theta=out["sigma_theta"])
         out["packed"] = packed.pack(out["kernel"])
         self._cache = (params, out)
         return out
@@ -492,7 +518,18 @@ class NeuralSMCLaw(Portable):
         parts = self._no_python_parts or self.python_parts(x)
         return packed.step(*self.packed, *P, xc, x, r, *parts, self.n_outputs)
 
-    def evaluate(self, xc, x, xd, xd_dot, P):
+    def sampled_step(self, xc, x, r, params, Ts):
+        """``(xc(k+1), y(k))``: one sample period of the sampled-data law (forward Euler).
+
+        :meth:`step`, then the Euler update over ``Ts`` and the projections
+        (:func:`adaptive_nn_control.law.kernel.sampled_update`), in one
+        compiled call.
+        """
+        P = self.parse_params(params)["packed"]
+        parts = self._no_python_parts or self.python_parts(x)
+        return packed.sampled_step(*self.packed, *P, xc, x, r, *parts, self.n_outputs, Ts)
+
+    def evaluate(self, xc, x, xd, xd_dot, P, adapt=1.0):
         """Everything the law computes at one instant, as a dict of arrays (for tests).
 
         ``e``, ``s``, ``u`` (certainty-equivalent), ``u_s``, ``ustar`` (u +
@@ -510,7 +547,8 @@ class NeuralSMCLaw(Portable):
         y = np.empty(kernel.n_outputs(n, True, self.u_max is not None))
         trace = np.empty(2 * n * (n + 1))
         args = [np.ascontiguousarray(a, dtype=float) for a in (xc, x, xd, xd_dot)]
-        kernel.law_fresh(self.feature_map, spec, P["kernel"], *args, f0x, G0x, xi_ext, dxc, y, trace)
+        kernel.law_fresh(self.feature_map, spec, P["kernel"], *args, float(adapt), f0x, G0x,
+                         xi_ext, dxc, y, trace)
         u, u_s = y[2 * n:3 * n], y[3 * n:4 * n]
         return {"e": trace[n + 2 * n * n:], "s": y[n:2 * n], "u": u, "u_s": u_s,
                 "ustar": u + u_s, "u_out": y[:n], "f_hat": trace[:n],

@@ -3,8 +3,8 @@
 import control as ct
 import numpy as np
 
-from .._checks import real_array, real_vector
-from .build import NeuralSMCLaw
+from .._checks import real_array, real_vector, sample_period
+from .build import MODIFICATIONS, NeuralSMCLaw
 
 __all__ = [
     "NeuralSMCController",
@@ -13,7 +13,13 @@ __all__ = [
     "check_in_domain",
     "ANTI_WINDUP_RULES",
     "ANTI_WINDUP_LAYER",
+    "ADAPT_LABEL",
+    "MODIFICATIONS",
+    "check_timebase",
 ]
+
+#: The label of the adaptation switch input (``adapt_input=True``).
+ADAPT_LABEL = "adapt"
 
 
 #: Rules for the adaptation while an actuator saturates (``anti_windup``).
@@ -36,6 +42,29 @@ def _check_u_max(u_max, n):
         raise ValueError(f"u_max: expected finite limits > 0; received {val.tolist()}")
     val.setflags(write=False)
     return val
+
+
+def _timebase(dt):
+    return "continuous" if not dt else f"sampled at dt = {dt:g} s"
+
+
+def check_timebase(plant, dt, argname, block=None):
+    """Refuse a plant whose timebase is not ``dt``, naming ``argname`` and the cure.
+
+    python-control refuses to interconnect blocks of different timebases,
+    with a message that names neither; here the mix is caught where it is
+    made. A continuous plant with a sampled controller is sampled with
+    :func:`~adaptive_nn_control.sampled_plant`.
+    """
+    pdt = plant.dt
+    if pdt is True or pdt is None or (pdt or 0) != (dt or 0):
+        who = f"controller {block!r}" if block else "the controller"
+        cure = (f"; sample the plant at the same period: sampled_plant(plant, {dt:g})"
+                if dt and not pdt else
+                "; build the controller with the plant's dt" if pdt else "")
+        raise ValueError(f"{argname}: {who} is {_timebase(dt)}, but plant {plant.name!r} is "
+                         f"{_timebase(pdt) if pdt not in (True, None) else f'dt = {pdt!r}'}; "
+                         f"python-control cannot connect them{cure}")
 
 
 def check_plant_outputs_are_states(plant, argname="plant"):
@@ -178,6 +207,30 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         it against a run whose bounds are known to hold: more clipping, with
         growing psi and |u_s|, points to bounds that are wrong) and, with ``u_max``,
         ``aw_hold`` (0 adapting, 1 frozen by the anti-windup). Default True.
+    modification : {'sigma', 'e', 'none'}
+        The learning modification of (27)-(28). 'sigma' (default, the
+        paper's): the leakage ``-sigma (theta - theta0)``. 'e'
+        (e-modification, *not in the paper*): the leakage scaled by the
+        row's ``|s_j|``, so it fades as the error does and the weights are
+        not pulled from their ideal values at rest. 'none': the pure
+        gradient; with the tanh smoothing's residual and any disturbance
+        the weights and psi can drift without bound (no ultimate bound).
+    adapt_input : bool
+        Add an input ``adapt`` (after the references; *not in the paper*):
+        the updates of theta and psi are scaled by it, clipped into [0, 1]
+        (1 adapts as the paper does, 0 freezes the learning; eta keeps
+        integrating). Off by default, since python-control feeds 0 to an
+        unconnected input, which would freeze the learning silently.
+    dt : float
+        0 (default): a continuous-time block, as in the paper. A sample
+        period ``Ts > 0``: a discrete-time block (*not in the paper*) that
+        at each sample reads the plant's outputs and the reference,
+        outputs u* (held for the period by the sampled plant, see
+        :func:`~adaptive_nn_control.sampled_plant`), and updates eta, theta
+        and psi by forward Euler over the period, then projects the box
+        weights into their box and psi onto psi >= 0
+        (:func:`~adaptive_nn_control.law.kernel.sampled_update`). The plant
+        must be sampled at the same period.
     ref : str
         Prefix of the reference inputs: ``{ref}[i]`` and ``{ref}_dot[i]``.
     name : str
@@ -185,13 +238,16 @@ class NeuralSMCController(ct.NonlinearIOSystem):
 
     Notes
     -----
-    Inputs: the plant's output labels, then ``xd[i]``, then ``xd_dot[i]``.
+    Inputs: the plant's output labels, then ``xd[i]``, then ``xd_dot[i]``
+    (then ``adapt`` with ``adapt_input=True``).
     Outputs: the plant's input labels (so ``ct.interconnect`` wires them by
     name), then the diagnostics. States: ``eta[j]``, ``theta_<net>[i]``,
     ``psi[j,m]``. Tunables in ``params`` (sweepable in
     ``ct.input_output_response(..., params=...)``): ``{name}_c``,
     ``{name}_k``, ``{name}_eps``, ``{name}_sigma``, ``{name}_gamma_psi``, ``{name}_psi0``,
-    ``{name}_delta`` and one ``{name}_rate_<net>`` per network.
+    ``{name}_delta``, one ``{name}_rate_<net>`` and one
+    ``{name}_sigma_<net>`` per network (None: the network leaks with
+    ``{name}_sigma``).
 
     The callbacks are pure: weights and bounds are states, and nothing is
     mutated during a simulation.
@@ -205,7 +261,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                  c=1.0, k=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
                  pairing="auto", sliding="exact", f0=None, G0=None, projection=True,
                  u_max=None, anti_windup="freeze", diagnostics=True, ref="xd",
-                 name="nsmc"):
+                 name="nsmc", modification="sigma", adapt_input=False, dt=0):
         if not isinstance(plant, ct.NonlinearIOSystem):
             raise TypeError(f"plant: expected a control.NonlinearIOSystem; received "
                             f"{type(plant).__name__}")
@@ -215,8 +271,6 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                 "plant: expected a square full-state plant (n states, n inputs, "
                 f"n outputs = states); received {plant.nstates} states, "
                 f"{plant.ninputs} inputs, {plant.noutputs} outputs")
-        if not plant.isctime():
-            raise ValueError("plant: expected a continuous-time system (dt = 0)")
         check_plant_outputs_are_states(plant)
         if G_lower is None or G_upper is None:
             raise ValueError("G_lower, G_upper: known bounds on G are required "
@@ -226,6 +280,8 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         if not isinstance(ref, str) or not ref.isidentifier():
             raise ValueError(f"ref: expected an identifier-like string; received {ref!r}")
         prefix = name + "_"
+        dt = sample_period(dt, "dt")
+        check_timebase(plant, dt, "dt")
         u_max = _check_u_max(u_max, n)
         if anti_windup not in ANTI_WINDUP_RULES:
             raise ValueError(f"anti_windup: expected one of {ANTI_WINDUP_RULES}; "
@@ -235,7 +291,8 @@ class NeuralSMCController(ct.NonlinearIOSystem):
             c=c, k=k, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0, delta=delta,
             pairing=pairing, sliding=sliding, f0=f0, G0=G0, projection=projection,
             prefix=prefix, u_max=u_max, freeze=anti_windup == "freeze",
-            aw_layer=ANTI_WINDUP_LAYER, diagnostics=bool(diagnostics))
+            aw_layer=ANTI_WINDUP_LAYER, diagnostics=bool(diagnostics),
+            modification=modification, adapt_input=adapt_input)
         clash = sorted(set(law.defaults) & set(plant.params))
         if clash:
             raise ValueError(f"name: controller params {clash} collide with the plant's "
@@ -247,12 +304,14 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                                   pairing=_resolved_pairing(law), sliding=sliding, f0=f0,
                                   G0=G0, projection=projection, u_max=u_max,
                                   anti_windup=anti_windup, diagnostics=bool(diagnostics),
-                                  ref=ref)
+                                  ref=ref, modification=modification,
+                                  adapt_input=law.adapt_input, dt=dt)
         self.plant = plant          # for its signal labels only; the law never calls it
         self.plant_outputs = list(plant.output_labels)
         self.ref_labels = [f"{ref}[{i}]" for i in range(n)]
         self.ref_dot_labels = [f"{ref}_dot[{i}]" for i in range(n)]
         self.control_labels = list(plant.input_labels)
+        self.adapt_labels = [ADAPT_LABEL] if law.adapt_input else []
         self.u_max = u_max
         self.anti_windup = anti_windup
         self.diagnostics = bool(diagnostics)
@@ -262,18 +321,28 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                         + [f"u_s[{k}]" for k in range(n)] + ["domain_excess", "G_clipped"])
             if self.u_max is not None:
                 outputs.append("aw_hold")
-        inputs = self.plant_outputs + self.ref_labels + self.ref_dot_labels
-        check_signal_clashes(plant, name, outputs, self.ref_labels + self.ref_dot_labels)
+        inputs = (self.plant_outputs + self.ref_labels + self.ref_dot_labels
+                  + self.adapt_labels)
+        check_signal_clashes(plant, name, outputs, self.ref_labels + self.ref_dot_labels
+                             + self.adapt_labels)
         self._n = n
         super().__init__(self._updfcn, self._outfcn, inputs=inputs, outputs=outputs,
                          states=law.controller_state_labels, params=dict(law.defaults),
-                         name=name, dt=0)
+                         name=name, dt=dt)
+
+    @property
+    def external_labels(self):
+        """The inputs a closed loop takes from outside: the references, then ``adapt``."""
+        return self.ref_labels + self.ref_dot_labels + self.adapt_labels
 
     # -- callbacks (pure) ------------------------------------------------
     # Both evaluate the law once, in the compiled kernel (law/kernel.py); each
     # keeps what python-control asked for. Nothing is cached or mutated.
+    # Sampled (dt > 0), the update is the state at the next sample.
     def _updfcn(self, t, xc, u, params):
         n = self._n
+        if self.dt:
+            return self.law.sampled_step(xc, u[:n], u[n:], params, self.dt)[0]
         return self.law.step(xc, u[:n], u[n:], params)[0]
 
     def _outfcn(self, t, xc, u, params):
@@ -528,12 +597,13 @@ def closed_loop(plant, ctrl, name=None):
                 "plant: its signal labels differ from those the controller was built for "
                 f"({ctrl.plant_outputs} -> {ctrl.control_labels}); received "
                 f"{list(plant.output_labels)} -> {list(plant.input_labels)}")
-        refs = ctrl.ref_labels + ctrl.ref_dot_labels
+        refs = ctrl.external_labels
     else:
         n = plant.nstates
         refs = [f"xd[{i}]" for i in range(n)] + [f"xd_dot[{i}]" for i in range(n)]
         check_plant_outputs_are_states(plant)
         check_signal_clashes(plant, ctrl.name, ctrl.output_labels, refs)
+    check_timebase(plant, ctrl.dt, "ctrl", block=ctrl.name)
     outs = list(plant.output_labels) + list(ctrl.output_labels)
     return ct.interconnect([plant, ctrl], inplist=refs, inputs=refs,
                            outlist=outs, outputs=outs,

@@ -11,7 +11,13 @@ Everything the law needs comes in three read-only records:
 - :class:`LawSpec`: the networks' layout, the bounds on G, the pairing and
   ``M^-1``, the actuator limits (fixed when the controller is built);
 - :class:`Tunables`: c, k, eps, sigma, gamma_psi, psi0, delta and the
-  per-weight rates (from ``params``, so they can change from run to run).
+  per-weight rates and leakages (from ``params``, so they can change from
+  run to run).
+
+The features ``xi(x)`` are computed in :mod:`adaptive_nn_control.law.features`.
+:func:`law` gives the derivative of the controller state (the continuous
+law); :func:`sampled_update` is its discrete form, one sample period of a
+sampled-data controller (forward Euler, then the projections).
 
 The controller state is ``xc = [eta (n), theta (all weights), psi (n (n+1))]``,
 ``psi[j, m]`` in row-major order. Symbols: ``e = x - x_d``, ``s`` the
@@ -19,47 +25,23 @@ sliding variable, ``q = (1, u_1, ..., u_n)`` the channels, ``t_jm =
 tanh(s_j q_m / eps)``.
 """
 
-from math import exp, tanh
+from math import tanh
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-__all__ = ["FeatureMap", "LawSpec", "Tunables", "Work", "GAUSSIAN", "NORMALIZED_GAUSSIAN",
-           "HAT", "EXACT", "SMOOTH", "OFF", "features", "law", "law_fresh", "work", "n_outputs"]
+from .features import (GAUSSIAN, HAT, NORMALIZED_GAUSSIAN, FeatureMap, features,
+                       features_into)
 
-# kinds of basis factor
-GAUSSIAN, NORMALIZED_GAUSSIAN, HAT = 0, 1, 2
+__all__ = ["FeatureMap", "LawSpec", "Tunables", "Work", "GAUSSIAN", "NORMALIZED_GAUSSIAN",
+           "HAT", "EXACT", "SMOOTH", "OFF", "SIGMA_MOD", "E_MOD", "NO_LEAKAGE", "features",
+           "law", "law_fresh", "sampled_update", "work", "n_outputs"]
+
 # kinds of sliding term
 EXACT, SMOOTH, OFF = 0, 1, 2
-
-
-class FeatureMap(NamedTuple):
-    """The features ``xi(x)`` of every network group, as tables.
-
-    A *group* is the networks that share one basis on the same inputs; its
-    features are computed once. A group is the product of one or more
-    *factors* (a tensor-product basis has several; any other basis one),
-    and a factor is a Gaussian, normalized-Gaussian or hat basis. A group
-    whose basis the kernel does not know is *external*: its features come
-    from Python in ``xi_external``.
-    """
-
-    group_start: np.ndarray        # (G,) first feature of the group in xi
-    group_size: np.ndarray         # (G,) its number of features
-    group_factors: np.ndarray      # (G + 1,) factors of g: group_factors[g] .. [g + 1] - 1
-    group_external: np.ndarray     # (G,) -1, or the group's offset in xi_external
-    factor_kind: np.ndarray        # (F,) GAUSSIAN, NORMALIZED_GAUSSIAN or HAT
-    factor_size: np.ndarray        # (F,) features of the factor, its bias included
-    factor_bias: np.ndarray        # (F,) 1 if the last feature is the constant 1 (MRA)
-    factor_inputs: np.ndarray      # (F + 1,) inputs of f: input_state[factor_inputs[f] ..]
-    input_state: np.ndarray        # plant state read by each factor input
-    input_lower: np.ndarray        # domain of each factor input (hat: clamp)
-    input_upper: np.ndarray
-    factor_params: np.ndarray      # (F,) first entry of f in centre / inv_width
-    centre: np.ndarray             # Gaussian: c_id, function i, input d; hat: knots
-    inv_width: np.ndarray          # Gaussian: 1 / w_id; hat: 1 / h
-    n_features: int
+# learning modifications: the leakage of (27)-(28) as is, scaled by |s_j|, or none
+SIGMA_MOD, E_MOD, NO_LEAKAGE = 0, 1, 2
 
 
 class LawSpec(NamedTuple):
@@ -88,6 +70,8 @@ class LawSpec(NamedTuple):
     diagnostics: bool              # outputs s, u_ce, u_s, domain_excess, G_clipped (aw_hold)
     domain_lower: np.ndarray       # (n,) where the networks are defined
     domain_upper: np.ndarray
+    modification: int              # SIGMA_MOD, E_MOD or NO_LEAKAGE
+    adapt_input: bool              # the block reads an input 'adapt' after xd_dot
 
 
 class Tunables(NamedTuple):
@@ -96,11 +80,12 @@ class Tunables(NamedTuple):
     c: np.ndarray                  # (n,) integral gains C (15)
     k: np.ndarray                  # (n,) gain K on s in (19)-(20); the paper: 1
     eps: float                     # boundary layer of tanh (23)
-    sigma: float                   # leakage (27)-(28)
+    sigma: float                   # leakage of psi (28), and the networks' default
     delta: float                   # smooth variant's width
     gamma_psi: np.ndarray          # (n, n + 1) rates of psi (28)
     psi0: np.ndarray               # (n, n + 1) leakage targets of psi
     rate: np.ndarray               # per weight: Gamma of its network (27)
+    sigma_theta: np.ndarray        # per weight: the leakage sigma of its network (27)
 
 
 class Work(NamedTuple):
@@ -120,6 +105,7 @@ class Work(NamedTuple):
     w: np.ndarray
     u_s: np.ndarray
     M: np.ndarray                  # the elimination's copy of G_hat
+    leak: np.ndarray               # per row: the modification's factor on sigma
 
 
 @njit(cache=True, error_model="numpy")
@@ -129,121 +115,12 @@ def work(F, S):
     return Work(np.empty(F.n_features), np.empty(F.factor_size.max() if F.factor_size.size else 0),
                 np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n),
                 np.empty(n), np.empty(n), np.empty(n + 1), np.empty(n * (n + 1)), np.empty(n),
-                np.empty(n), np.empty((n, n)))
+                np.empty(n), np.empty((n, n)), np.empty(n))
 
 
 def n_outputs(n, diagnostics, limited):
     """The block's number of outputs: u*, then s, u_ce, u_s, domain_excess, G_clipped, aw_hold."""
     return n + (3 * n + 2 + int(limited) if diagnostics else 0)
-
-
-# -- the features xi(x) ---------------------------------------------------------
-
-# The factor functions take the few arrays they read, not the whole FeatureMap:
-# a record of many arrays costs a reference count per array at every call.
-
-@njit(cache=True, error_model="numpy")
-def _exponents(x, state, centre, inv_width, i0, d, par, m, phi):
-    """-1/2 sum_d ((z_d - c_id) / w_id)^2 of the m Gaussians of a factor, into phi."""
-    for i in range(m):
-        a = 0.0
-        for k in range(d):
-            r = (x[state[i0 + k]] - centre[par + i * d + k]) * inv_width[par + i * d + k]
-            a += r * r
-        phi[i] = -0.5 * a
-
-
-@njit(cache=True, error_model="numpy")
-def _gaussian(x, state, centre, inv_width, i0, d, par, m, phi):
-    """xi_i(z) = exp(-1/2 sum_d ((z_d - c_id) / w_id)^2)."""
-    if d == 1:                                       # one input, the common case
-        z = x[state[i0]]
-        for i in range(m):
-            r = (z - centre[par + i]) * inv_width[par + i]
-            phi[i] = exp(-0.5 * (r * r))
-        return
-    for i in range(m):
-        a = 0.0
-        for k in range(d):
-            r = (x[state[i0 + k]] - centre[par + i * d + k]) * inv_width[par + i * d + k]
-            a += r * r
-        phi[i] = exp(-0.5 * a)
-
-
-@njit(cache=True, error_model="numpy")
-def _normalize(phi, m):
-    """xi_i = phi_i / sum_l phi_l from the exponents, relative to the largest (never 0 / 0)."""
-    top = phi[0]
-    for i in range(1, m):
-        top = max(top, phi[i])
-    total = 0.0
-    for i in range(m):
-        phi[i] = exp(phi[i] - top)
-        total += phi[i]
-    for i in range(m):
-        phi[i] /= total
-
-
-@njit(cache=True, error_model="numpy")
-def _hat(z, lower, upper, knots, inv_h, par, m, phi):
-    """xi_i(z) = max(0, 1 - |z - c_i| / h), z clamped into the domain."""
-    z = min(max(z, lower), upper)
-    for i in range(m):
-        phi[i] = max(0.0, 1.0 - abs(z - knots[par + i]) * inv_h[par + i])
-
-
-@njit(cache=True, error_model="numpy")
-def _factor(F, f, x, phi):
-    """Features of factor ``f`` at plant state ``x``, into ``phi``."""
-    m = F.factor_size[f] - F.factor_bias[f]         # functions besides the bias
-    i0 = F.factor_inputs[f]
-    d = F.factor_inputs[f + 1] - i0
-    par = F.factor_params[f]
-    kind = F.factor_kind[f]
-    if kind == GAUSSIAN:
-        _gaussian(x, F.input_state, F.centre, F.inv_width, i0, d, par, m, phi)
-    elif kind == NORMALIZED_GAUSSIAN:
-        _exponents(x, F.input_state, F.centre, F.inv_width, i0, d, par, m, phi)
-        _normalize(phi, m)
-    else:
-        _hat(x[F.input_state[i0]], F.input_lower[i0], F.input_upper[i0], F.centre,
-             F.inv_width, par, m, phi)
-    if F.factor_bias[f]:
-        phi[m] = 1.0
-
-
-@njit(cache=True, error_model="numpy")
-def features(F, x, xi_external):
-    """``xi(x)`` of every group, group after group (7)."""
-    xi = np.empty(F.n_features)
-    features_into(F, x, xi_external, xi, np.empty(F.factor_size.max() if F.factor_size.size else 0))
-    return xi
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def features_into(F, x, xi_external, xi, phi):
-    """:func:`features` into ``xi`` (``phi``: scratch for one factor)."""
-    for g in range(F.group_start.shape[0]):
-        start = F.group_start[g]
-        if F.group_external[g] >= 0:                 # computed in Python
-            for i in range(F.group_size[g]):
-                xi[start + i] = xi_external[F.group_external[g] + i]
-            continue
-        f0, f1 = F.group_factors[g], F.group_factors[g + 1]
-        if f1 - f0 == 1:                             # one factor: its features
-            _factor(F, f0, x, xi[start:start + F.group_size[g]])
-            continue
-        # the tensor product of the factors: xi <- xi (x) phi_f, in place
-        size = 1
-        xi[start] = 1.0
-        for f in range(f0, f1):
-            _factor(F, f, x, phi)
-            m = F.factor_size[f]
-            for i in range(size - 1, -1, -1):
-                a = xi[start + i]
-                for j in range(m - 1, -1, -1):
-                    xi[start + i * m + j] = a * phi[j]
-            size *= m
 
 
 # -- the law --------------------------------------------------------------------
@@ -296,9 +173,13 @@ def _features_of(S, i, xi):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y, trace):
+def law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, W, dxc, y,
+        trace):
     """One instant of the law: the controller state's derivative ``dxc`` and the outputs ``y``.
 
+    ``adapt``: the adaptation switch, clipped into [0, 1], which scales the
+    updates of theta and psi (1 without an ``adapt`` input; NaN passes
+    through, so that a NaN switch shows as a non-finite derivative).
     ``f_nominal``, ``G_nominal``: the nominal model f0(x), G0(x) (zeros
     without one); ``xi_external``: the features of the groups the kernel
     does not compute; ``W``: scratch from :func:`work`. ``y`` has
@@ -345,6 +226,16 @@ def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y
     for k in range(n):
         q[k + 1] = u[k]
 
+    # the learning modification: the leakage of (27)-(28) as it is (sigma),
+    # scaled by |s_j| (e-modification), or none (the pure gradient)
+    for j in range(n):
+        if S.modification == SIGMA_MOD:
+            W.leak[j] = 1.0
+        elif S.modification == E_MOD:
+            W.leak[j] = abs(s[j])
+        else:
+            W.leak[j] = 0.0
+
     # (28), and w_j = sum_m psi_jm |t_jm| |q_m| for the sliding term (psi >= 0
     # in exact arithmetic; the guard drops solver round-off below 0)
     for j in range(n):
@@ -353,7 +244,7 @@ def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y
             i = j * (n + 1) + m
             sq = s[j] * q[m]
             t = tanh(sq / P.eps)
-            W.dpsi[i] = P.gamma_psi[j, m] * (sq * t - P.sigma * (psi[i] - P.psi0[j, m]))
+            W.dpsi[i] = P.gamma_psi[j, m] * (sq * t - W.leak[j] * P.sigma * (psi[i] - P.psi0[j, m]))
             if psi[i] > 0.0:
                 W.w[j] += psi[i] * abs(t) * abs(q[m])
 
@@ -384,18 +275,23 @@ def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y
         y[k] = ustar
     if S.u_max.shape[0] and S.freeze:
         hold = min(1.0, max(0.0, (1.0 + S.aw_layer - ratio) / S.aw_layer))
+    # the adaptation switch scales the learning (theta, psi), not eta
+    learn = hold * (1.0 if adapt > 1.0 else (0.0 if adapt < 0.0 else adapt))
 
     # eta' = e
     for j in range(n):
         dxc[j] = hold * e[j]
-    # (27): theta' = Gamma (xi s_j q_m - sigma (theta - theta_0))
+    # (27): theta' = Gamma (xi s_j q_m - sigma (theta - theta_0)), sigma per network
     dtheta = dxc[n:n + nw]
     for i in range(S.net_row.shape[0]):
         theta_i, xi_i = _of(S, i, theta), _features_of(S, i, xi)
         dtheta_i, theta0_i, rate_i = _of(S, i, dtheta), _of(S, i, S.theta0), _of(S, i, P.rate)
-        sq = s[S.net_row[i]] * q[S.net_channel[i]]
+        sigma_i = _of(S, i, P.sigma_theta)
+        j = S.net_row[i]
+        sq = s[j] * q[S.net_channel[i]]
         for v in range(theta_i.shape[0]):
-            dtheta_i[v] = hold * rate_i[v] * (xi_i[v] * sq - P.sigma * (theta_i[v] - theta0_i[v]))
+            dtheta_i[v] = learn * rate_i[v] * (
+                xi_i[v] * sq - W.leak[j] * sigma_i[v] * (theta_i[v] - theta0_i[v]))
     # smooth box projection (Lavretsky-Wise) of the projected weights: the
     # outward part of the update fades from 1 to 0 across a layer inside the box
     for wi in S.projected:
@@ -403,7 +299,7 @@ def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y
         room = S.proj_upper[wi] - theta[wi] if d > 0.0 else theta[wi] - S.proj_lower[wi]
         dtheta[wi] = d * min(1.0, max(0.0, room * S.proj_inv_layer[wi]))
     for i in range(n * (n + 1)):
-        dxc[n + nw + i] = hold * W.dpsi[i]                   # (28)
+        dxc[n + nw + i] = learn * W.dpsi[i]                  # (28)
 
     # the diagnostic outputs
     if S.diagnostics:
@@ -425,7 +321,33 @@ def law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, W, dxc, y
 
 
 @njit(cache=True, error_model="numpy")
-def law_fresh(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, dxc, y, trace):
+def law_fresh(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, dxc, y,
+              trace):
     """:func:`law` with its own scratch (the python-control blocks call this)."""
-    law(F, S, P, xc, x, xd, xd_dot, f_nominal, G_nominal, xi_external, work(F, S), dxc, y,
-        trace)
+    law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, work(F, S), dxc,
+        y, trace)
+
+
+# -- the discrete form ------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy", inline="always")
+def sampled_update(S, Ts, xc, dxc, xc_next):
+    """One sample period of the sampled-data controller: ``xc_next`` from ``xc`` and :func:`law`'s ``dxc``.
+
+    Forward Euler, as an embedded controller updates: ``eta(k+1) = eta(k) +
+    Ts e(k)`` (exact for the held error), ``theta(k+1) = theta(k) + Ts
+    theta'(k)`` (27) and ``psi(k+1) = psi(k) + Ts psi'(k)`` (28), then the
+    projections that the continuous law keeps by its vector field and a
+    step can overshoot: the projected weights into their box, psi onto
+    psi >= 0.
+    """
+    for i in range(xc.shape[0]):
+        xc_next[i] = xc[i] + Ts * dxc[i]
+    n = S.n
+    nw = S.theta0.shape[0]
+    for wi in S.projected:
+        v = xc_next[n + wi]
+        xc_next[n + wi] = min(max(v, S.proj_lower[wi]), S.proj_upper[wi])
+    for i in range(n + nw, xc.shape[0]):
+        if xc_next[i] < 0.0:
+            xc_next[i] = 0.0

@@ -113,6 +113,12 @@ class Network:
     name : str, optional
         A readable name, used for the controller's state labels and params.
         The controller assigns one when omitted.
+    sigma : float, optional
+        This network's own leakage sigma (>= 0) in (27); None (default)
+        means the controller's ``sigma``. The weights leak towards theta0
+        with time constant ``1 / (sigma rate)``, so networks of very
+        different rates want different sigmas. Override it per run with the
+        controller parameter ``<prefix>sigma_<name>`` (None: inherit).
 
     Examples
     --------
@@ -122,7 +128,7 @@ class Network:
     0.05
     """
 
-    def __init__(self, basis, inputs=0, theta0=None, rate=1.0, name=None):
+    def __init__(self, basis, inputs=0, theta0=None, rate=1.0, name=None, sigma=None):
         if not isinstance(basis, Basis):
             raise TypeError(
                 f"basis: expected an adaptive_nn_control.bases.Basis; received "
@@ -163,6 +169,8 @@ class Network:
         if not np.all(np.isfinite(theta0)):
             raise ValueError("theta0: every prior weight must be finite")
         rate = real_scalar(rate, "rate", "a finite number >= 0", low=0.0)
+        if sigma is not None:
+            sigma = real_scalar(sigma, "sigma", "None or a finite number >= 0", low=0.0)
         if name is not None and (not isinstance(name, str) or not name.isidentifier()):
             raise ValueError(
                 f"name: expected an identifier-like string; received {name!r}")
@@ -172,6 +180,7 @@ class Network:
         self.theta0.setflags(write=False)
         self.rate = float(rate)
         self.name = name
+        self.sigma = None if sigma is None else float(sigma)
 
     @property
     def n_weights(self):
@@ -190,10 +199,11 @@ class Network:
     def with_(self, **changes):
         """A copy with some fields changed (``basis``, ``inputs``, ``theta0``, ...)."""
         kw = dict(basis=self.basis, inputs=self.inputs, theta0=self.theta0,
-                  rate=self.rate, name=self.name)
+                  rate=self.rate, name=self.name, sigma=self.sigma)
         kw.update(changes)
         return Network(**kw)
 
     def __repr__(self):
         return (f"Network(name={self.name!r}, inputs={self.inputs!r}, "
-                f"basis={self.basis!r}, rate={self.rate!r})")
+                f"basis={self.basis!r}, rate={self.rate!r}"
+                + ("" if self.sigma is None else f", sigma={self.sigma!r}") + ")")

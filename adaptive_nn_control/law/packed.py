@@ -16,9 +16,9 @@ import numpy as np
 from numba import njit
 
 from .._numba import borrowed
-from .kernel import FeatureMap, LawSpec, Tunables, law, work
+from .kernel import FeatureMap, LawSpec, Tunables, law, sampled_update, work
 
-__all__ = ["pack", "unpack_law", "unpack_tunables", "step"]
+__all__ = ["pack", "unpack_law", "unpack_tunables", "step", "sampled_step"]
 
 _INT, _FLOAT = 0, 1
 
@@ -85,7 +85,7 @@ def unpack_law(I, X, H):
         _ivec(I, H, s + 12), _fmat(X, H, s + 13), _ivec(I, H, s + 14), _fvec(X, H, s + 15),
         _int(I, H, s + 16), _fvec(X, H, s + 17), _int(I, H, s + 18) != 0,
         _float(X, H, s + 19), _int(I, H, s + 20) != 0, _fvec(X, H, s + 21),
-        _fvec(X, H, s + 22))
+        _fvec(X, H, s + 22), _int(I, H, s + 23), _int(I, H, s + 24) != 0)
     return F, S
 
 
@@ -93,14 +93,16 @@ def unpack_law(I, X, H):
 def unpack_tunables(I, X, H):
     """The :class:`Tunables` packed by ``pack(tunables)``."""
     return Tunables(_fvec(X, H, 0), _fvec(X, H, 1), _float(X, H, 2), _float(X, H, 3),
-                    _float(X, H, 4), _fmat(X, H, 5), _fmat(X, H, 6), _fvec(X, H, 7))
+                    _float(X, H, 4), _fmat(X, H, 5), _fmat(X, H, 6), _fvec(X, H, 7),
+                    _fvec(X, H, 8))
 
 
 @njit(cache=True, error_model="numpy")
 def step(LI, LX, LH, PI, PX, PH, xc, x, r, f_nominal, G_nominal, xi_external, n_outputs):
     """The law at one instant from packed records: ``(dxc, y)``.
 
-    ``r`` = ``(x_d, xdot_d)``. This is what the python-control blocks call.
+    ``r`` = ``(x_d, xdot_d)``, then ``adapt`` if the law reads it. This is
+    what the python-control blocks call.
     """
     LI, LX, LH, PI, PX, PH = (borrowed(LI), borrowed(LX), borrowed(LH), borrowed(PI),
                               borrowed(PX), borrowed(PH))
@@ -109,6 +111,23 @@ def step(LI, LX, LH, PI, PX, PH, xc, x, r, f_nominal, G_nominal, xi_external, n_
     n = S.n
     dxc = np.empty(xc.shape[0])
     y = np.empty(n_outputs)
-    law(F, S, P, xc, x, r[:n], r[n:], f_nominal, G_nominal, xi_external, work(F, S), dxc, y,
-        xi_external[:0])
+    adapt = r[2 * n] if S.adapt_input else 1.0
+    law(F, S, P, xc, x, r[:n], r[n:2 * n], adapt, f_nominal, G_nominal, xi_external,
+        work(F, S), dxc, y, xi_external[:0])
     return dxc, y
+
+
+@njit(cache=True, error_model="numpy")
+def sampled_step(LI, LX, LH, PI, PX, PH, xc, x, r, f_nominal, G_nominal, xi_external,
+                 n_outputs, Ts):
+    """One sample of the sampled-data law from packed records: ``(xc(k+1), y(k))``.
+
+    :func:`step`, then :func:`~adaptive_nn_control.law.kernel.sampled_update`
+    over the period ``Ts``.
+    """
+    dxc, y = step(LI, LX, LH, PI, PX, PH, xc, x, r, f_nominal, G_nominal, xi_external,
+                  n_outputs)
+    S = unpack_law(borrowed(LI), borrowed(LX), borrowed(LH))[1]
+    xc_next = np.empty(xc.shape[0])
+    sampled_update(S, Ts, xc, dxc, xc_next)
+    return xc_next, y

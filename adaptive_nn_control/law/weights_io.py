@@ -146,9 +146,10 @@ def with_weights(ctrl, weights, name=None):
     tunables = {key: ctrl.params[ctrl.param(key)] for key in _TUNABLES}
     new = NeuralSMCController(ctrl.plant, f_nets, G_nets, **ctrl._construction, **tunables,
                               psi0=psi, name=ctrl.name if name is None else name)
-    # the rates too, as they are now in ctrl's params (the networks carry the defaults)
+    # the rates and leakages too, as they are now in ctrl's params (the networks carry
+    # the defaults)
     old, pre = ctrl.law.prefix, new.law.prefix
     for key, value in ctrl.params.items():
-        if key.startswith(old + "rate_"):
+        if key.startswith((old + "rate_", old + "sigma_")):
             new.params[pre + key[len(old):]] = value
     return new

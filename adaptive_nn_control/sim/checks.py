@@ -177,6 +177,25 @@ def _check_controller_states(sys, X):
                 f"{ctrl.state_labels[ctrl.law.sl_psi][k]!r}")
 
 
+def check_samples(sys, times, argname="timepts"):
+    """Times of a sampled-data loop: one per sample, spaced by the loop's period ``sys.dt``.
+
+    python-control steps a discrete system once per time point, so times
+    spaced otherwise would run the loop at another rate than the one it was
+    built for (python-control refuses them too, without naming the period).
+    """
+    dt = sys.dt
+    T = real_array(times, argname, "an array of times")
+    if dt is True or T.ndim != 1 or T.size < 2:
+        return
+    steps = np.diff(T)
+    if not np.allclose(steps, dt, rtol=1e-9, atol=1e-12 * max(1.0, float(np.abs(T).max()))):
+        raise ValueError(
+            f"{argname}: {sys.name!r} is sampled at dt = {dt:g} s, so the time points must be "
+            f"one per sample, spaced by dt; received spacings from {steps.min():g} to "
+            f"{steps.max():g} s (e.g. np.arange(0, T + dt / 2, dt))")
+
+
 def check_signals(sys, timepts, inputs, X0, params, solver):
     """Clear errors for arguments python-control would reject deep inside, or ignore."""
     if not isinstance(sys, ct.NonlinearIOSystem):
@@ -187,6 +206,8 @@ def check_signals(sys, timepts, inputs, X0, params, solver):
         raise ValueError("timepts: expected strictly increasing finite times, at least 2, "
                          f"in a 1-D array; received shape {T.shape}"
                          + (f" from {T[0]:g} to {T[-1]:g}" if T.ndim == 1 and T.size else ""))
+    if sys.dt:
+        check_samples(sys, T)
     U = real_array(inputs, "inputs", "an array of input values")
     if sys.ninputs == 0:
         pass

@@ -13,7 +13,15 @@
 - the controller's law entirely in the kernel: no nominal model ``f0``,
   ``G0`` and no basis evaluated in Python;
 - solver settings the port has: ``method`` RK23 or RK45, ``rtol``,
-  ``atol``, ``max_step``, ``first_step``.
+  ``atol``, ``max_step``, ``first_step``;
+- or a sampled-data loop: the same two blocks in discrete time, a
+  :func:`~adaptive_nn_control.sampled_plant` of a compiled plant (its
+  period solver RK23 or RK45) and a controller built with the same ``dt``.
+  At each sample the engine evaluates the law once, updates the
+  controller's state (:func:`~adaptive_nn_control.law.kernel.sampled_update`)
+  and integrates the plant over the period with its input held, as
+  :func:`scipy.integrate.solve_ivp` does in the sampled plant
+  (:mod:`.sampled`).
 
 Anything else raises :class:`~adaptive_nn_control.plants.compiled.NotCompilable`
 naming the block and the reason; :func:`~adaptive_nn_control.simulate`
@@ -30,8 +38,10 @@ import numpy as np
 
 from ..law.controller import NeuralSMCController
 from ..plants.compiled import NotCompilable
+from .sampled_plant import SampledPlant
 from . import loop as loop_kernel
 from . import rk
+from . import sampled as sampled_kernel
 from .fused import FusedClosedLoop
 
 __all__ = ["ENGINES", "EnginePlan", "plan", "check_solver", "make_loop", "run"]
@@ -46,11 +56,13 @@ _OPTIONS = ("rtol", "atol", "max_step", "first_step")
 class EnginePlan:
     """What the compiled engine needs of one closed loop (made by :func:`plan`)."""
 
-    def __init__(self, sys, plant, ctrl, compiled, offsets, connect, feed, output, reason):
+    def __init__(self, sys, plant, ctrl, compiled, offsets, connect, feed, output, reason,
+                 sampled=None):
         self.sys, self.plant, self.ctrl, self.compiled = sys, plant, ctrl, compiled
         self.offsets = offsets          # plant_x, ctrl_x, plant_y, ctrl_y, plant_v, ctrl_v
         self.connect, self.feed, self.output = connect, feed, output
         self.reason = reason
+        self.sampled = sampled          # a sampled-data loop: (method, options) of the period
 
 
 def _check_law(ctrl):
@@ -78,13 +90,13 @@ def plan(sys):
         plant, ctrl = sys.plant, sys.ctrl
         _check_law(ctrl)
         compiled = _compiled_plant(plant)
-        n, ny_c = plant.nstates, ctrl.noutputs
-        nY, nV = n + ny_c, n + 3 * n            # Y = [x_p, y_c], V = [u_p, (x, xd, xd_dot)]
+        n, ny_c, n_ext = plant.nstates, ctrl.noutputs, ctrl.ninputs - plant.nstates
+        nY, nV = n + ny_c, n + ctrl.ninputs     # Y = [x_p, y_c], V = [u_p, (x, xd, xd_dot[, adapt])]
         connect = np.zeros((nV, nY))
         connect[:n, n:2 * n] = np.eye(n)        # plant inputs <- u*
         connect[n:2 * n, :n] = np.eye(n)        # controller's x <- plant states
-        feed = np.zeros((nV, 2 * n))
-        feed[2 * n:, :] = np.eye(2 * n)         # xd, xd_dot <- external inputs
+        feed = np.zeros((nV, n_ext))
+        feed[2 * n:, :] = np.eye(n_ext)         # xd, xd_dot (, adapt) <- external inputs
         output = np.hstack([np.eye(nY), np.zeros((nY, nV))])
         offsets = dict(plant_x=0, ctrl_x=n, plant_y=0, ctrl_y=n, plant_v=0, ctrl_v=n)
         return EnginePlan(sys, plant, ctrl, compiled, offsets, connect, feed, output,
@@ -108,6 +120,17 @@ def plan(sys):
     if plant.ninputs != ctrl.law.n:
         raise NotCompilable(f"plant {plant.name!r}: {plant.ninputs} inputs, but the "
                             f"controller drives {ctrl.law.n}")
+    sampled = None
+    if sys.dt:
+        if not isinstance(plant, SampledPlant) or plant.dt != ctrl.dt:
+            raise NotCompilable(f"system {sys.name!r}: a discrete loop runs compiled when "
+                                "its plant is a sampled_plant and its controller has the "
+                                "same dt")
+        try:
+            sampled = check_solver(plant.solver)
+        except NotCompilable as exc:
+            raise NotCompilable(f"sampled plant {plant.name!r}: its period solver: "
+                                f"{exc}") from None
     offsets = dict(plant_x=sys.state_offset[ip], ctrl_x=sys.state_offset[ic],
                    plant_y=sys.output_offset[ip], ctrl_y=sys.output_offset[ic],
                    plant_v=sys.input_offset[ip], ctrl_v=sys.input_offset[ic])
@@ -120,8 +143,9 @@ def plan(sys):
     return EnginePlan(sys, plant, ctrl, compiled, offsets, connect,
                       np.array(sys.input_map, dtype=float),
                       np.array(sys.output_map, dtype=float),
-                      f"interconnection of {plant.name!r} and {ctrl.name!r}, plant "
-                      f"{compiled.source}")
+                      f"{'sampled-data ' if sampled else ''}interconnection of "
+                      f"{plant.name!r} and {ctrl.name!r}, plant {compiled.source}",
+                      sampled=sampled)
 
 
 def check_solver(solver):
@@ -174,7 +198,7 @@ def make_loop(p, T, U):
     """The :class:`~adaptive_nn_control.sim.loop.Loop` of a plan, for inputs U at times T."""
     o, ctrl, n = p.offsets, p.ctrl, p.ctrl.law.n
     ctrl_links, ctrl_gains = loop_kernel.links(p.connect, p.feed,
-                                               slice(o["ctrl_v"], o["ctrl_v"] + 3 * n))
+                                               slice(o["ctrl_v"], o["ctrl_v"] + ctrl.ninputs))
     plant_links, plant_gains = loop_kernel.links(p.connect, p.feed,
                                                  slice(o["plant_v"], o["plant_v"] + n))
     T = np.ascontiguousarray(T, dtype=float)
@@ -182,12 +206,13 @@ def make_loop(p, T, U):
         plant_x=o["plant_x"], n_plant=p.plant.nstates, ctrl_x=o["ctrl_x"],
         n_ctrl=ctrl.nstates, plant_y=o["plant_y"], ctrl_y=o["ctrl_y"],
         n_ctrl_y=ctrl.noutputs, plant_v=o["plant_v"], ctrl_v=o["ctrl_v"],
+        n_ctrl_v=ctrl.ninputs,
         n_y=p.connect.shape[1], n_v=p.connect.shape[0],
         output=np.ascontiguousarray(p.output), ctrl_links=ctrl_links, ctrl_gains=ctrl_gains,
         plant_links=plant_links, plant_gains=plant_gains, T=T,
         U=np.ascontiguousarray(U, dtype=float).reshape(-1, T.size),
         plant_p=p.compiled.params, f_zero=np.zeros(n), G_zero=np.zeros((n, n)),
-        xi_none=np.zeros(0))
+        xi_none=np.zeros(0), held=False)
 
 
 def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-1):
@@ -201,6 +226,8 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     already. The response is what :func:`control.input_output_response`
     returns for the same call (its time points, states, outputs and inputs).
     """
+    if p.sampled is not None:
+        return _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token)
     sys, ctrl, law = p.sys, p.ctrl, p.ctrl.law
     method, opts = check_solver(solver)
     n_states = sys.nstates
@@ -231,3 +258,49 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     t_last = float(steps[-1]) if steps.size else float(T[0])
     fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
     return resp, int(nfev), status, message, t_last, fault
+
+
+def _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token):
+    """:func:`run` for a sampled-data loop: one sample at each time of ``t_eval``.
+
+    As :func:`control.input_output_response` steps a discrete system: at
+    each sample the state, the inputs and the outputs are stored, then the
+    state is advanced one period (the controller by its update, the plant
+    by integrating the period with its input held). ``rhs_evaluations``
+    counts the updates, one per sample, as python-control's count of a
+    discrete loop does.
+    """
+    sys, ctrl, law = p.sys, p.ctrl, p.ctrl.law
+    method, opts = p.sampled
+    Ts = float(sys.dt)
+    n_plant = p.plant.nstates
+    rtol, atol, max_step, first_step = _tolerances(opts, n_plant, Ts)
+    T = np.ascontiguousarray(timepts, dtype=float)
+    t_eval = T if t_eval is None else np.ascontiguousarray(t_eval, dtype=float)
+    P = law.parse_params(_merged_params(sys, ctrl, params))["kernel"]
+    L = make_loop(p, T, U)
+    held = L._replace(plant_x=0, held=True)
+    F, S = law.feature_map, law.spec
+    R = rk.work(method, n_plant)
+    status, X, Y, Uo, n_eval, periods, t_fault, X_fault = sampled_kernel.solve(
+        method, L, held, F, S, P, p.compiled.callback, loop_kernel.loop_work(L, F, S), R,
+        t_eval, np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol, max_step,
+        first_step, int(max_evaluations or 0), token)
+    t_out = t_eval[:n_eval]
+    message = None if status == 0 else rk.STATUS_MESSAGES[status]
+    resp = ct.TimeResponseData(
+        t_out, Y[:, :n_eval], X[:, :n_eval], Uo[:, :n_eval], params=params,
+        issiso=sys.issiso(), output_labels=sys.output_labels, input_labels=sys.input_labels,
+        state_labels=sys.state_labels, sysname=sys.name,
+        title="Input/output response for " + sys.name, transpose=False, return_x=False,
+        squeeze=None, success=status == 0, message=message)
+    t_last = float(t_eval[max(n_eval - 1, 0)])
+    fault = None
+    if status == -3:
+        # at a sample (the law) python-control's diagnosis names the signal; inside a
+        # period (the plant, its input held) the period is said
+        o = p.offsets["plant_x"]
+        within = ((t_last, Ts, X[o:o + n_plant, n_eval - 1].copy(), Uo[:, n_eval - 1].copy())
+                  if float(t_fault) != t_last else None)
+        fault = (float(t_fault), X_fault, within)
+    return resp, int(periods), status, message, t_last, fault

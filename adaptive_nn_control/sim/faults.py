@@ -26,6 +26,7 @@ class BlockFault(Exception):
 
     def __str__(self):
         what = {"update": "update function (the state derivative)",
+                "step": "update function (the state at the next sample)",
                 "output": "output function", "input": "inputs"}.get(self.call, self.call)
         return f"block {self.block!r}, its {what}, at t = {self.t:.6g} s: {self.args[0]}"
 
@@ -60,8 +61,13 @@ def tree_copy(sys, leaf=None):
     return clone
 
 
+def _update_call(block):
+    """How a fault of a block's update is named: a derivative, or the next sample's state."""
+    return "step" if block.dt else "update"
+
+
 def _watch(block):
-    block._rhs = _watched(block.name, "update", block._rhs, block.nstates)
+    block._rhs = _watched(block.name, _update_call(block), block._rhs, block.nstates)
     block._out = _watched(block.name, "output", block._out, block.noutputs)
 
 
@@ -124,7 +130,7 @@ def diagnose(sys, t, x, u, params=None):
         w._update_params(params or {})
         if not hasattr(w, "syslist"):
             _check(w.name, "output", w._out(t, x, u), w.output_labels, w.noutputs, t)
-            _check(w.name, "update", w._rhs(t, x, u), w.state_labels, w.nstates, t)
+            _check(w.name, _update_call(w), w._rhs(t, x, u), w.state_labels, w.nstates, t)
             return None
         ulist, ylist = w._compute_static_io(t, x, u)
         for i, block in enumerate(w.syslist):
@@ -133,8 +139,8 @@ def diagnose(sys, t, x, u, params=None):
                    block.noutputs, t)
             _check(block.name, "input", ulist[i0:i0 + block.ninputs], block.input_labels,
                    block.ninputs, t)
-            _check(block.name, "update", block._rhs(t, x[s0:s0 + block.nstates],
-                                                    ulist[i0:i0 + block.ninputs]),
+            _check(block.name, _update_call(block),
+                   block._rhs(t, x[s0:s0 + block.nstates], ulist[i0:i0 + block.ninputs]),
                    block.state_labels, block.nstates, t)
     except BlockFault as exc:
         return str(exc)

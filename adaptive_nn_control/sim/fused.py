@@ -35,7 +35,7 @@ def fused_closed_loop(plant, ctrl, name=None):
     FusedClosedLoop
         A :class:`control.NonlinearIOSystem`. States: the plant's, then the controller's (labels as in the
         interconnected loop, ``<sys>_<state>``). Inputs ``xd[i]``,
-        ``xd_dot[i]``. Outputs: the plant's outputs, then the controller's.
+        ``xd_dot[i]`` (and ``adapt`` if the controller has it). Outputs: the plant's outputs, then the controller's.
         Params: the plant's and the controller's, merged.
 
     Examples
@@ -52,6 +52,10 @@ def fused_closed_loop(plant, ctrl, name=None):
         raise TypeError(f"plant: expected a control.NonlinearIOSystem; received "
                         f"{type(plant).__name__}")
     check_plant_outputs_are_states(plant)
+    if plant.dt or ctrl.dt:
+        raise ValueError(f"plant: a fused loop is continuous; plant {plant.name!r} has dt = "
+                         f"{plant.dt!r} and controller {ctrl.name!r} dt = {ctrl.dt!r} (connect "
+                         "a sampled-data loop with closed_loop; simulate runs it compiled)")
     if list(plant.output_labels) != ctrl.plant_outputs or \
             list(plant.input_labels) != ctrl.control_labels:
         raise ValueError("plant: its signal labels differ from those the controller was "
@@ -69,7 +73,7 @@ class FusedClosedLoop(ct.NonlinearIOSystem):
         states = [f"{plant.name}{delim}{s}" for s in plant.state_labels] + \
             [f"{ctrl.name}{delim}{s}" for s in ctrl.state_labels]
         outputs = list(plant.output_labels) + list(ctrl.output_labels)
-        inputs = ctrl.ref_labels + ctrl.ref_dot_labels
+        inputs = ctrl.external_labels
         super().__init__(self._updfcn, self._outfcn, inputs=inputs, outputs=outputs,
                          states=states, params={**plant.params, **ctrl.params},
                          name=name or f"{ctrl.name}_fused", dt=0)

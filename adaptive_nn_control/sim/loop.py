@@ -6,8 +6,7 @@ vector ``Y`` of all block outputs, a vector ``V`` of all block inputs, and
     V = connect @ Y + feed @ u(t)          (python-control's connect_map, input_map)
     y = output @ [Y, V]                    (its output_map)
 
-The first is kept as its nonzero entries (:func:`links`); the second whole.
-
+The first is kept as its nonzero entries (:func:`links`); the second whole,
 with ``u(t)`` the external inputs, interpolated linearly between the
 time points as :func:`control.input_output_response` does. The plant has
 no direct feedthrough (its outputs are its states), and the controller's
@@ -37,7 +36,8 @@ class Loop(NamedTuple):
     ctrl_y: int                    # first controller output in Y
     n_ctrl_y: int                  # controller outputs
     plant_v: int                   # first plant input in V
-    ctrl_v: int                    # first controller input in V (x, xd, xd_dot)
+    ctrl_v: int                    # first controller input in V (x, xd, xd_dot[, adapt])
+    n_ctrl_v: int                  # controller inputs: 3 n, or 3 n + 1 with adapt
     n_y: int                       # len Y: all block outputs
     n_v: int                       # len V: all block inputs
     output: np.ndarray             # (outputs, len Y + len V)
@@ -51,6 +51,7 @@ class Loop(NamedTuple):
     f_zero: np.ndarray             # (n,) no nominal model
     G_zero: np.ndarray             # (n, n)
     xi_none: np.ndarray            # (0,) no external features
+    held: bool                     # the plant alone, its inputs held in V (a sample period)
 
 
 def links(connect, feed, rows):
@@ -100,8 +101,16 @@ def _links(links, gains, Z, V, lo, hi):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
-    """One pass through the loop at (t, X), filling ``W.Z`` (Y, u), ``W.V`` and ``dX``."""
+    """One pass through the loop at (t, X), filling ``W.Z`` (Y, u), ``W.V`` and ``dX``.
+
+    With ``L.held`` (a sampled-data loop between two samples), ``X`` is the
+    plant's state alone and its inputs are the ones in ``W.V``, held.
+    """
     n = S.n
+    if L.held:
+        plant_fn(t, X.ctypes, W.V[L.plant_v:L.plant_v + n].ctypes, L.plant_p.ctypes,
+                 dX.ctypes)
+        return
     Z, V, u = W.Z, W.V, W.u
     nY = L.n_y
     inputs_at(L, t, u)
@@ -110,11 +119,12 @@ def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
         Z[L.plant_y + i] = xp[i]
     for i in range(u.shape[0]):
         Z[nY + i] = u[i]
-    # the controller's inputs (x, xd, xd_dot): plant outputs and references
+    # the controller's inputs (x, xd, xd_dot[, adapt]): plant outputs and references
     c = L.ctrl_v
-    _links(L.ctrl_links, L.ctrl_gains, Z, V, c, c + 3 * n)
+    _links(L.ctrl_links, L.ctrl_gains, Z, V, c, c + L.n_ctrl_v)
+    adapt = V[c + 3 * n] if S.adapt_input else 1.0
     law(F, S, P, X[L.ctrl_x:L.ctrl_x + L.n_ctrl], V[c:c + n], V[c + n:c + 2 * n],
-        V[c + 2 * n:c + 3 * n], L.f_zero, L.G_zero, L.xi_none, W.law,
+        V[c + 2 * n:c + 3 * n], adapt, L.f_zero, L.G_zero, L.xi_none, W.law,
         dX[L.ctrl_x:L.ctrl_x + L.n_ctrl], Z[L.ctrl_y:L.ctrl_y + L.n_ctrl_y], L.xi_none)
     # the plant's inputs: the controller's outputs (and anything else wired in)
     _links(L.plant_links, L.plant_gains, Z, V, L.plant_v, L.plant_v + n)

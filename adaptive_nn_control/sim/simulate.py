@@ -17,7 +17,7 @@ import numpy as np
 from .._checks import integer, real_scalar
 from ..plants.compiled import NotCompilable
 from .checks import (SOLVE_IVP_METHODS, DomainWarning, SimulationError, check_domain,
-                     check_response, check_signals, check_solver)
+                     check_response, check_samples, check_signals, check_solver)
 from .faults import diagnose, tree_copy
 from .progress import Watch, watching
 
@@ -123,7 +123,9 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
       (:mod:`adaptive_nn_control.sim.rk`), tens of times faster. It runs a
       loop of a compiled plant and a :class:`NeuralSMCController`: from
       :func:`create_neural_smc_iosystem`, :func:`closed_loop`, your own
-      ``ct.interconnect`` of the two, or :func:`fused_closed_loop`.
+      ``ct.interconnect`` of the two, or :func:`fused_closed_loop`; and the
+      sampled-data loop of a :func:`sampled_plant` and a controller built
+      with the same ``dt``.
 
     Parameters
     ----------
@@ -140,16 +142,19 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
         ``method``, ``rtol``, ``atol`` and any other :func:`scipy.integrate.solve_ivp`
         keyword; default :data:`DEFAULT_SOLVER`. The compiled engine has
         ``method`` RK23 or RK45, ``rtol``, ``atol``, ``max_step`` and
-        ``first_step``.
+        ``first_step``. Unused by a sampled-data loop (``sys.dt > 0``),
+        whose sampled plant integrates each period with its own solver.
     t_eval : array_like, optional
-        Output times; default ``timepts``.
+        Output times; default ``timepts``. For a sampled-data loop, the
+        samples: spaced by ``sys.dt``, as ``timepts`` must be.
     domain : {'warn', 'raise', 'ignore'}
         What to do when the plant state leaves a neural controller's
         networks' domain (read from the states, whatever outputs the loop
         lists, ``diagnostics=False`` included): a :class:`DomainWarning`
         (default), a :class:`SimulationError`, or nothing.
     max_evaluations : int, optional
-        A budget of right-hand-side evaluations: a run that needs more stops
+        A budget of right-hand-side evaluations (of sample periods, for a
+        sampled-data loop): a run that needs more stops
         with a :class:`SimulationError` (a wrong law, or a loop the solver
         crawls through, fails in seconds instead of running for hours).
     max_wall_s : float, optional
@@ -191,11 +196,14 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
         raise TypeError(f"progress: expected None, True or False; received {progress!r}")
     solver = check_solver(DEFAULT_SOLVER if solver is None else solver)
     T, U, X = check_signals(sys, timepts, inputs, X0, params, solver)
+    if sys.dt and t_eval is not None:
+        check_samples(sys, t_eval, "t_eval")
     plan, reason = None, "engine='python-control' was asked for"
     if engine != "python-control":
         try:
             plan = eng.plan(sys)
-            eng.check_solver(solver)
+            if plan.sampled is None:          # a sampled loop's periods use the plant's
+                eng.check_solver(solver)
             reason = plan.reason
         except NotCompilable as exc:
             if engine == "compiled":
@@ -228,9 +236,18 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
     elif domain == "warn":
         check_domain(resp, sys=sys)
     return resp, {"rhs_evaluations": count, "wall_time_s": wall,
-                  "solver": {"method": method, **solver},
+                  "solver": _period_solver(sys) or {"method": method, **solver},
                   "engine": "compiled" if plan is not None else "python-control",
                   "engine_reason": reason}
+
+
+def _period_solver(sys):
+    """A sampled-data loop's solver: its sampled plant's, which integrates each period."""
+    if not sys.dt:
+        return None
+    from .sampled_plant import SampledPlant
+    plants = [b for b in getattr(sys, "syslist", []) if isinstance(b, SampledPlant)]
+    return dict(plants[0].solver) if len(plants) == 1 else None
 
 
 def _spent(budget, t):
@@ -243,8 +260,15 @@ def _compiled_failure(plan, status, message, t_last, fault, U, T, params,
     """A :class:`SimulationError` for a compiled run that did not reach its end."""
     if status == 0:
         return
+    if status == -3 and len(fault) == 3 and fault[2] is not None:   # a sampled plant's period
+        t, _, (t_k, Ts, xp, _) = fault
+        raise SimulationError(
+            f"sampled plant {plan.plant.name!r}: a non-finite derivative at t = {t:.6g} s, in "
+            f"the period [{t_k:.6g}, {t_k + Ts:.6g}] s after the sample at {t_k:.6g} s; the "
+            f"plant's state at the sample was {np.asarray(xp).tolist()} (the closed loop "
+            "diverged, or the plant returned NaN there)")
     if status == -3:
-        t, X = fault
+        t, X = fault[:2]
         u = np.array([np.interp(t, T, row) for row in U])
         where = diagnose(plan.sys, t, X, u, params)
         raise SimulationError(

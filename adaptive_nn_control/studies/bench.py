@@ -142,7 +142,7 @@ def numpy_closed_loop(ex):
         u_s = sliding_control(s, q, psi, P["eps"], law.Minv, law.pairing, law.diag_sign)
         sq = np.outer(s, q)
         dtheta = np.concatenate([xi * sq[j, m] for (_, _, j, m, _), xi in zip(nets, xis)])
-        dtheta = rate * (dtheta - P["sigma"] * (theta - law.theta0))
+        dtheta = rate * (dtheta - P["sigma_theta"] * (theta - law.theta0))
         dpsi = P["gamma_psi"] * (sq * np.tanh(sq / P["eps"]) - P["sigma"] * (psi - P["psi0"]))
         dx = plant.f(t, x, {}) + plant.G(t, x, {}) @ (u + u_s)
         return np.concatenate([dx, e, dtheta, dpsi.ravel()])

@@ -6,12 +6,13 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from .._checks import real_array
+from .._checks import real_array, sample_period
 from ..bases import Basis, MultiResolutionRBF
 from ..law.controller import (NeuralSMCController, check_in_domain, closed_loop,
                          closed_loop_initial_state)
 from ..law.networks import Network
 from ..plants import paper_plant
+from ..sim.sampled_plant import sampled_plant
 from ..plants.demo import widen_bounds
 from ..sim.simulate import DEFAULT_SOLVER, simulate
 
@@ -283,7 +284,7 @@ class PaperExample:
         return {"solve_ivp_method": s.pop("method"), "solve_ivp_kwargs": s}
 
 
-def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), **controller_kwargs):
+def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), Ts=None, **controller_kwargs):
     """The paper's simulation example: plant (47), controller, reference, X0.
 
     Parameters
@@ -295,6 +296,12 @@ def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), **controller_kwargs):
         between them by python-control).
     x0 : (float, float)
         Initial plant state (x, z).
+    Ts : float, optional
+        A sample period: the sampled-data example, with the plant sampled
+        by :func:`~adaptive_nn_control.sampled_plant` and the controller
+        built with ``dt=Ts``; ``timepts`` are then the samples (``dt`` is
+        unused) and ``T`` must be a whole number of periods. None
+        (default): the continuous loop of the paper.
     **controller_kwargs
         Passed to :func:`paper_controller`.
 
@@ -326,6 +333,15 @@ def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), **controller_kwargs):
         raise ValueError(f"x0: expected finite values; received {x0_arr.tolist()}")
     plant = paper_plant()
     name = controller_kwargs.pop("name", "nsmc")
+    if Ts is not None:
+        Ts = sample_period(Ts, "Ts", continuous=False)
+        periods = int(round(T / Ts))
+        if periods < 1 or not np.isclose(periods * Ts, T, rtol=1e-9, atol=0.0):
+            raise ValueError(f"Ts: expected a period that divides T = {T!r} into whole "
+                             f"samples; received {Ts!r} ({T / Ts:.6g} periods)")
+        plant = sampled_plant(plant, Ts)
+        controller_kwargs["dt"] = Ts
+        dt = Ts
     ctrl = paper_controller(plant, name=name, **controller_kwargs)
     clsys = closed_loop(plant, ctrl, name="paper_loop")
     timepts = np.linspace(0.0, T, int(round(T / dt)) + 1)

@@ -1,0 +1,99 @@
+"""The compiled engine's sampled-data loop: the law at each sample, the plant held between.
+
+What :func:`control.input_output_response` does with the discrete loop of
+a :func:`~adaptive_nn_control.sampled_plant` and a controller built with
+``dt=Ts``, in one compiled call. At each sample ``t_k``:
+
+1. the loop's signals at ``(t_k, x_k)``: the plant's outputs, the
+   references, the law (the controller's outputs u* and the derivative of
+   its state), the loop's outputs;
+2. the controller's state one period on, by
+   :func:`~adaptive_nn_control.law.kernel.sampled_update` (forward Euler
+   and the projections);
+3. the plant integrated from ``t_k`` to ``t_k + Ts`` with u* held, by the
+   port of scipy's RK23/RK45 (:func:`~adaptive_nn_control.sim.rk.solve`)
+   at the sampled plant's settings, as its ``solve_ivp`` call does.
+"""
+
+import numpy as np
+from numba import njit, objmode
+
+from .._numba import borrowed
+from ..law.kernel import sampled_update
+from . import rk
+from .loop import _evaluate, outputs_into
+from .progress import report
+
+__all__ = ["solve"]
+
+
+@njit(cache=True, error_model="numpy")
+def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, max_step,
+          first_step, max_evaluations, token=-1):
+    """The sampled-data loop at the samples ``t_eval``; ``held``: ``L`` for the plant alone.
+
+    Returns ``(status, X, Y, U, n_eval, periods, t_fault, X_fault)``: status
+    as :data:`~adaptive_nn_control.sim.rk.STATUS_MESSAGES`; the states,
+    outputs and inputs at the first ``n_eval`` samples; the updates made
+    (one per sample, the last included, as python-control counts them);
+    after a non-finite value (status -3), its time and the loop's state
+    there. ``max_evaluations`` > 0 is a budget of updates.
+    """
+    L, held, F, S, P, W, R = borrowed(L), borrowed(held), borrowed(F), borrowed(S), \
+        borrowed(P), borrowed(W), borrowed(R)
+    N = t_eval.shape[0]
+    n_x = y0.shape[0]
+    X = np.empty((n_x, N))
+    Y = np.zeros((L.output.shape[0], N))
+    U = np.empty((L.U.shape[0], N))
+    x = y0.copy()
+    dX = np.empty(n_x)
+    xc_next = np.empty(L.n_ctrl)
+    xp = np.empty(L.n_plant)
+    none = np.empty(0)
+    X_fault = np.full(n_x, np.nan)
+    t_fault = np.nan
+    status, n_eval, periods = 0, 0, 0
+    ctrl = slice(L.ctrl_x, L.ctrl_x + L.n_ctrl)
+    plant = slice(L.plant_x, L.plant_x + L.n_plant)
+    for k in range(N):
+        t = t_eval[k]
+        # 1. the signals at the sample, and the law once
+        _evaluate(L, F, S, P, plant_fn, W, t, x, dX)
+        X[:, k] = x
+        outputs_into(L, W, Y[:, k])
+        U[:, k] = W.u
+        n_eval = k + 1
+        if not (np.all(np.isfinite(dX[ctrl]))
+                and np.all(np.isfinite(W.Z[L.ctrl_y:L.ctrl_y + L.n_ctrl_y]))):
+            status, t_fault = -3, t
+            X_fault[:] = x
+            break
+        periods = k + 1                  # python-control updates at every sample, the last too
+        if max_evaluations > 0 and periods > max_evaluations:
+            status = -2
+            break
+        if k == N - 1:
+            break
+        # 2. the controller one period on
+        sampled_update(S, Ts, x[ctrl], dX[ctrl], xc_next)
+        # 3. the plant over the period, u* held in W.V
+        xp[:] = x[plant]
+        st = rk.solve(method, held, F, S, P, plant_fn, W, R, t, t + Ts, xp, none, rtol,
+                      atol, max_step, first_step, 0, -1)[0]
+        if st != 0:
+            status = st
+            if st == -3:
+                t_fault = R.fault[0]
+                X_fault[:] = x
+                X_fault[plant] = R.y_stage
+            break
+        x[plant] = R.y
+        x[ctrl] = xc_next
+        if token >= 0 and periods % rk.REPORT_EVERY == 0:
+            with objmode(spent="boolean"):
+                spent = report(token, t + Ts, periods)
+            if spent:
+                status = -4
+                break
+    return status, X, Y, U, n_eval, periods, t_fault, X_fault
