@@ -1,9 +1,10 @@
-"""Claim: under a persistent disturbance, without leakage (sigma = 0) the adaptive bounds
-psi only grow and are still growing at the end of the run, while with sigma = 0.05 they
-level off and fall back from their peak, and the weights stay less than half as far from
-their priors.
+"""Claim: under a persistent disturbance, with no learning modification (the pure
+gradient) the adaptive bounds psi only grow and are still growing at the end of the run,
+while with sigma-modification (sigma = 0.05) and with e-modification (sigma = 2, scaled by
+|s|) they level off and fall back from their peak, and the weights stay less than half as
+far from their priors.
 
-Lab: what drifts without sigma-modification, on the paper's plant with a
+Lab: what drifts without a learning modification, on the paper's plant with a
 disturbance the networks cannot learn away. Run
 ``python examples/lab_sigma_modification.py [--fast] [--out DIR]``; the file is
 in jupytext's percent format, so ``jupytext --to notebook`` opens it as a
@@ -24,19 +25,22 @@ from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # n
                                               plain_numbers)
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).
-CLAIM = ("under a persistent disturbance, without leakage (sigma = 0) the adaptive bounds psi "
-         "only grow and are still growing at the end of the run, while with sigma = 0.05 they "
-         "level off and fall back from their peak, and the weights stay less than half as far "
-         "from their priors.")
+CLAIM = ("under a persistent disturbance, with no learning modification (the pure gradient) "
+         "the adaptive bounds psi only grow and are still growing at the end of the run, while "
+         "with sigma-modification (sigma = 0.05) and with e-modification (sigma = 2, scaled by "
+         "|s|) they level off and fall back from their peak, and the weights stay less than "
+         "half as far from their priors.")
 
 #: Horizon (s) of each mode. The bounds rise for the first 10-20 s under
 #: either sigma; the fast mode runs long enough past that to tell them apart.
 SETTINGS = {"full": {"T": 120.0}, "fast": {"T": 30.0}}
 
-#: The leakage of each run, and the psi rates of both: five times the
-#: paper's for the f channel, ten times for the multiplier channels, so the
-#: drift shows within the run.
-SIGMAS = (0.0, 0.05)
+#: The learning modification and sigma of each run ('none' ignores its
+#: sigma), and the psi rates of all: five times the paper's for the f
+#: channel, ten times for the multiplier channels, so the drift shows within
+#: the run. e-modification's leakage is sigma |s_j|, with |s| of a few
+#: hundredths here, hence its larger sigma.
+RUNS = (("none", 0.05), ("sigma", 0.05), ("e", 2.0))
 GAMMA_PSI = ((0.5, 1e-4, 1e-4), (0.5, 1e-4, 1e-4))
 
 #: Budget of right-hand-side evaluations per simulated second (the runs
@@ -47,14 +51,18 @@ EVALUATIONS_PER_SECOND = 3000
 # ## The law without and with leakage
 #
 # The adaptive bounds follow (28), `psi' = gamma_psi (s q tanh(s q / eps) -
-# sigma (psi - psi0))`. With `sigma = 0` the right-hand side is `>= 0`: psi can
-# only grow, and it grows for as long as `s` does not settle. A disturbance the
-# networks cannot represent (a function of time, here two sinusoids with an
-# offset, added to both rows of the plant) keeps `s` away from 0, so the law
-# with `sigma = 0` has nothing that ever lowers psi. The weights (27) get the
-# same leakage, `-sigma (theta - theta0)`, towards their priors.
+# l_j sigma (psi - psi0))`, where the learning modification sets `l_j`: 1 for
+# sigma-modification (the paper's), `|s_j|` for e-modification, 0 for none
+# (`modification='none'`, the pure gradient). Without leakage the right-hand
+# side is `>= 0`: psi can only grow, and it grows for as long as `s` does not
+# settle. A disturbance the networks cannot represent (a function of time,
+# here two sinusoids with an offset, added to both rows of the plant) keeps
+# `s` away from 0, so the pure gradient has nothing that ever lowers psi. The
+# weights (27) get the same leakage, `-l_j sigma (theta - theta0)`, towards
+# their priors. e-modification leaks only while the error is large, so at
+# rest it does not pull the weights from what they learned.
 #
-# The lab runs the disturbed plant once without and once with leakage and
+# The lab runs the disturbed plant once with each modification and
 # prints, for each, `|psi|` at a third, two thirds and the end of the run, its
 # growth over the last third, how far it has fallen from its peak by the end,
 # the mean distance `|theta - theta0|` of the weights from their priors over
@@ -73,9 +81,10 @@ def disturbed_paper_plant(amplitude=0.5):
                                     inputs=base.input_labels, name="plant", truth=base.truth)
 
 
-def run(plant, sigma, T):
+def run(plant, modification, sigma, T):
     """One closed-loop run; ``(ctrl, resp, engine)``."""
-    ctrl = anc.paper_controller(plant, sigma=sigma, gamma_psi=GAMMA_PSI)
+    ctrl = anc.paper_controller(plant, sigma=sigma, gamma_psi=GAMMA_PSI,
+                                modification=modification)
     loop = anc.closed_loop(plant, ctrl)
     t = np.linspace(0.0, T, int(50 * T) + 1)
     xd, xd_dot = anc.paper_reference(t)
@@ -111,13 +120,14 @@ def measure(ctrl, resp):
 # %% [markdown]
 # ## What the numbers show
 #
-# - With `sigma = 0`, `|psi|` ends at its peak (it has fallen by nothing) and
-#   grew over the last third of the run; nothing in the law ever lowers it, so
-#   a longer run can only raise it further.
-# - With `sigma = 0.05`, `|psi|` peaks early in the run and then falls back: it
-#   ends below its value at two thirds of the run.
+# - With no modification, `|psi|` ends at its peak (it has fallen by nothing)
+#   and grew over the last third of the run; nothing in the law ever lowers
+#   it, so a longer run can only raise it further.
+# - With sigma-modification (`sigma = 0.05`) and e-modification (`sigma = 2`),
+#   `|psi|` peaks and then falls back: it ends below its value at two thirds of
+#   the run.
 # - The weights drift too: over the last third, without leakage they are more
-#   than twice as far from their priors as with it.
+#   than twice as far from their priors as with either modification.
 # - The growing bounds raise the sliding gains, so the control without leakage
 #   chatters more.
 #
@@ -130,12 +140,13 @@ def sweep(T):
     """Both runs: the numbers (a plain dict) and the trajectories for the figure."""
     plant = disturbed_paper_plant()
     rows, curves, engines = [], {}, set()
-    for sigma in SIGMAS:
-        ctrl, resp, engine = run(plant, sigma, T)
+    for modification, sigma in RUNS:
+        ctrl, resp, engine = run(plant, modification, sigma, T)
         rows.append(measure(ctrl, resp))
-        curves[sigma] = (np.asarray(resp.time),) + trajectories(ctrl, resp)
+        label = "none" if modification == "none" else f"{modification}, sigma = {sigma:g}"
+        curves[label] = (np.asarray(resp.time),) + trajectories(ctrl, resp)
         engines.add(engine)
-    numbers = {"T": T, "sigma": list(SIGMAS)}
+    numbers = {"T": T, "modification": [m for m, _ in RUNS], "sigma": [s for _, s in RUNS]}
     numbers.update({key: [r[key] for r in rows] for key in rows[0]})
     return plain_numbers(numbers), curves, sorted(engines)
 
@@ -144,22 +155,23 @@ def print_table(nb, engines):
     print(f"The paper's plant with a persistent disturbance, {nb['T']:g} s "
           f"({', '.join(engines)} engine):")
     print(format_table({
-        "sigma": nb["sigma"], "|psi| at T/3": nb["psi_norm_one_third"],
+        "modification": nb["modification"], "sigma": nb["sigma"],
+        "|psi| at T/3": nb["psi_norm_one_third"],
         "|psi| at 2T/3": nb["psi_norm_two_thirds"], "|psi| at T": nb["psi_norm_end"],
         "growth, last third": nb["psi_growth_last_third"],
         "fall from peak": nb["psi_fall_from_peak"],
         "|theta - theta0|, last third": nb["weight_drift_last_third"],
         "chattering (1/s)": nb["chattering_index"]},
-        formats={"sigma": "g", "|psi| at T/3": ".3f", "|psi| at 2T/3": ".3f",
+        formats={"modification": "s", "sigma": "g", "|psi| at T/3": ".3f", "|psi| at 2T/3": ".3f",
                  "|psi| at T": ".3f", "growth, last third": "+.1%", "fall from peak": ".1%",
                  "|theta - theta0|, last third": ".3f", "chattering (1/s)": ".1f"}))
 
 
 def plot(curves, out):
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    for sigma, (t, psi, drift) in curves.items():
-        axes[0].plot(t, psi, label=f"sigma = {sigma:g}")
-        axes[1].plot(t, drift, label=f"sigma = {sigma:g}")
+    for label, (t, psi, drift) in curves.items():
+        axes[0].plot(t, psi, label=label)
+        axes[1].plot(t, drift, label=label)
     axes[0].set_ylabel("|psi|")
     axes[1].set_ylabel("|theta - theta0|")
     axes[1].set_xlabel("time (s)")
@@ -173,7 +185,7 @@ def plot(curves, out):
 def main(fast=False, out="out/examples"):
     """Run the lab; returns the numbers behind the claim as a plain dict.
 
-    Keys: ``T``, ``sigma`` (the two runs) and, one value per run,
+    Keys: ``T``, ``modification`` and ``sigma`` (the runs) and, one value per run,
     ``psi_norm_one_third``, ``psi_norm_two_thirds``, ``psi_norm_end``,
     ``psi_growth_last_third`` (``|psi|(T) / |psi|(2T/3) - 1``),
     ``psi_fall_from_peak`` (``1 - |psi|(T) / max |psi|``),

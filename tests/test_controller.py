@@ -7,7 +7,7 @@ from scipy.integrate import cumulative_trapezoid
 from hypothesis import given, settings, strategies as st
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.law.analysis import best_weights, uub_bound
+from adaptive_nn_control.law.analysis import best_weights, lyapunov_function, uub_bound
 
 from conftest import one_state_plant, three_state_plant
 
@@ -113,34 +113,45 @@ def test_fitted_networks_keep_s_within_reconstruction_bound(n):
 # ---------------------------------------------------------------------------
 # learning: V(t) respects V' <= -c V + lambda (29)-(30) for n = 1 and n = 3
 # ---------------------------------------------------------------------------
-@pytest.mark.parametrize("n", [1, 3])
-def test_learning_respects_the_lyapunov_bound(n):
+@pytest.mark.parametrize("n, modification", [(1, "sigma"), (3, "sigma"), (1, "e"), (3, "e"),
+                                             (1, "none")])
+def test_learning_respects_the_lyapunov_bound(n, modification):
+    """(29) for every learning modification; sigma-modification's envelope (30) too.
+
+    V (16) along the run never exceeds V(0) plus the integral of the bound (29)
+    on V'; with the leakage scaled by |s_j| ('e') or absent ('none') the bound
+    keeps its terms, with l_j = |s_j| or 0, and (30) has no constant c. For
+    sigma-modification one network leaks with its own sigma.
+    """
     plant, f, G = plant_and_truth(n)
     L, U = loose_bounds(G, n)
     lo, hi = -np.full(n, 4.0), np.full(n, 4.0)
     basis = anc.HatBasis(-4.0, 4.0, 17)       # a partition of unity: G_hat projected
     mid = 0.5 * (L + U)
     f_nets, G_nets = hat_networks(n, basis, 2.0, 0.05, mid)
+    f_nets[0][0] = f_nets[0][0].with_(sigma=0.2)                   # its own leakage
     ctrl, clsys = anc.create_neural_smc_iosystem(
-        plant, f_nets, G_nets, L, U, eps=0.1, sigma=0.05, gamma_psi=0.5, psi0=0.01)
-    bound = uub_bound(ctrl, f, G, lo, hi)
+        plant, f_nets, G_nets, L, U, eps=0.1, sigma=0.05 if modification != "e" else 1.0,
+        gamma_psi=0.5, psi0=0.01, modification=modification)
+    bound = (uub_bound if modification == "sigma" else lyapunov_function)(ctrl, f, G, lo, hi)
     t, refs = sine_refs(n, 30.0)
     X0 = anc.closed_loop_initial_state(clsys, 0.5 - 0.3 * np.arange(n))
-    resp, _ = anc.simulate(clsys, t, refs, X0)
+    resp, _ = anc.simulate(clsys, t, refs, X0, max_evaluations=400_000)
     x = resp.outputs[:n]
     assert np.all((x >= lo[:, None]) & (x <= hi[:, None]))   # the theorem's domain
     s = resp.outputs[[clsys.output_index[f"s[{j}]"] for j in range(n)]]
     xc = np.asarray(resp.states)[n:]
     V = bound.V(s, xc)
-    env = bound.envelope(t, V[0])
-    assert np.all(V <= env * (1 + 1e-3) + 1e-6)                    # (30)
     # the sharper form (29), before completing squares: V(t) - V(0) <= int D
     D = bound.dissipation_bound(s, xc)
     assert np.all(V - V[0] <= cumulative_trapezoid(D, t, initial=0) + 1e-5 * V[0] + 1e-6)
-    # the learning shows: the tracking error shrinks and ends within mu-scale bounds
+    # the learning shows: the tracking error shrinks
     e = np.linalg.norm(x - refs[:n], axis=0)
     assert np.sqrt(np.mean(e[t > 20] ** 2)) < np.sqrt(np.mean(e[t < 5] ** 2))
-    assert np.all(np.abs(s) <= np.sqrt(2 * env) + 1e-9)
+    if modification == "sigma":
+        env = bound.envelope(t, V[0])
+        assert np.all(V <= env * (1 + 1e-3) + 1e-6)                # (30)
+        assert np.all(np.abs(s) <= np.sqrt(2 * env) + 1e-9)
 
 
 # ---------------------------------------------------------------------------

@@ -27,7 +27,7 @@ from conftest import check_raised_by_the_package, check_specific_message
 
 EXAMPLES = pathlib.Path(__file__).parent.parent / "examples"
 LABS = ("lab_boundary_layer", "lab_sigma_modification", "lab_local_vs_global",
-        "lab_neural_vs_lqr")
+        "lab_neural_vs_lqr", "lab_sample_rate")
 
 _loaded = {}
 
@@ -85,21 +85,47 @@ def check_boundary_layer(nb):
 
 
 def check_sigma_modification(nb):
-    """The sigma-modification lab's claim, from its numbers."""
-    none, leak = nb["sigma"].index(0.0), nb["sigma"].index(0.05)
-    # sigma = 0: psi only grows and is still growing at the end
+    """The learning-modification lab's claim, from its numbers."""
+    mods = nb["modification"]
+    none = mods.index("none")
+    # no modification: psi only grows and is still growing at the end
     assert nb["psi_norm_one_third"][none] < nb["psi_norm_two_thirds"][none] \
         < nb["psi_norm_end"][none]
     assert nb["psi_fall_from_peak"][none] < 1e-3, nb["psi_fall_from_peak"]
     assert nb["psi_growth_last_third"][none] > 0.05, nb["psi_growth_last_third"]
-    # sigma = 0.05: psi levels off and falls back from its peak
-    assert nb["psi_growth_last_third"][leak] < 0.0, nb["psi_growth_last_third"]
-    assert nb["psi_fall_from_peak"][leak] > 0.05, nb["psi_fall_from_peak"]
-    # the weights stay less than half as far from their priors
-    drift = nb["weight_drift_last_third"]
-    assert drift[leak] < 0.5 * drift[none], drift
-    # the text: the growing bounds make the control chatter more
-    assert nb["chattering_index"][none] > nb["chattering_index"][leak]
+    for mod, sigma in (("sigma", 0.05), ("e", 2.0)):
+        leak = mods.index(mod)
+        assert nb["sigma"][leak] == sigma
+        # with leakage psi levels off and falls back from its peak
+        assert nb["psi_growth_last_third"][leak] < 0.0, (mod, nb["psi_growth_last_third"])
+        assert nb["psi_fall_from_peak"][leak] > 0.05, (mod, nb["psi_fall_from_peak"])
+        # the weights stay less than half as far from their priors
+        drift = nb["weight_drift_last_third"]
+        assert drift[leak] < 0.5 * drift[none], (mod, drift)
+        # the text: the growing bounds make the control chatter more
+        assert nb["chattering_index"][none] > nb["chattering_index"][leak], mod
+
+
+def check_sample_rate(nb):
+    """The sample-rate lab's claim, from its numbers."""
+    Ts, rms, chat = nb["stable_Ts"], nb["rms_error_last_third"], nb["chattering_index"]
+    assert Ts[0] == 0.001 and Ts == sorted(Ts)
+    assert Ts == [p for p, ok in zip(nb["Ts"], nb["stable"]) if ok]
+    # within 10% of the fastest rate's error up to 5 ms, then steeply worse
+    for p, e in zip(Ts, rms):
+        if p <= 0.005:
+            assert e <= 1.1 * rms[0], (p, e, rms[0])
+    assert nb["rms_error_at_largest_stable"] >= 5 * rms[0], nb["rms_error_at_largest_stable"]
+    assert all(b >= 0.98 * a for a, b in zip(rms, rms[1:])), rms        # and it only grows
+    # a largest stable period between 20 and 100 ms, the grid's instability beyond it
+    top = nb["largest_stable_Ts"]
+    assert 0.02 <= top <= 0.1, top
+    assert max(Ts) <= top and all(not ok for p, ok in zip(nb["Ts"], nb["stable"])
+                                  if p > top + nb["resolution"])
+    # faster sampling does not reduce chattering: at 1 ms more than twice the least
+    assert chat[0] > 2 * min(chat), chat
+    # Euler's adaptation step is within a fraction of a percent of the exact one
+    assert nb["euler_step_gap_at_largest_stable"] < 0.005
 
 
 def check_local_vs_global(nb):
@@ -128,6 +154,7 @@ def check_neural_vs_lqr(nb):
 
 CHECKS = {"lab_boundary_layer": check_boundary_layer,
           "lab_sigma_modification": check_sigma_modification,
+          "lab_sample_rate": check_sample_rate,
           "lab_local_vs_global": check_local_vs_global,
           "lab_neural_vs_lqr": check_neural_vs_lqr}
 
@@ -176,10 +203,19 @@ def _contrary_boundary_layer(nb):
 
 
 def _contrary_sigma_modification(nb):
-    swap = {key: value[::-1] for key, value in nb.items() if key not in ("T", "sigma")}
+    # the pure gradient's numbers given to e-modification and back
+    none, e = nb["modification"].index("none"), nb["modification"].index("e")
+
+    def swapped(v):
+        v = list(v)
+        v[none], v[e] = v[e], v[none]
+        return v
+
+    swap = {key: swapped(value) for key, value in nb.items()
+            if key not in ("T", "modification", "sigma")}
     return [dict(nb, **swap),
-            dict(nb, psi_growth_last_third=[0.0, 0.0]),
-            dict(nb, weight_drift_last_third=[1.0, 0.9])]
+            dict(nb, psi_growth_last_third=[0.0] * 3),
+            dict(nb, weight_drift_last_third=[1.0, 0.9, 0.3])]
 
 
 def _contrary_local_vs_global(nb):
@@ -197,7 +233,16 @@ def _contrary_neural_vs_lqr(nb):
                               for e, o in zip(nb["effort"], nb["outcome"])])]
 
 
+def _contrary_sample_rate(nb):
+    rms = nb["rms_error_last_third"]
+    return [dict(nb, chattering_index=sorted(nb["chattering_index"])),
+            dict(nb, rms_error_last_third=[rms[0]] + [2 * r for r in rms[1:]]),
+            dict(nb, largest_stable_Ts=0.15),
+            dict(nb, rms_error_at_largest_stable=2 * rms[0])]
+
+
 CONTRARY = {"lab_boundary_layer": _contrary_boundary_layer,
+            "lab_sample_rate": _contrary_sample_rate,
             "lab_sigma_modification": _contrary_sigma_modification,
             "lab_local_vs_global": _contrary_local_vs_global,
             "lab_neural_vs_lqr": _contrary_neural_vs_lqr}

@@ -281,5 +281,12 @@ def _compiled_failure(plan, status, message, t_last, fault, U, T, params,
                                      "evaluations (max_evaluations)", t_last))
     if status == -4:
         raise SimulationError(_spent("wall-time budget (max_wall_s)", t_last))
+    if plan.sampled is not None:
+        Ts = float(plan.sys.dt)
+        raise SimulationError(
+            f"sampled plant {plan.plant.name!r}: the integration over the period "
+            f"[{t_last:.6g}, {t_last + Ts:.6g}] s failed ({message}); the closed loop may have "
+            "diverged (a longer sample period than the loop tolerates, or bounds on G that "
+            "do not hold)")
     raise SimulationError(f"the solver failed: solve_ivp failed: {message} (the closed "
                           "loop may have diverged; check the bounds on G, eps and the rates)")
