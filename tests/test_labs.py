@@ -27,7 +27,7 @@ from conftest import check_raised_by_the_package, check_specific_message
 
 EXAMPLES = pathlib.Path(__file__).parent.parent / "examples"
 LABS = ("lab_boundary_layer", "lab_sigma_modification", "lab_local_vs_global",
-        "lab_neural_vs_lqr", "lab_sample_rate")
+        "lab_neural_vs_lqr", "lab_sample_rate", "lab_adaptation_switch")
 
 _loaded = {}
 
@@ -128,6 +128,18 @@ def check_sample_rate(nb):
     assert nb["euler_step_gap_at_largest_stable"] < 0.005
 
 
+def check_adaptation_switch(nb):
+    """The adaptation-switch lab's claim, from its numbers."""
+    sw, on = nb["run"].index("switched"), nb["run"].index("learning throughout")
+    assert nb["learned_change_while_frozen"][sw] == 0.0              # exactly
+    assert nb["learned_change_while_frozen"][on] > 0.0
+    assert nb["eta_change_while_frozen"][sw] > 0.0                   # eta integrates
+    assert nb["rms_before_fault"][sw] == pytest.approx(nb["rms_before_fault"][on], rel=0.05)
+    after = nb["rms_after_fault"]
+    assert after[sw] > 10 * after[on], after
+    assert nb["rms_end"][sw] < after[sw] / 10, (nb["rms_end"], after)
+
+
 def check_local_vs_global(nb):
     """The local-against-global lab's claim, from its numbers."""
     local = nb["approximator"].index("local (RBF)")
@@ -155,6 +167,7 @@ def check_neural_vs_lqr(nb):
 CHECKS = {"lab_boundary_layer": check_boundary_layer,
           "lab_sigma_modification": check_sigma_modification,
           "lab_sample_rate": check_sample_rate,
+          "lab_adaptation_switch": check_adaptation_switch,
           "lab_local_vs_global": check_local_vs_global,
           "lab_neural_vs_lqr": check_neural_vs_lqr}
 
@@ -241,7 +254,15 @@ def _contrary_sample_rate(nb):
             dict(nb, rms_error_at_largest_stable=2 * rms[0])]
 
 
+def _contrary_adaptation_switch(nb):
+    return [dict(nb, learned_change_while_frozen=[1e-9, 1.0]),
+            dict(nb, eta_change_while_frozen=[0.0, 0.1]),
+            dict(nb, rms_after_fault=nb["rms_after_fault"][::-1]),
+            dict(nb, rms_end=list(nb["rms_after_fault"]))]
+
+
 CONTRARY = {"lab_boundary_layer": _contrary_boundary_layer,
+            "lab_adaptation_switch": _contrary_adaptation_switch,
             "lab_sample_rate": _contrary_sample_rate,
             "lab_sigma_modification": _contrary_sigma_modification,
             "lab_local_vs_global": _contrary_local_vs_global,

@@ -17,6 +17,27 @@ def test_readme_usage_example_runs():
     assert scope["resp"].success
 
 
+def test_readme_sampled_data_example_runs():
+    """The sampled-data loop of the README, on python-control itself (a shortened horizon)."""
+    text = (pathlib.Path(__file__).parent.parent / "README.md").read_text()
+    code = [c for c in re.findall(r"```python\n(.*?)```", text, re.S) if "sampled_plant" in c]
+    assert len(code) == 1
+    code = code[0]
+    assert "np.arange(0, 60 + Ts / 2, Ts)" in code
+    code = code.replace("np.arange(0, 60 + Ts / 2, Ts)", "np.arange(0, 1 + Ts / 2, Ts)")
+    scope = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        exec(compile(code, "README.md", "exec"), scope)
+    resp = scope["resp"]
+    assert resp.success and resp.time.size == 101
+    import numpy as np
+    assert np.all(np.isfinite(resp.states))
+    # the tracking error shrinks within the second
+    e = np.abs(resp.outputs[:2] - scope["xd"])
+    assert e[:, -10:].max() < e[:, 0].max()
+
+
 def test_readme_performance_table_is_the_committed_results():
     """The table is generated from docs/results/ (`bench --table`), never typed by hand."""
     import json
