@@ -4,6 +4,7 @@ import control as ct
 import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
+from scipy.ndimage import maximum_filter1d
 from hypothesis import given, settings, strategies as st
 
 import adaptive_nn_control as anc
@@ -152,6 +153,54 @@ def test_learning_respects_the_lyapunov_bound(n, modification):
         env = bound.envelope(t, V[0])
         assert np.all(V <= env * (1 + 1e-3) + 1e-6)                # (30)
         assert np.all(np.abs(s) <= np.sqrt(2 * env) + 1e-9)
+    if modification != "none":
+        u_ce = resp.outputs[[clsys.output_index[f"u_ce[{k}]"] for k in range(n)]]
+        assert_leakage_bounds(ctrl, x, s, u_ce, xc)
+
+
+def assert_leakage_bounds(ctrl, x, s, u_ce, xc):
+    """Each weight's and bound's leakage inequality, along a run (see law/analysis.py).
+
+    d/dt (theta_v - theta0_v)^2 <= 2 Gamma l |theta_v - theta0_v| (|xi_v s_j q_m| / l
+    - sigma_v |theta_v - theta0_v|), l = 1 ('sigma') or |s_j| ('e'): so |theta_v -
+    theta0_v| never exceeds its start or the running sup of |xi_v s_j q_m| / sigma_v
+    ('sigma'), of |xi_v q_m| / sigma_v ('e'); psi_jm - psi0_jm likewise with xi = 1.
+    """
+    law = ctrl.law
+    P = law.parse_params(ctrl.params)
+    x, s, u_ce, xc = (np.asarray(v, dtype=float) for v in (x, s, u_ce, xc))
+    q = np.vstack([np.ones(s.shape[1]), u_ce])                      # (n + 1, T)
+    xi = np.array([law.features(x[:, i]) for i in range(x.shape[1])]).T
+    e_mod = law.modification == "e"
+    theta, psi = xc[law.sl_theta], xc[law.sl_psi]
+
+    def check(dev, drive, sigma):
+        """dev, drive: (k, T); the running bound, with the dense output's tolerance.
+
+        The drive is sampled: between samples it can exceed both neighbours (a
+        weight whose hat function the state enters moves before a sample sees
+        its feature), so each sample's drive is the largest within two samples
+        of it."""
+        near = maximum_filter1d(np.abs(drive), size=5, axis=1, mode="nearest")
+        sup = np.maximum.accumulate(near, axis=1) / sigma
+        bound = np.maximum(np.abs(dev[:, :1]), sup)
+        excess = np.abs(dev) - (1.02 * bound + 1e-5)      # RK23 at rtol 1e-3, atol 1e-6
+        assert np.all(excess <= 0), (float(excess.max()), np.unravel_index(excess.argmax(),
+                                                                           excess.shape))
+        return np.abs(dev).max()
+
+    moved = 0.0
+    for d in law.networks:
+        j, m, sl = d["row"], d["channel"], d["theta"]
+        feats = xi[law.groups[d["group"]]["xi"]]
+        drive = feats * q[m] * (1.0 if e_mod else s[j])
+        sigma = P["sigmas"][law.network_index[d["name"]]]
+        moved = max(moved, check(theta[sl] - law.theta0[sl, None], drive, sigma))
+    psi0 = P["psi0"].ravel()
+    drive_psi = np.repeat(q[None], law.n, axis=0).reshape(-1, s.shape[1]) * (
+        1.0 if e_mod else np.repeat(s, law.n + 1, axis=0))
+    check(np.maximum(psi - psi0[:, None], 0.0), drive_psi, P["sigma"])
+    assert moved > 0.0                                               # the run learned
 
 
 # ---------------------------------------------------------------------------

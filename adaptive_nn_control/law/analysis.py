@@ -19,10 +19,37 @@ paper-exact one.
 Each network may leak with its own sigma_i (``Network(..., sigma=)``,
 params ``<name>_sigma_<network>``); then ``c = min(2 min k, min_i sigma_i
 Gamma_i, sigma min gamma_psi)`` and lambda sums ``sigma_i |theta*_i -
-theta0_i|^2``. The envelope is sigma-modification's. With e-modification
-(the leakage scaled by |s_j|) or none, :func:`lyapunov_function` gives V and
-the bound (29) on V' (:meth:`LyapunovFunction.dissipation_bound`), which
-holds for all three, but no constant c.
+theta0_i|^2``.
+
+Learning modifications. The leakage of (27)-(28) is ``-l_j sigma (theta -
+theta0)``, with ``l_j = 1`` ('sigma', the paper's), ``|s_j|`` ('e') or 0
+('none'). In every case the learning terms cancel in V' as in (25)-(26), and
+
+    V' <= -s^T K s + kappa eps sum psibar*
+          - sum_i l_j(i) sigma_i theta~_i (theta_i - theta0_i)
+          - sum_jm l_j sigma psi~_jm (psi_jm - psi0_jm)                      (29)
+
+(:meth:`LyapunovFunction.dissipation_bound`, from :func:`lyapunov_function`).
+
+- 'sigma': with ``-theta~ (theta - theta0) <= -theta~^2 / 2 + (theta* -
+  theta0)^2 / 2``, (29) gives ``V' <= -c V + lambda`` (30): the envelope
+  above, and the ultimate bound mu (:func:`uub_bound`). Each weight also
+  obeys ``d/dt (theta_v - theta0_v)^2 <= 2 Gamma |theta_v - theta0_v|
+  (|xi_v s_j q_m| - sigma |theta_v - theta0_v|)``, so ``|theta_v -
+  theta0_v|`` never exceeds its start or ``sup |xi_v s_j q_m| / sigma``.
+- 'e': the same per-weight inequality has ``|s_j|`` as a factor,
+  ``2 Gamma |s_j| |theta_v - theta0_v| (|xi_v q_m| - sigma |theta_v -
+  theta0_v|)``, so ``|theta_v - theta0_v|`` never exceeds its start or
+  ``sup |xi_v q_m| / sigma``, and psi likewise ``psi0 + sup |q_m| / sigma``:
+  the weights are bounded whatever s does, and with them s is ultimately
+  bounded through s' = -K s + (bounded terms). Unlike sigma-modification
+  the leakage fades as s does, so at rest it does not pull the weights
+  away from what they learned; but (29) has no constant c, so there is no
+  exponential envelope.
+- 'none': (29) reads ``V' <= -s^T K s + kappa eps sum psibar*``; V falls
+  while ``|s|^2 > kappa eps sum psibar* / min k``, but inside that ball
+  nothing stops the weights and psi from drifting (psi' >= 0 always), the
+  parameter drift that the leakage exists to prevent.
 
 The smooth variant (``sliding='smooth'``, not in the paper) replaces
 ``sgn(s_k)`` by ``tanh(s_k / delta)``; since ``|s| - s tanh(s / delta) <=
