@@ -347,6 +347,8 @@ def lyapunov_function(ctrl, f, G, lower, upper, params=None, num=None, residual=
 def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
     """theta*, psi*, lambda, c and mu of a controller on a known truth.
 
+    For the continuous law only (``dt = 0``): a sampled-data controller's
+    forward-Euler updates are not covered by the argument, so it is refused.
     Every adaptation rate (networks and psi) must be > 0, since V divides
     by them, and every leakage (each network's sigma and psi's) must be > 0
     for c > 0, with sigma-modification (the envelope (30) is its result;
@@ -378,6 +380,11 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
     """
     _check_ctrl(ctrl)
     law = ctrl.law
+    if ctrl.dt:
+        raise ValueError(f"ctrl: expected a continuous-time controller (dt = 0); received "
+                         f"{ctrl.name!r} sampled at dt = {ctrl.dt!r} s (the envelope (30) is "
+                         "the continuous law's; a sampled-data loop has no such bound: take "
+                         "it of the same controller built with dt=0)")
     if law.modification != "sigma":
         raise ValueError(f"ctrl: its modification is {law.modification!r}; the envelope (30) "
                          "is sigma-modification's (lyapunov_function gives V and (29) for "

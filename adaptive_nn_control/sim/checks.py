@@ -20,7 +20,8 @@ from .._checks import real_array, real_scalar
 from ..law.controller import NeuralSMCController
 
 __all__ = ["SimulationError", "DomainWarning", "SOLVE_IVP_METHODS", "SOLVER_OPTIONS",
-           "check_response", "check_domain", "check_solver", "check_signals"]
+           "check_response", "check_domain", "check_solver", "check_signals", "check_samples",
+           "check_sample_eval"]
 
 
 class SimulationError(RuntimeError):
@@ -177,6 +178,33 @@ def _check_controller_states(sys, X):
                 f"{ctrl.state_labels[ctrl.law.sl_psi][k]!r}")
 
 
+def _sample_tolerance(T):
+    """How far a time may lie from a sample and still be it (round-off of ``k dt``)."""
+    return 1e-12 * max(1.0, float(np.abs(T).max()))
+
+
+def _check_switches_driven(sys):
+    """Every controller's ``adapt`` input is driven by something (a loop input or a block).
+
+    python-control feeds 0 to an input connected to nothing; for the
+    adaptation switch that freezes the learning for the whole run, with no
+    sign of it but python-control's warning at ``ct.interconnect``.
+    """
+    for node in _blocks(sys):
+        for i, block in enumerate(getattr(node, "syslist", None) or []):
+            if not (isinstance(block, NeuralSMCController) and block.adapt_labels):
+                continue
+            row = node.input_offset[i] + block.ninputs - 1        # 'adapt' is the last input
+            if not (np.any(node.connect_map[row]) or np.any(node.input_map[row])):
+                raise ValueError(
+                    f"sys: expected the input {block.adapt_labels[0]!r} of controller "
+                    f"{block.name!r} driven by a loop input or a block; received "
+                    f"{node.name!r}, where it is connected to nothing (python-control would "
+                    "feed it 0 and the controller would never learn: list it among the "
+                    "loop's inputs, inplist=ctrl.external_labels, or build the controller "
+                    "without adapt_input)")
+
+
 def check_samples(sys, times, argname="timepts"):
     """Times of a sampled-data loop: one per sample, spaced by the loop's period ``sys.dt``.
 
@@ -189,11 +217,35 @@ def check_samples(sys, times, argname="timepts"):
     if dt is True or T.ndim != 1 or T.size < 2:
         return
     steps = np.diff(T)
-    if not np.allclose(steps, dt, rtol=1e-9, atol=1e-12 * max(1.0, float(np.abs(T).max()))):
+    if not np.allclose(steps, dt, rtol=1e-9, atol=_sample_tolerance(T)):
         raise ValueError(
             f"{argname}: {sys.name!r} is sampled at dt = {dt:g} s, so the time points must be "
             f"one per sample, spaced by dt; received spacings from {steps.min():g} to "
             f"{steps.max():g} s (e.g. np.arange(0, T + dt / 2, dt))")
+
+
+def check_sample_eval(sys, t_eval, T):
+    """``t_eval`` of a sampled-data loop: samples of the run, from ``T[0]`` to at most ``T[-1]``.
+
+    python-control runs a discrete system once per entry of ``t_eval``,
+    starting at ``t_eval[0]`` with X0, and reads the inputs at those times
+    (extrapolating them linearly beyond ``timepts``). So a ``t_eval`` that
+    starts later than ``timepts[0]`` would start the run there, and one
+    that ends later would run on inputs nobody gave; both are refused, as
+    are fewer than 2 samples (python-control needs two to find the period).
+    """
+    E = real_array(t_eval, "t_eval", "an array of times")
+    if E.ndim != 1 or E.size < 2 or not np.all(np.isfinite(E)):
+        raise ValueError(f"t_eval: expected at least 2 finite sample times in a 1-D array "
+                         f"(sampled at dt = {sys.dt:g} s); received shape {E.shape}"
+                         + ("" if np.all(np.isfinite(E)) else " with NaN or inf"))
+    check_samples(sys, E, "t_eval")
+    tol = _sample_tolerance(T)
+    if abs(E[0] - T[0]) > tol or E[-1] > T[-1] + tol:
+        raise ValueError(
+            f"t_eval: expected samples from timepts[0] = {T[0]:g} s to at most timepts[-1] = "
+            f"{T[-1]:g} s (a sampled-data run starts at t_eval[0] with X0 and has inputs only "
+            f"within timepts); received {E[0]:g} to {E[-1]:g} s")
 
 
 def check_signals(sys, timepts, inputs, X0, params, solver):
@@ -244,6 +296,7 @@ def check_signals(sys, timepts, inputs, X0, params, solver):
             raise ValueError(f"params: unknown parameter(s) {unknown} for system "
                              f"{sys.name!r}; known: {sorted(known)}")
     _check_controller_states(sys, X)
+    _check_switches_driven(sys)
     if sys.ninputs and U.ndim == 1 and U.size == T.size:
         U = U.reshape(1, -1)
     return T, (U if sys.ninputs else np.zeros((0, T.size))), X

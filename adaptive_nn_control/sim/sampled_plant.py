@@ -23,7 +23,7 @@ from .._checks import sample_period
 from ..plants._portable import Portable
 from .checks import check_solver
 
-__all__ = ["SampledPlant", "sampled_plant", "SAMPLED_SOLVER"]
+__all__ = ["SampledPlant", "sampled_plant", "check_period_solver", "SAMPLED_SOLVER"]
 
 #: How :func:`sampled_plant` integrates a period by default: RK45 at rtol
 #: 1e-8, atol 1e-10, tight enough that the sampling, not the integration,
@@ -108,6 +108,37 @@ class SampledPlant(Portable, ct.NonlinearIOSystem):
         return self.plant.compiled()
 
 
+#: solve_ivp options a period's integration cannot take: its result is the state
+#: at the period's end, computed one state at a time.
+_NOT_FOR_A_PERIOD = {"events": "an event would end the period early",
+                     "vectorized": "the period's right-hand side takes one state at a time"}
+
+
+def check_period_solver(solver, n, dt):
+    """``solver`` checked as ``simulate``'s, and against one period of ``n`` states.
+
+    Refused here, at construction, rather than at the first sample: the
+    options of :data:`_NOT_FOR_A_PERIOD`, a ``first_step`` or ``min_step``
+    longer than the period, and tolerances of a shape other than a scalar
+    or one per state.
+    """
+    solver = check_solver(solver)
+    for key, why in _NOT_FOR_A_PERIOD.items():
+        if solver.get(key) is not None and solver[key] is not False:
+            raise ValueError(f"solver: expected no {key!r} for a sampled plant ({why}); "
+                             f"received {key}={solver[key]!r}")
+    for key in ("first_step", "min_step"):
+        if key in solver and solver[key] > dt:
+            raise ValueError(f"solver[{key!r}]: expected at most the sample period dt = "
+                             f"{dt!r} s; received {solver[key]!r}")
+    for key in ("rtol", "atol"):
+        shape = np.shape(solver.get(key, 0.0))
+        if shape not in ((), (n,)):
+            raise ValueError(f"solver[{key!r}]: expected a number or shape ({n},) (one per "
+                             f"plant state); received shape {shape}")
+    return solver
+
+
 def sampled_plant(plant, dt, solver=None, name=None):
     """A continuous plant sampled every ``dt`` seconds, its input held in between (ZOH).
 
@@ -119,8 +150,9 @@ def sampled_plant(plant, dt, solver=None, name=None):
         The sample period Ts > 0, in seconds.
     solver : dict, optional
         :func:`scipy.integrate.solve_ivp` options for each period, checked
-        as ``simulate``'s are (default :data:`SAMPLED_SOLVER`). The
-        compiled engine runs the loop when the method is RK23 or RK45.
+        as ``simulate``'s are (default :data:`SAMPLED_SOLVER`), and against
+        the period (:func:`check_period_solver`). The compiled engine runs
+        the loop when the method is RK23 or RK45.
     name : str, optional
         The block's name (default: the plant's, so the loop's signals keep
         their names).
@@ -151,7 +183,8 @@ def sampled_plant(plant, dt, solver=None, name=None):
         raise ValueError(f"plant: expected a continuous-time block (dt = 0); {plant.name!r} "
                          f"has dt = {plant.dt!r}")
     dt = sample_period(dt, "dt", continuous=False)
-    solver = check_solver(SAMPLED_SOLVER if solver is None else solver)
+    solver = check_period_solver(SAMPLED_SOLVER if solver is None else solver, plant.nstates,
+                                 dt)
     if name is None:
         name = plant.name
     elif not isinstance(name, str) or not name:

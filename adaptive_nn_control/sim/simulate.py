@@ -17,7 +17,7 @@ import numpy as np
 from .._checks import integer, real_scalar
 from ..plants.compiled import NotCompilable
 from .checks import (SOLVE_IVP_METHODS, DomainWarning, SimulationError, check_domain,
-                     check_response, check_samples, check_signals, check_solver)
+                     check_response, check_sample_eval, check_signals, check_solver)
 from .faults import diagnose, tree_copy
 from .progress import Watch, watching
 
@@ -146,7 +146,8 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
         whose sampled plant integrates each period with its own solver.
     t_eval : array_like, optional
         Output times; default ``timepts``. For a sampled-data loop, the
-        samples: spaced by ``sys.dt``, as ``timepts`` must be.
+        samples: spaced by ``sys.dt``, as ``timepts`` must be, from
+        ``timepts[0]`` (where X0 is) to at most ``timepts[-1]``.
     domain : {'warn', 'raise', 'ignore'}
         What to do when the plant state leaves a neural controller's
         networks' domain (read from the states, whatever outputs the loop
@@ -197,7 +198,7 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
     solver = check_solver(DEFAULT_SOLVER if solver is None else solver)
     T, U, X = check_signals(sys, timepts, inputs, X0, params, solver)
     if sys.dt and t_eval is not None:
-        check_samples(sys, t_eval, "t_eval")
+        check_sample_eval(sys, t_eval, T)
     plan, reason = None, "engine='python-control' was asked for"
     if engine != "python-control":
         try:

@@ -250,8 +250,10 @@ class PaperExample:
         The truth plant (47), the controller and the closed loop.
     timepts : ndarray
         0 to 60 s, step 0.01 s.
-    inputs : ndarray, shape (4, len(timepts))
-        ``xd[0], xd[1], xd_dot[0], xd_dot[1]`` sampled exactly.
+    inputs : ndarray, shape (4, len(timepts)), or (5, len(timepts))
+        ``xd[0], xd[1], xd_dot[0], xd_dot[1]`` sampled exactly; then, for a
+        controller built with ``adapt_input=True``, ``adapt`` = 1 throughout
+        (the paper's learning).
     X0 : ndarray
         x(0) = 0.5, z(0) = -0.5, then the controller's priors.
     truth : dict
@@ -346,7 +348,8 @@ def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), Ts=None, **controller_kwargs)
     clsys = closed_loop(plant, ctrl, name="paper_loop")
     timepts = np.linspace(0.0, T, int(round(T / dt)) + 1)
     xd, xd_dot = paper_reference(timepts)
-    inputs = np.vstack([xd, xd_dot])
+    switch = [np.ones_like(timepts)] * len(ctrl.adapt_labels)    # adapt = 1: the paper's
+    inputs = np.vstack([xd, xd_dot] + switch)
     check_in_domain(ctrl, x0, "x0")
     X0 = closed_loop_initial_state(clsys, x0)
     return PaperExample(plant=plant, ctrl=ctrl, clsys=clsys, timepts=timepts,
