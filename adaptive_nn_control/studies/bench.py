@@ -277,6 +277,31 @@ def _paper_runs(T, sliding, echo):
     return rows
 
 
+def _sampled_run(T, Ts, echo):
+    """The paper's example sampled at ``Ts``, on python-control and on the compiled engine."""
+    from ..sim.simulate import simulate
+    from .paper import paper_example
+    ex = paper_example(T=T, Ts=Ts)
+    out = {"T": T, "Ts": Ts, "samples": int(ex.timepts.size)}
+    states = {}
+    for eng in ("python-control", "compiled"):
+        simulate(ex.clsys, ex.timepts[:3], ex.inputs[:, :3], ex.X0, engine=eng)   # warm up
+        walls = []
+        for _ in range(1 if eng == "python-control" else 5):
+            resp, info = simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine=eng)
+            walls.append(info["wall_time_s"])
+        out[f"{eng}_s"] = float(min(walls))
+        states[eng] = np.asarray(resp.states)
+    out["speedup"] = out["python-control_s"] / out["compiled_s"]
+    out["max_state_difference"] = float(np.abs(states["compiled"]
+                                               - states["python-control"]).max())
+    echo(f"\nsampled-data paper run, T = {T:g} s at Ts = {1e3 * Ts:g} ms ({out['samples']} "
+         f"samples): python-control {out['python-control_s']:.2f} s, compiled "
+         f"{out['compiled_s']:.4f} s (best of 5), x{out['speedup']:.0f}; largest state "
+         f"difference {out['max_state_difference']:.2g}")
+    return out
+
+
 _STARTUP_SCRIPT = """
 import time
 t0 = time.perf_counter()
@@ -514,6 +539,7 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True, startup=Tru
            "quick": bool(quick)}
     res["rhs_us"] = _rhs_section(paper_example(T=T), number, repeat, echo)
     res["paper_run"] = _paper_runs(T, "exact", echo) + _paper_runs(T, "smooth", echo)
+    res["sampled"] = _sampled_run(T, 0.01, echo)
     if startup:
         res["startup"] = _startup(echo)
     if solvers:
@@ -587,6 +613,11 @@ def performance_table(now, before=None):
                        f"{pc_fu['rhs_evaluations']} / {cc_fu['rhs_evaluations']} |")
             continue
         out.append(f"| {label} | {_f(vb, fmt)} | {_f(vn, fmt)} |")
+    sp = now.get("sampled")
+    if sp:
+        out.append(f"| {sp['T']:g} s sampled-data paper run at Ts = {1e3 * sp['Ts']:g} ms: "
+                   f"python-control / compiled engine (s) | - | {sp['python-control_s']:.2f} / "
+                   f"{sp['compiled_s']:.4f} |")
     st = now.get("startup")
     if st:
         out.append(f"| engine start-up: cold compile / a second process's first result (s) | - | "
