@@ -127,6 +127,7 @@ def test_sampled_loop_converges_to_the_continuous_one_at_first_order(continuous_
 # ---------------------------------------------------------------------------
 # the compiled engine runs sampled loops, as python-control does
 # ---------------------------------------------------------------------------
+@pytest.mark.filterwarnings("ignore:Unused output")      # the loop lists three outputs
 @pytest.mark.parametrize("adapt", [False, True])
 def test_compiled_sampled_loop_agrees_with_python_control(adapt):
     plant = anc.paper_plant()
