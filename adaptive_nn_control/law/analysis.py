@@ -350,7 +350,8 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
     Every adaptation rate (networks and psi) must be > 0, since V divides
     by them, and every leakage (each network's sigma and psi's) must be > 0
     for c > 0, with sigma-modification (the envelope (30) is its result;
-    see :func:`lyapunov_function` for 'e' and 'none'). The sliding term must
+    see :func:`lyapunov_function` for 'e' and 'none'), in continuous time
+    (a sampled-data controller, ``dt > 0``, is refused). The sliding term must
     be the paper-exact one, or the smooth variant with its ``residual``
     (from :func:`smooth_residual` of a run), which is added to lambda. With
     per-network leakages ``sigma_i``,
@@ -378,6 +379,10 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
     """
     _check_ctrl(ctrl)
     law = ctrl.law
+    if ctrl.dt:
+        raise ValueError(f"ctrl: it is sampled at dt = {float(ctrl.dt)!r} s; the envelope (30) "
+                         "is the continuous law's, and (29) holds neither for its forward-Euler "
+                         "update nor across the zero-order hold (lyapunov_function gives V)")
     if law.modification != "sigma":
         raise ValueError(f"ctrl: its modification is {law.modification!r}; the envelope (30) "
                          "is sigma-modification's (lyapunov_function gives V and (29) for "

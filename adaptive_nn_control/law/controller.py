@@ -45,7 +45,8 @@ def _check_u_max(u_max, n):
 
 
 def _timebase(dt):
-    return "continuous" if not dt else f"sampled at dt = {dt:g} s"
+    # every digit: two periods that differ (0.01 and float32's 0.01) must read differently
+    return "continuous" if not dt else f"sampled at dt = {float(dt)!r} s"
 
 
 def check_timebase(plant, dt, argname, block=None):
@@ -59,7 +60,7 @@ def check_timebase(plant, dt, argname, block=None):
     pdt = plant.dt
     if pdt is True or pdt is None or (pdt or 0) != (dt or 0):
         who = f"controller {block!r}" if block else "the controller"
-        cure = (f"; sample the plant at the same period: sampled_plant(plant, {dt:g})"
+        cure = (f"; sample the plant at the same period: sampled_plant(plant, {float(dt)!r})"
                 if dt and not pdt else
                 "; build the controller with the plant's dt" if pdt else "")
         raise ValueError(f"{argname}: {who} is {_timebase(dt)}, but plant {plant.name!r} is "
@@ -299,8 +300,9 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                              f"params; choose another controller name than {name!r}")
         self.law = law
         # what the constructor was given besides the tunables (in params) and the
-        # networks (in law), so that a controller like this one can be built again
-        self._construction = dict(G_lower=G_lower, G_upper=G_upper,
+        # networks (in law), so that a controller like this one can be built again:
+        # the checked copies, never the caller's arrays (which the caller may change)
+        self._construction = dict(G_lower=law.G_lower.copy(), G_upper=law.G_upper.copy(),
                                   pairing=_resolved_pairing(law), sliding=sliding, f0=f0,
                                   G0=G0, projection=projection, u_max=u_max,
                                   anti_windup=anti_windup, diagnostics=bool(diagnostics),

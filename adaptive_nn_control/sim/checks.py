@@ -15,12 +15,14 @@ from collections.abc import Mapping
 import control as ct
 import numpy as np
 from scipy.integrate import OdeSolver
+from scipy.sparse import issparse
 
 from .._checks import real_array, real_scalar
 from ..law.controller import NeuralSMCController
 
 __all__ = ["SimulationError", "DomainWarning", "SOLVE_IVP_METHODS", "SOLVER_OPTIONS",
-           "check_response", "check_domain", "check_solver", "check_signals"]
+           "check_response", "check_domain", "check_solver", "check_signals", "check_samples",
+           "check_t_eval"]
 
 
 class SimulationError(RuntimeError):
@@ -154,6 +156,10 @@ def check_solver(solver):
         atol = real_array(solver["atol"], "solver['atol']", "a number >= 0", finite=True)
         if not np.all(atol >= 0):
             raise ValueError(f"solver['atol']: expected values >= 0; received {solver['atol']!r}")
+    jac = solver.get("jac")
+    if jac is not None and not callable(jac) and not issparse(jac):
+        real_array(jac, "solver['jac']", "None, a callable jac(t, y) or a matrix of numbers",
+                   finite=True)
     for key in ("max_step", "first_step", "min_step"):
         if key in solver and not (key == "max_step" and solver[key] == np.inf):
             real_scalar(solver[key], f"solver[{key!r}]", "a finite number > 0", low=0.0,
@@ -189,11 +195,48 @@ def check_samples(sys, times, argname="timepts"):
     if dt is True or T.ndim != 1 or T.size < 2:
         return
     steps = np.diff(T)
-    if not np.allclose(steps, dt, rtol=1e-9, atol=1e-12 * max(1.0, float(np.abs(T).max()))):
+    # round-off of the times themselves (np.linspace, np.arange, a late start); no
+    # absolute floor, which would let any spacing pass for a period below it
+    if not np.allclose(steps, dt, rtol=1e-9, atol=1e-12 * float(np.abs(T).max())):
         raise ValueError(
             f"{argname}: {sys.name!r} is sampled at dt = {dt:g} s, so the time points must be "
             f"one per sample, spaced by dt; received spacings from {steps.min():g} to "
             f"{steps.max():g} s (e.g. np.arange(0, T + dt / 2, dt))")
+
+
+def check_t_eval(sys, T, t_eval):
+    """The output times, checked against the time points ``T``: a float array (or None).
+
+    Increasing finite times within ``[T[0], T[-1]]``, where the inputs are
+    given (python-control would otherwise extrapolate them linearly, or
+    scipy refuse them deep inside). For a sampled-data loop, python-control
+    runs the loop at the times of ``t_eval`` from ``X0`` at ``t_eval[0]``:
+    they must be the samples from ``T[0]`` on, at least two, spaced by the
+    period, or ``X0`` would silently be placed at another time and the
+    samples between the time points.
+    """
+    if t_eval is None:
+        return None
+    te = real_array(t_eval, "t_eval", "an array of times")
+    if (te.ndim != 1 or te.size < 1 or not np.all(np.isfinite(te))
+            or np.any(np.diff(te) <= 0)):
+        raise ValueError("t_eval: expected strictly increasing finite times in a 1-D array; "
+                         f"received shape {te.shape}"
+                         + (f" from {te[0]:g} to {te[-1]:g}" if te.ndim == 1 and te.size else ""))
+    # a sampled loop's samples may carry the round-off of their spacing
+    tol = 1e-9 * float(sys.dt) if sys.dt and sys.dt is not True else 0.0
+    if te[0] < T[0] - tol or te[-1] > T[-1] + tol:
+        raise ValueError(f"t_eval: expected times within the time points [{T[0]:g}, "
+                         f"{T[-1]:g}] s, where the inputs are given; received {te[0]:g} to "
+                         f"{te[-1]:g} s")
+    if sys.dt:
+        if te.size < 2 or abs(te[0] - T[0]) > tol:
+            raise ValueError(
+                f"t_eval: {sys.name!r} is a sampled-data loop that starts from X0 at its first "
+                f"time: expected the samples from timepts[0] = {T[0]:g} s on, at least two; "
+                f"received {te.size} time(s) from {te[0]:g} s")
+        check_samples(sys, te, "t_eval")
+    return te
 
 
 def check_signals(sys, timepts, inputs, X0, params, solver):
@@ -223,7 +266,9 @@ def check_signals(sys, timepts, inputs, X0, params, solver):
                 f"{list(sys.input_labels)}, one column per time point); received shape "
                 f"{U.shape}")
     if U.size and not np.all(np.isfinite(U)):
-        raise ValueError("inputs: expected finite values (the reference has NaN or inf)")
+        i, k = np.argwhere(~np.isfinite(U.reshape(-1, T.size)))[0]
+        raise ValueError(f"inputs: expected finite values; received {U.reshape(-1, T.size)[i, k]}"
+                         f" in input {list(sys.input_labels)[i]!r} at t = {T[k]:g} s")
     X = np.atleast_1d(real_array(X0, "X0", "an array of initial states"))
     if X.shape != (sys.nstates,):
         raise ValueError(f"X0: expected shape ({sys.nstates},) for {sys.name!r} (plant states, "

@@ -38,7 +38,7 @@ import numpy as np
 
 from ..law.controller import NeuralSMCController
 from ..plants.compiled import NotCompilable
-from .sampled_plant import SampledPlant
+from .sampled_plant import SampledPlant, period_budget_spent
 from . import loop as loop_kernel
 from . import rk
 from . import sampled as sampled_kernel
@@ -222,8 +222,9 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     stopped); ``fault``: after a non-finite value (status -3), ``(t, X)``
     of the first stage whose derivative was not finite, else None.
 
-    ``timepts``, ``U`` (inputs x time points) and ``X0`` are checked
-    already. The response is what :func:`control.input_output_response`
+    ``timepts``, ``U`` (inputs x time points), ``X0`` and ``t_eval`` are
+    checked already (:func:`~adaptive_nn_control.sim.checks.check_signals`,
+    :func:`~adaptive_nn_control.sim.checks.check_t_eval`). The response is what :func:`control.input_output_response`
     returns for the same call (its time points, states, outputs and inputs).
     """
     if p.sampled is not None:
@@ -235,8 +236,6 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
         opts, n_states, float(timepts[-1]) - float(timepts[0]))
     T = np.ascontiguousarray(timepts, dtype=float)
     t_eval = T if t_eval is None else np.ascontiguousarray(t_eval, dtype=float)
-    if np.any(t_eval < T[0]) or np.any(t_eval > T[-1]) or np.any(np.diff(t_eval) <= 0):
-        raise ValueError("t_eval: expected increasing times within [timepts[0], timepts[-1]]")
     P = law.parse_params(_merged_params(sys, ctrl, params))["kernel"]
     L = make_loop(p, T, U)
     F, S = law.feature_map, law.spec
@@ -285,9 +284,11 @@ def _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token):
     status, X, Y, Uo, n_eval, periods, t_fault, X_fault = sampled_kernel.solve(
         method, L, held, F, S, P, p.compiled.callback, loop_kernel.loop_work(L, F, S), R,
         t_eval, np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol, max_step,
-        first_step, int(max_evaluations or 0), token)
+        first_step, int(max_evaluations or 0), int(p.plant.max_period_evaluations), token)
     t_out = t_eval[:n_eval]
-    message = None if status == 0 else rk.STATUS_MESSAGES[status]
+    message = (None if status == 0 else
+               period_budget_spent(p.plant.max_period_evaluations)
+               if status == sampled_kernel.PERIOD_SPENT else rk.STATUS_MESSAGES[status])
     resp = ct.TimeResponseData(
         t_out, Y[:, :n_eval], X[:, :n_eval], Uo[:, :n_eval], params=params,
         issiso=sys.issiso(), output_labels=sys.output_labels, input_labels=sys.input_labels,

@@ -12,7 +12,8 @@ a :func:`~adaptive_nn_control.sampled_plant` and a controller built with
    and the projections);
 3. the plant integrated from ``t_k`` to ``t_k + Ts`` with u* held, by the
    port of scipy's RK23/RK45 (:func:`~adaptive_nn_control.sim.rk.solve`)
-   at the sampled plant's settings, as its ``solve_ivp`` call does.
+   at the sampled plant's settings, as its ``solve_ivp`` call does, within
+   its budget of evaluations (``max_period_evaluations``).
 """
 
 import numpy as np
@@ -24,12 +25,16 @@ from . import rk
 from .loop import _evaluate, outputs_into
 from .progress import report
 
-__all__ = ["solve"]
+__all__ = ["solve", "PERIOD_SPENT"]
+
+#: The status of a run stopped by one period's budget of plant evaluations
+#: (besides :data:`~adaptive_nn_control.sim.rk.STATUS_MESSAGES`).
+PERIOD_SPENT = -5
 
 
 @njit(cache=True, error_model="numpy")
 def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, max_step,
-          first_step, max_evaluations, token=-1):
+          first_step, max_evaluations, period_budget, token=-1):
     """The sampled-data loop at the samples ``t_eval``; ``held``: ``L`` for the plant alone.
 
     Returns ``(status, X, Y, U, n_eval, periods, t_fault, X_fault)``: status
@@ -37,7 +42,9 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
     outputs and inputs at the first ``n_eval`` samples; the updates made
     (one per sample, the last included, as python-control counts them);
     after a non-finite value (status -3), its time and the loop's state
-    there. ``max_evaluations`` > 0 is a budget of updates.
+    there. ``max_evaluations`` > 0 is a budget of updates; ``period_budget``
+    one of the plant's evaluations in each period (status
+    :data:`PERIOD_SPENT` when a period needs more).
     """
     L, held, F, S, P, W, R = borrowed(L), borrowed(held), borrowed(F), borrowed(S), \
         borrowed(P), borrowed(W), borrowed(R)
@@ -80,9 +87,9 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
         # 3. the plant over the period, u* held in W.V
         xp[:] = x[plant]
         st = rk.solve(method, held, F, S, P, plant_fn, W, R, t, t + Ts, xp, none, rtol,
-                      atol, max_step, first_step, 0, -1)[0]
+                      atol, max_step, first_step, period_budget, -1)[0]
         if st != 0:
-            status = st
+            status = PERIOD_SPENT if st == -2 else st
             if st == -3:
                 t_fault = R.fault[0]
                 X_fault[:] = x

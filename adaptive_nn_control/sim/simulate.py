@@ -17,7 +17,7 @@ import numpy as np
 from .._checks import integer, real_scalar
 from ..plants.compiled import NotCompilable
 from .checks import (SOLVE_IVP_METHODS, DomainWarning, SimulationError, check_domain,
-                     check_response, check_samples, check_signals, check_solver)
+                     check_response, check_signals, check_solver, check_t_eval)
 from .faults import diagnose, tree_copy
 from .progress import Watch, watching
 
@@ -63,6 +63,9 @@ def _python_control(sys, T, inputs, X0, params, method, solver, t_eval, max_eval
     """
     count = [0]
     clone = tree_copy(sys)              # the caller's blocks are never touched
+    # the watch every few evaluations; a sampled-data loop's evaluation is a whole
+    # period of its plant's integration, so at each
+    every = 1 if sys.dt else 256
     rhs = type(clone)._rhs
 
     def fault(t, x, u, exc=None):
@@ -76,7 +79,7 @@ def _python_control(sys, T, inputs, X0, params, method, solver, t_eval, max_eval
         if max_evaluations is not None and count[0] > max_evaluations:
             raise _Stop(_spent(f"budget of {max_evaluations} right-hand-side evaluations "
                                "(max_evaluations)", t))
-        if watch is not None and count[0] % 256 == 0 and watch.update(t, count[0]):
+        if watch is not None and count[0] % every == 0 and watch.update(t, count[0]):
             raise _Stop(_spent("wall-time budget (max_wall_s)", t))
         try:
             dx = rhs(clone, t, x, u)
@@ -145,8 +148,10 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
         ``first_step``. Unused by a sampled-data loop (``sys.dt > 0``),
         whose sampled plant integrates each period with its own solver.
     t_eval : array_like, optional
-        Output times; default ``timepts``. For a sampled-data loop, the
-        samples: spaced by ``sys.dt``, as ``timepts`` must be.
+        Output times, increasing, within ``timepts``; default ``timepts``.
+        For a sampled-data loop, the samples from ``timepts[0]`` (where
+        ``X0`` is) on, at least two, spaced by ``sys.dt`` as ``timepts``
+        must be.
     domain : {'warn', 'raise', 'ignore'}
         What to do when the plant state leaves a neural controller's
         networks' domain (read from the states, whatever outputs the loop
@@ -196,8 +201,7 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
         raise TypeError(f"progress: expected None, True or False; received {progress!r}")
     solver = check_solver(DEFAULT_SOLVER if solver is None else solver)
     T, U, X = check_signals(sys, timepts, inputs, X0, params, solver)
-    if sys.dt and t_eval is not None:
-        check_samples(sys, t_eval, "t_eval")
+    t_eval = check_t_eval(sys, T, t_eval)
     plan, reason = None, "engine='python-control' was asked for"
     if engine != "python-control":
         try:
@@ -282,7 +286,12 @@ def _compiled_failure(plan, status, message, t_last, fault, U, T, params,
     if status == -4:
         raise SimulationError(_spent("wall-time budget (max_wall_s)", t_last))
     if plan.sampled is not None:
+        from .sampled import PERIOD_SPENT
         Ts = float(plan.sys.dt)
+        if status == PERIOD_SPENT:
+            raise SimulationError(
+                f"sampled plant {plan.plant.name!r}: the integration over the period "
+                f"[{t_last:.6g}, {t_last + Ts:.6g}] s failed ({message})")
         raise SimulationError(
             f"sampled plant {plan.plant.name!r}: the integration over the period "
             f"[{t_last:.6g}, {t_last + Ts:.6g}] s failed ({message}); the closed loop may have "
