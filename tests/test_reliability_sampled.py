@@ -12,6 +12,7 @@ and ``max_period_evaluations`` for each period), so a regression fails in second
 """
 
 import copy
+import re
 import pickle
 import time
 
@@ -175,6 +176,15 @@ CASES = [
     case("inputs-nan-in-adapt", nan_in_adapt, VE,
          r"^inputs: expected finite values; received nan in input 'adapt' at t = 0\.1 s",
          "inputs"),
+    # the paper's example on a grid of a study's size at most (before, 1e8 samples were
+    # allocated for Ts = 1e-8 s, and a denormal period overflowed int())
+    case("paper_example-Ts-grid-too-large", lambda: anc.paper_example(T=1.0, Ts=4e-7), VE,
+         r"^Ts: expected a grid of at most 1000000 points over T = 1 s; received Ts = 4e-07 "
+         r"\(2\.5e\+06 points\)", "Ts"),
+    case("paper_example-Ts-denormal", lambda: anc.paper_example(T=1.0, Ts=1e-320), VE,
+         r"^Ts: expected a grid of at most 1000000 points .*\(inf points\)", "Ts"),
+    case("paper_example-dt-grid-too-large", lambda: anc.paper_example(T=100.0, dt=4e-5), VE,
+         r"^dt: expected a grid of at most 1000000 points over T = 100 s", "dt"),
     # the envelope (30) is the continuous law's
     case("uub_bound-of-a-sampled-controller", uub_of_sampled, VE,
          r"^ctrl: it is sampled at dt = 0\.1 s; the envelope \(30\) is the continuous law's",
@@ -261,3 +271,56 @@ def test_a_sampled_runs_output_times_are_its_first_samples(engine):
     full, _ = run(timepts=t, engine=engine)
     head, _ = run(timepts=t, t_eval=t[:6] + 1e-15, engine=engine)   # round-off is fine
     assert np.array_equal(head.states, full.states[:, :6])
+
+
+def _unstable_f(x):
+    return x
+
+
+UNSTABLE = anc.control_affine_plant(_unstable_f, _G, n=1, name="unst")
+
+
+def _failure(cl, t, U, X0, engine):
+    with pytest.raises(anc.SimulationError) as info:
+        anc.simulate(cl, t, U, X0, engine=engine, domain="ignore", max_evaluations=t.size)
+    return str(info.value)
+
+
+def test_a_diverging_sampled_loop_names_the_signal_on_both_engines():
+    """A period too long for the loop: the signals reach inf, and python-control's
+    resolution of the loop's static signals never settles on a NaN. The diagnosis
+    raised its "algebraic loop detected" (a RuntimeError out of the compiled engine, "the
+    solver failed: algebraic loop detected" on python-control); it names the signal."""
+    hat = anc.HatBasis(-2.0, 2.0, 5)
+    ctrl, cl = anc.create_neural_smc_iosystem(
+        sampled(plant=UNSTABLE, Ts=0.5), [anc.Network(hat, 0, rate=1e3)], None, [[0.5]],
+        [[2.0]], dt=0.5, k=3.0, c=2.0)
+    t = samples(N=40, Ts=0.5)
+    U = np.vstack([np.sin(t), np.cos(t)])
+    X0 = anc.closed_loop_initial_state(cl, [0.1])
+    got = {engine: _failure(cl, t, U, X0, engine) for engine in ("compiled", "python-control")}
+    assert got["compiled"] == got["python-control"], got
+    assert re.match(r"^block 'nsmc', its output function, at t = [0-9.]+ s: 'u\[0\]' is "
+                    r"non-finite", got["compiled"]), got
+
+
+def test_a_state_that_overflows_in_the_update_fails_at_that_sample_on_both_engines():
+    """A finite derivative can still take the state past the largest float in one
+    Euler step. python-control sees the next state at once; the compiled engine checked
+    only the derivative, and failed one sample later, naming another fault."""
+    hat = anc.HatBasis(-2.0, 2.0, 5)
+    ctrl, cl = anc.create_neural_smc_iosystem(
+        sampled(), None, [[anc.Network(hat, 0, theta0=1.0, name="g")]], [[0.5]], [[2.0]],
+        dt=TS, projection=False, modification="none")
+    xc = ctrl.initial_state()
+    xc[ctrl.law.sl_theta] = -np.finfo(float).max           # one step from overflow
+    x = np.array([1e150])
+    dxc, _ = ctrl.law.step(xc, x, np.zeros(2), ctrl.params)
+    assert np.all(np.isfinite(dxc))
+    X0 = np.concatenate([x, xc])
+    t = samples(N=3)
+    got = {engine: _failure(cl, t, np.zeros((2, t.size)), X0, engine)
+           for engine in ("compiled", "python-control")}
+    assert got["compiled"] == got["python-control"], got
+    assert re.match(r"^block 'nsmc', its update function \(the state at the next sample\), "
+                    r"at t = 0 s: 'theta_g\[\d\]' is non-finite", got["compiled"]), got

@@ -99,6 +99,34 @@ def _check(block, what, values, labels, size, t):
                          "loop diverged there, or the block returned it")
 
 
+def _static_io(sys, t, x, u):
+    """``(ulist, ylist)``: the interconnection's signals at ``(t, x, u)``, as python-control
+    resolves them (``_compute_static_io``), but with NaN equal to NaN.
+
+    python-control iterates the blocks' outputs until the inputs stop changing; a NaN
+    never equals itself, so a loop with a NaN signal never settles and it reports an
+    "algebraic loop" instead of the signal. Here the signals settle, and the checks
+    that follow name the first non-finite one.
+    """
+    n_in, n_out = sys.connect_map.shape          # all the blocks' inputs and outputs
+    ulist = sys.input_map @ u
+    ylist = np.zeros(n_out + n_in)
+    for _ in range(len(sys.syslist) + 1):
+        for i, block in enumerate(sys.syslist):
+            s0, i0, o0 = sys.state_offset[i], sys.input_offset[i], sys.output_offset[i]
+            ylist[o0:o0 + block.noutputs] = np.reshape(
+                block._out(t, x[s0:s0 + block.nstates], ulist[i0:i0 + block.ninputs]), -1)
+        ylist[n_out:] = ulist
+        with np.errstate(invalid="ignore", over="ignore"):   # inf * 0 is the NaN sought
+            new = sys.connect_map @ ylist[:n_out] + sys.input_map @ u
+        if np.array_equal(new, ulist, equal_nan=True):
+            break
+        ulist = new
+    else:
+        raise BlockFault(sys.name, "input", t, "the signals do not settle (an algebraic loop)")
+    return ulist, ylist
+
+
 def _fused(sys, t, x, u, params):
     plant, ctrl = sys.plant, sys.ctrl
     n = plant.nstates
@@ -132,13 +160,18 @@ def diagnose(sys, t, x, u, params=None):
             _check(w.name, "output", w._out(t, x, u), w.output_labels, w.noutputs, t)
             _check(w.name, _update_call(w), w._rhs(t, x, u), w.state_labels, w.nstates, t)
             return None
-        ulist, ylist = w._compute_static_io(t, x, u)
-        for i, block in enumerate(w.syslist):
-            s0, i0, o0 = w.state_offset[i], w.input_offset[i], w.output_offset[i]
+        ulist, ylist = _static_io(w, t, x, u)
+        # every block's outputs first: a non-finite input is some block's output, and the
+        # block that made it is the one to name
+        blocks = [(b, w.state_offset[i], w.input_offset[i], w.output_offset[i])
+                  for i, b in enumerate(w.syslist)]
+        for block, s0, i0, o0 in blocks:
             _check(block.name, "output", ylist[o0:o0 + block.noutputs], block.output_labels,
                    block.noutputs, t)
+        for block, s0, i0, o0 in blocks:
             _check(block.name, "input", ulist[i0:i0 + block.ninputs], block.input_labels,
                    block.ninputs, t)
+        for block, s0, i0, o0 in blocks:
             _check(block.name, _update_call(block),
                    block._rhs(t, x[s0:s0 + block.nstates], ulist[i0:i0 + block.ninputs]),
                    block.state_labels, block.nstates, t)

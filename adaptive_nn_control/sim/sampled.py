@@ -82,8 +82,13 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
             break
         if k == N - 1:
             break
-        # 2. the controller one period on
+        # 2. the controller one period on (a finite derivative can still overflow the
+        # state; python-control's check of the next state sees it at this sample)
         sampled_update(S, Ts, x[ctrl], dX[ctrl], xc_next)
+        if not np.all(np.isfinite(xc_next)):
+            status, t_fault = -3, t
+            X_fault[:] = x
+            break
         # 3. the plant over the period, u* held in W.V
         xp[:] = x[plant]
         st = rk.solve(method, held, F, S, P, plant_fn, W, R, t, t + Ts, xp, none, rtol,

@@ -284,6 +284,14 @@ class PaperExample:
         return {"solve_ivp_method": s.pop("method"), "solve_ivp_kwargs": s}
 
 
+def _check_grid(T, dt, argname):
+    """A grid of at most a study's points (``T / dt + 1``), refused before it is allocated."""
+    from .effort import MAX_GRID_POINTS      # the studies' rule (effort imports this module)
+    if T / dt + 1 > MAX_GRID_POINTS:
+        raise ValueError(f"{argname}: expected a grid of at most {MAX_GRID_POINTS} points over "
+                         f"T = {T:g} s; received {argname} = {dt:g} ({T / dt + 1:.3g} points)")
+
+
 def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), Ts=None, **controller_kwargs):
     """The paper's simulation example: plant (47), controller, reference, X0.
 
@@ -333,8 +341,11 @@ def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), Ts=None, **controller_kwargs)
         raise ValueError(f"x0: expected finite values; received {x0_arr.tolist()}")
     plant = paper_plant()
     name = controller_kwargs.pop("name", "nsmc")
-    if Ts is not None:
+    if Ts is None:
+        _check_grid(T, dt, "dt")
+    else:
         Ts = sample_period(Ts, "Ts", continuous=False)
+        _check_grid(T, Ts, "Ts")
         periods = int(round(T / Ts))
         if periods < 1 or not np.isclose(periods * Ts, T, rtol=1e-9, atol=0.0):
             raise ValueError(f"Ts: expected a period that divides T = {T!r} into whole "
