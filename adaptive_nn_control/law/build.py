@@ -428,7 +428,10 @@ class NeuralSMCLaw(Portable):
         and, under ``"kernel"``, the kernel's
         :class:`~adaptive_nn_control.law.kernel.Tunables`. The result is
         cached per params dict (python-control passes the same dict to every
-        call of one simulation), so the hot path pays only an identity check.
+        call of one simulation), so the hot path pays only an identity check;
+        a dict changed in place after it was parsed is therefore not seen
+        again (python-control itself runs on a copy of a block's params made
+        at the start of each run): pass a new dict, ``{**ctrl.params, ...}``.
         """
         cached = self._cache
         if params is cached[0]:

@@ -212,8 +212,8 @@ def check_t_eval(sys, T, t_eval):
     scipy refuse them deep inside). For a sampled-data loop, python-control
     runs the loop at the times of ``t_eval`` from ``X0`` at ``t_eval[0]``:
     they must be the samples from ``T[0]`` on, at least two, spaced by the
-    period, or ``X0`` would silently be placed at another time and the
-    samples between the time points.
+    period; else ``X0`` would silently be placed at another time, or the
+    loop sampled between its time points.
     """
     if t_eval is None:
         return None
@@ -223,8 +223,9 @@ def check_t_eval(sys, T, t_eval):
         raise ValueError("t_eval: expected strictly increasing finite times in a 1-D array; "
                          f"received shape {te.shape}"
                          + (f" from {te[0]:g} to {te[-1]:g}" if te.ndim == 1 and te.size else ""))
-    # a sampled loop's samples may carry the round-off of their spacing
-    tol = 1e-9 * float(sys.dt) if sys.dt and sys.dt is not True else 0.0
+    # a sampled loop's samples may carry round-off, as check_samples allows
+    tol = (1e-9 * float(sys.dt) + 1e-12 * float(np.abs(T).max())
+           if sys.dt and sys.dt is not True else 0.0)
     if te[0] < T[0] - tol or te[-1] > T[-1] + tol:
         raise ValueError(f"t_eval: expected times within the time points [{T[0]:g}, "
                          f"{T[-1]:g}] s, where the inputs are given; received {te[0]:g} to "
