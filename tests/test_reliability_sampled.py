@@ -4,8 +4,9 @@ Rows as in ``test_validation.py``: ``case(id, fn, exc, regex, arg)``; ``fn()`` m
 raise ``exc`` with a message matching ``regex`` that names ``arg``, and from inside the
 package, never from deep inside numpy, scipy or python-control. Behaviour tests
 follow: a period's integration has a budget on both engines, the wall-time budget
-reaches a sampled loop's periods, a rebuilt controller keeps its own bounds, and the
-output times of a sampled loop cannot move X0 or the samples.
+reaches a sampled loop's periods, a rebuilt controller keeps its own bounds, the
+output times of a sampled loop may still be its first samples, and a loop that
+diverges fails on both engines with the same message, naming the signal.
 
 Every simulation has a budget (``max_evaluations``, in periods for a sampled loop,
 and ``max_period_evaluations`` for each period), so a regression fails in seconds.
@@ -223,9 +224,9 @@ def test_a_period_that_crawls_stops_at_its_budget_on_both_engines(engine):
     X0 = anc.closed_loop_initial_state(cl, [0.1])
     t0 = time.perf_counter()
     with pytest.raises(anc.SimulationError,
-                       match=r"sampled plant 'stiff': the integration over the period \[0, 1\] "
-                             r"s failed \(it needed more than 2000 evaluations of the plant's "
-                             r"right-hand side \(max_period_evaluations\)"):
+                       match=r"sampled plant 'stiff': the integration over the period "
+                             r"\[0, 1\] s failed \(it needed more than 2000 evaluations of "
+                             r"the plant's right-hand side \(max_period_evaluations\)"):
         anc.simulate(cl, t, np.zeros((2, t.size)), X0, engine=engine, max_evaluations=10)
     assert time.perf_counter() - t0 < 30.0
     assert sampled().max_period_evaluations == PERIOD_EVALUATIONS
@@ -238,13 +239,15 @@ def _slow_f(x):
 
 def test_the_wall_time_budget_reaches_a_sampled_loops_periods():
     """python-control's run looked at the clock every 256 evaluations: for a sampled
-    loop, 256 periods of the plant's integration (here 6 s, past the run's 100) before max_wall_s was seen."""
+    loop, 256 periods of the plant's integration (here 6 s, past the run's 100) before
+    max_wall_s was seen."""
     slow = anc.control_affine_plant(_slow_f, _G, n=1, name="slow")
     _, cl = loop(plant=sampled(plant=slow))
     t = samples(N=100)
     X0 = anc.closed_loop_initial_state(cl, [0.0])
     t0 = time.perf_counter()
-    with pytest.raises(anc.SimulationError, match=r"wall-time budget \(max_wall_s\) was spent"):
+    with pytest.raises(anc.SimulationError,
+                       match=r"wall-time budget \(max_wall_s\) was spent"):
         anc.simulate(cl, t, np.zeros((2, t.size)), X0, engine="python-control",
                      max_wall_s=0.2, max_evaluations=200)
     assert time.perf_counter() - t0 < 1.5

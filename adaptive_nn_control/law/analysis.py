@@ -380,9 +380,10 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
     _check_ctrl(ctrl)
     law = ctrl.law
     if ctrl.dt:
-        raise ValueError(f"ctrl: it is sampled at dt = {float(ctrl.dt)!r} s; the envelope (30) "
-                         "is the continuous law's, and (29) holds neither for its forward-Euler "
-                         "update nor across the zero-order hold (lyapunov_function gives V)")
+        raise ValueError(f"ctrl: it is sampled at dt = {float(ctrl.dt)!r} s; the envelope "
+                         "(30) is the continuous law's, and (29) holds neither for its "
+                         "forward-Euler update nor across the zero-order hold "
+                         "(lyapunov_function gives V)")
     if law.modification != "sigma":
         raise ValueError(f"ctrl: its modification is {law.modification!r}; the envelope (30) "
                          "is sigma-modification's (lyapunov_function gives V and (29) for "

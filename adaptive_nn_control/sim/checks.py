@@ -220,9 +220,9 @@ def check_t_eval(sys, T, t_eval):
     te = real_array(t_eval, "t_eval", "an array of times")
     if (te.ndim != 1 or te.size < 1 or not np.all(np.isfinite(te))
             or np.any(np.diff(te) <= 0)):
+        span = f" from {te[0]:g} to {te[-1]:g}" if te.ndim == 1 and te.size else ""
         raise ValueError("t_eval: expected strictly increasing finite times in a 1-D array; "
-                         f"received shape {te.shape}"
-                         + (f" from {te[0]:g} to {te[-1]:g}" if te.ndim == 1 and te.size else ""))
+                         f"received shape {te.shape}{span}")
     # a sampled loop's samples may carry round-off, as check_samples allows
     tol = (1e-9 * float(sys.dt) + 1e-12 * float(np.abs(T).max())
            if sys.dt and sys.dt is not True else 0.0)
@@ -233,9 +233,9 @@ def check_t_eval(sys, T, t_eval):
     if sys.dt:
         if te.size < 2 or abs(te[0] - T[0]) > tol:
             raise ValueError(
-                f"t_eval: {sys.name!r} is a sampled-data loop that starts from X0 at its first "
-                f"time: expected the samples from timepts[0] = {T[0]:g} s on, at least two; "
-                f"received {te.size} time(s) from {te[0]:g} s")
+                f"t_eval: {sys.name!r} is a sampled-data loop that starts from X0 at its "
+                f"first time: expected the samples from timepts[0] = {T[0]:g} s on, at least "
+                f"two; received {te.size} time(s) from {te[0]:g} s")
         check_samples(sys, te, "t_eval")
     return te
 
@@ -267,9 +267,10 @@ def check_signals(sys, timepts, inputs, X0, params, solver):
                 f"{list(sys.input_labels)}, one column per time point); received shape "
                 f"{U.shape}")
     if U.size and not np.all(np.isfinite(U)):
-        i, k = np.argwhere(~np.isfinite(U.reshape(-1, T.size)))[0]
-        raise ValueError(f"inputs: expected finite values; received {U.reshape(-1, T.size)[i, k]}"
-                         f" in input {list(sys.input_labels)[i]!r} at t = {T[k]:g} s")
+        rows = U.reshape(-1, T.size)
+        i, k = np.argwhere(~np.isfinite(rows))[0]
+        raise ValueError(f"inputs: expected finite values; received {rows[i, k]} in input "
+                         f"{list(sys.input_labels)[i]!r} at t = {T[k]:g} s")
     X = np.atleast_1d(real_array(X0, "X0", "an array of initial states"))
     if X.shape != (sys.nstates,):
         raise ValueError(f"X0: expected shape ({sys.nstates},) for {sys.name!r} (plant states, "

@@ -224,8 +224,9 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
 
     ``timepts``, ``U`` (inputs x time points), ``X0`` and ``t_eval`` are
     checked already (:func:`~adaptive_nn_control.sim.checks.check_signals`,
-    :func:`~adaptive_nn_control.sim.checks.check_t_eval`). The response is what :func:`control.input_output_response`
-    returns for the same call (its time points, states, outputs and inputs).
+    :func:`~adaptive_nn_control.sim.checks.check_t_eval`). The response is
+    what :func:`control.input_output_response` returns for the same call
+    (its time points, states, outputs and inputs).
     """
     if p.sampled is not None:
         return _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token)

@@ -288,8 +288,9 @@ def _check_grid(T, dt, argname):
     """A grid of at most a study's points (``T / dt + 1``), refused before it is allocated."""
     from .effort import MAX_GRID_POINTS      # the studies' rule (effort imports this module)
     if T / dt + 1 > MAX_GRID_POINTS:
-        raise ValueError(f"{argname}: expected a grid of at most {MAX_GRID_POINTS} points over "
-                         f"T = {T:g} s; received {argname} = {dt:g} ({T / dt + 1:.3g} points)")
+        raise ValueError(f"{argname}: expected a grid of at most {MAX_GRID_POINTS} points "
+                         f"over T = {T:g} s; received {argname} = {dt:g} ({T / dt + 1:.3g} "
+                         "points)")
 
 
 def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), Ts=None, **controller_kwargs):
