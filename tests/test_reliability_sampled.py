@@ -94,38 +94,40 @@ CASES = [
     # -- a sampled plant's solver must be able to integrate one period ------------------
     case("sampled_plant-first_step-over-the-period",
          lambda: sampled_plant_with({"first_step": 0.5}), VE,
-         r"^solver\['first_step'\]: expected at most the sample period dt = 0\.1 s; "
-         r"received 0\.5", "first_step"),
+         r"^solver\['first_step'\]: expected 0 < first_step <= dt = 0\.1 s \(within one "
+         r"period\); received 0\.5", "first_step"),
     case("sampled_plant-min_step-over-the-period",
          lambda: sampled_plant_with({"method": "LSODA", "min_step": 1.0}), VE,
-         r"^solver\['min_step'\]: expected at most the sample period", "min_step"),
+         r"^solver\['min_step'\]: expected 0 < min_step <= dt = 0\.1 s", "min_step"),
     case("sampled_plant-atol-shape", lambda: sampled_plant_with({"atol": [1e-6] * 3}), VE,
-         r"^solver\['atol'\]: expected a number or shape \(2,\) \(one per plant state\); "
-         r"received shape \(3,\)", "atol"),
+         r"^solver\['atol'\]: expected a number or shape \(2,\) \(one per state of the "
+         r"plant\); received shape \(3,\)", "atol"),
     case("sampled_plant-rtol-shape", lambda: sampled_plant_with({"rtol": [[1e-6]]}), VE,
          r"^solver\['rtol'\]: expected a number or shape \(2,\)", "rtol"),
     case("sampled_plant-events", lambda: sampled_plant_with({"events": lambda t, y: y[0]}),
-         VE, r"^solver: expected no 'events' for a sampled plant \(an event would end the "
-             r"period early\)", "events"),
+         VE, r"^solver: expected options for one sample period .*received \['events'\]",
+         "events"),
     case("sampled_plant-vectorized", lambda: sampled_plant_with({"vectorized": True}), VE,
-         r"^solver: expected no 'vectorized' for a sampled plant", "vectorized"),
+         r"^solver: expected options for one sample period .*received \['vectorized'\]",
+         "vectorized"),
     # -- t_eval of a sampled-data loop: samples of the run, from timepts[0] -------------
     case("t_eval-one-sample", lambda: run_with_t_eval([0.0]), VE,
-         r"^t_eval: expected at least 2 finite sample times in a 1-D array \(sampled at "
-         r"dt = 0\.05 s\); received shape \(1,\)", "t_eval"),
+         r"^t_eval: '.*' is a sampled-data loop that starts from X0 at its first time: "
+         r"expected the samples from timepts\[0\] = 0 s on, at least two; received 1 time",
+         "t_eval"),
     case("t_eval-2d", lambda: run_with_t_eval(np.arange(0.0, 0.51, TS)[None, :]), VE,
-         r"^t_eval: expected at least 2 finite sample times in a 1-D array .*received "
+         r"^t_eval: expected strictly increasing finite times in a 1-D array; received "
          r"shape \(1, 11\)", "t_eval"),
     case("t_eval-past-timepts", lambda: run_with_t_eval(np.arange(0.0, 1.0 + TS / 2, TS)),
-         VE, r"^t_eval: expected samples from timepts\[0\] = 0 s to at most timepts\[-1\] = "
-             r"0\.5 s .*; received 0 to 1 s", "t_eval"),
+         VE, r"^t_eval: expected times within the time points \[0, 0\.5\] s, where the "
+             r"inputs are given; received 0 to 1 s", "t_eval"),
     case("t_eval-starts-late", lambda: run_with_t_eval(np.arange(0.2, 0.5 + TS / 2, TS)),
-         VE, r"^t_eval: expected samples from timepts\[0\] = 0 s .*starts at t_eval\[0\] "
-             r"with X0.*; received 0\.2 to 0\.5 s", "t_eval"),
+         VE, r"^t_eval: '.*' is a sampled-data loop that starts from X0 at its first time: "
+             r"expected the samples from timepts\[0\] = 0 s on, .*from 0\.2 s", "t_eval"),
     case("t_eval-half-a-period-off", lambda: run_with_t_eval(np.arange(0.025, 0.5, TS)), VE,
-         r"^t_eval: expected samples from timepts\[0\] = 0 s", "t_eval"),
+         r"^t_eval: '.*' is a sampled-data loop .*from 0\.025 s", "t_eval"),
     case("t_eval-nan", lambda: run_with_t_eval([0.0, np.nan]), VE,
-         r"^t_eval: expected at least 2 finite sample times .* with NaN or inf", "t_eval"),
+         r"^t_eval: expected strictly increasing finite times in a 1-D array", "t_eval"),
     # -- the switch must be driven ------------------------------------------------------
     case("adapt-input-connected-to-nothing", unconnected_switch, VE,
          r"^sys: expected the input 'adapt' of controller 'nsmc' driven by a loop input or "

@@ -379,7 +379,8 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
     Every adaptation rate (networks and psi) must be > 0, since V divides
     by them, and every leakage (each network's sigma and psi's) must be > 0
     for c > 0, with sigma-modification (the envelope (30) is its result;
-    see :func:`lyapunov_function` for 'e' and 'none'). The sliding term must
+    see :func:`lyapunov_function` for 'e' and 'none'), in continuous time
+    (a sampled-data controller, ``dt > 0``, is refused). The sliding term must
     be the paper-exact one, or the smooth variant with its ``residual``
     (from :func:`smooth_residual` of a run), which is added to lambda. With
     per-network leakages ``sigma_i``,

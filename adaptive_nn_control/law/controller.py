@@ -300,8 +300,9 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                              f"params; choose another controller name than {name!r}")
         self.law = law
         # what the constructor was given besides the tunables (in params) and the
-        # networks (in law), so that a controller like this one can be built again
-        self._construction = dict(G_lower=law.G_lower, G_upper=law.G_upper,
+        # networks (in law), so that a controller like this one can be built again:
+        # the checked copies, never the caller's arrays (which the caller may change)
+        self._construction = dict(G_lower=law.G_lower.copy(), G_upper=law.G_upper.copy(),
                                   pairing=_resolved_pairing(law), sliding=sliding, f0=f0,
                                   G0=G0, projection=projection, u_max=u_max,
                                   anti_windup=anti_windup, diagnostics=bool(diagnostics),
