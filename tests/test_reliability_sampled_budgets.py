@@ -290,6 +290,7 @@ def _failure(cl, t, U, X0, engine):
     return str(info.value)
 
 
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")  # the NaN itself
 def test_a_diverging_sampled_loop_names_the_signal_on_both_engines():
     """A period too long for the loop: the signals reach inf, and python-control's
     resolution of the loop's static signals never settles on a NaN. The diagnosis
