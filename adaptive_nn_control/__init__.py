@@ -23,7 +23,7 @@ from .law.networks import Network, fit_weights
 
 # -- plants --------------------------------------------------------------
 from .plants import ControlAffinePlant, control_affine_plant, paper_plant
-from .sim.sampled_plant import SAMPLED_SOLVER, SampledPlant, sampled_plant
+from .sim.sampled_plant import PERIOD_EVALUATIONS, SAMPLED_SOLVER, SampledPlant, sampled_plant
 
 # -- gains and the M-matrix condition ------------------------------------
 from .law.gains import KAPPA, comparison_matrix, find_pairing, m_matrix_margin, sliding_control
@@ -129,8 +129,8 @@ __all__ = [
     # networks
     "Network", "fit_weights",
     # plants
-    "ControlAffinePlant", "control_affine_plant", "paper_plant", "SAMPLED_SOLVER",
-    "SampledPlant", "sampled_plant",
+    "ControlAffinePlant", "control_affine_plant", "paper_plant", "PERIOD_EVALUATIONS",
+    "SAMPLED_SOLVER", "SampledPlant", "sampled_plant",
     # gains
     "KAPPA", "comparison_matrix", "find_pairing", "m_matrix_margin", "sliding_control",
     # fused closed loop
