@@ -1,4 +1,4 @@
-"""The issue-3 plants through the same builder: bounded in the sense of control-law.md."""
+"""The issue-3 plants through the same builder: bounded as the Lyapunov bound (29)-(30) says."""
 
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
