@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out
 
-.PHONY: demo test test-slow bench compare readme clean clean-cache
+.PHONY: demo test test-slow docs bench compare readme clean clean-cache
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,14 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed-test
 	MPLBACKEND=Agg $(PY) -m pytest -q
+
+$(VENV)/.installed-docs: $(VENV)/.installed
+	$(PY) -m pip install --quiet -e '.[docs]'
+	touch $@
+
+# the documentation site, HTML in $(OUT)/docs; every warning is an error
+docs: $(VENV)/.installed-docs
+	MPLBACKEND=Agg $(PY) -m sphinx -W --keep-going -q -b html docs $(OUT)/docs
 
 test-slow: $(VENV)/.installed-test
 	MPLBACKEND=Agg $(PY) -m pytest -q -m slow
@@ -46,4 +54,4 @@ clean-cache:
 	find adaptive_nn_control -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-cache
-	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info
+	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info docs/generated

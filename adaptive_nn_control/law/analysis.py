@@ -103,7 +103,7 @@ def best_weights(ctrl, f, G, lower, upper, num=None):
     theta_star : ndarray, shape (n_theta,)
         Laid out like the controller's theta states.
     psi_star : ndarray, shape (n, n+1)
-        Largest |truth - (nominal + networks at theta*)| on the grid, per
+        Largest ``|truth - (nominal + networks at theta*)|`` on the grid, per
         function (row j, channel m); for a function with no network, the
         nominal model's error.
     """
@@ -353,7 +353,7 @@ def lyapunov_function(ctrl, f, G, lower, upper, params=None, num=None, residual=
 
     With sigma-modification (29) gives the exponential envelope (30), which
     :func:`uub_bound` computes. With e-modification the leakage is scaled
-    by ``|s_j|``: V' < 0 wherever |s| or the weight errors are large, so the
+    by ``|s_j|``: V' < 0 wherever ``|s|`` or the weight errors are large, so the
     trajectories are ultimately bounded, but V' <= -c V + lambda holds with
     no constant c. With no modification (29) reads ``V' <= -s^T K s +
     kappa eps sum psibar*``: s is driven into a ball, but nothing bounds the
@@ -383,7 +383,7 @@ def uub_bound(ctrl, f, G, lower, upper, params=None, num=None, residual=None):
     (a sampled-data controller, ``dt > 0``, is refused). The sliding term must
     be the paper-exact one, or the smooth variant with its ``residual``
     (from :func:`smooth_residual` of a run), which is added to lambda. With
-    per-network leakages ``sigma_i``,
+    per-network leakages ``sigma_i``::
 
         c = min(2 min k, min_i sigma_i Gamma_i, sigma min gamma_psi)
         lambda = kappa eps sum psibar* + residual

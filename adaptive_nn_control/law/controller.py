@@ -206,7 +206,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         lie outside their declared bounds and are clipped; an estimate held
         at its bound is common, e.g. 2 of 4 in the paper's example, so read
         it against a run whose bounds are known to hold: more clipping, with
-        growing psi and |u_s|, points to bounds that are wrong) and, with ``u_max``,
+        growing psi and ``|u_s|``, points to bounds that are wrong) and, with ``u_max``,
         ``aw_hold`` (0 adapting, 1 frozen by the anti-windup). Default True.
     modification : {'sigma', 'e', 'none'}
         The learning modification of (27)-(28). 'sigma' (default, the
