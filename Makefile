@@ -54,4 +54,4 @@ clean-cache:
 	find adaptive_nn_control -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-cache
-	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info docs/generated
+	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info docs/generated docs/gallery docs/_gallery_figures docs/sg_execution_times.rst

@@ -1,4 +1,7 @@
-"""Claim: with its adaptation switch at 0 the controller's weights and bounds stay exactly
+"""Learn, freeze, and a fault while frozen
+=======================================
+
+Claim: with its adaptation switch at 0 the controller's weights and bounds stay exactly
 where they were while eta keeps integrating, and a 30% loss of control effectiveness that
 arrives while learning is frozen raises the tracking error more than tenfold against the
 same controller learning throughout; switched back on, learning brings the error down
@@ -11,7 +14,6 @@ jupytext's percent format, so ``jupytext --to notebook`` opens it as a notebook.
 """
 
 # %%
-import argparse
 
 import matplotlib
 
@@ -21,7 +23,7 @@ import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
 from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
-                                              plain_numbers)
+                                              plain_numbers, run_lab)
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).
 CLAIM = ("with its adaptation switch at 0 the controller's weights and bounds stay exactly "
@@ -189,8 +191,4 @@ def main(fast=False, out="out/examples"):
 
 # %%
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=f"Claim: {CLAIM}")
-    ap.add_argument("--fast", action="store_true", help="a short run (the test suite's)")
-    ap.add_argument("--out", default="out/examples", help="folder for the figure")
-    a = ap.parse_args()
-    main(fast=a.fast, out=a.out)
+    run_lab(main, f"Claim: {CLAIM}")

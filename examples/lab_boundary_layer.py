@@ -1,4 +1,7 @@
-"""Claim: on the paper's example, raising the boundary layer eps from 0.05 to 5 lowers
+"""The boundary layer: eps against chattering and error
+====================================================
+
+Claim: on the paper's example, raising the boundary layer eps from 0.05 to 5 lowers
 chattering monotonically while the RMS tracking error stays within 15% of that of the
 same controller without a sliding term, because the learning networks absorb the
 sliding term's push; with learning frozen the classical trade appears and the error
@@ -12,7 +15,6 @@ a notebook.
 """
 
 # %%
-import argparse
 
 import matplotlib
 
@@ -22,7 +24,7 @@ import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
 from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
-                                              plain_numbers)
+                                              plain_numbers, run_lab)
 from adaptive_nn_control.studies.metrics import tracking_metrics  # noqa: E402
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).
@@ -250,8 +252,4 @@ def main(fast=False, out="out/examples"):
 
 # %%
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=f"Claim: {CLAIM}")
-    ap.add_argument("--fast", action="store_true", help="a short run (the test suite's)")
-    ap.add_argument("--out", default="out/examples", help="folder for the figure")
-    a = ap.parse_args()
-    main(fast=a.fast, out=a.out)
+    run_lab(main, f"Claim: {CLAIM}")

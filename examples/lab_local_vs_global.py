@@ -1,4 +1,7 @@
-"""Claim: trained with the same online gradient law first on region A and then only on
+"""Local against global approximators
+==================================
+
+Claim: trained with the same online gradient law first on region A and then only on
 region B, both approximators learn B, but the local RBF network's error on A grows by
 less than 1% while the global polynomial's grows more than fivefold: local learning does
 not forget, global learning does (temporal crosstalk), the paper's motivation.
@@ -12,7 +15,6 @@ as a notebook.
 """
 
 # %%
-import argparse
 
 import matplotlib
 
@@ -22,7 +24,7 @@ import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
 from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
-                                              plain_numbers)
+                                              plain_numbers, run_lab)
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).
 CLAIM = ("trained with the same online gradient law first on region A and then only on region "
@@ -160,8 +162,4 @@ def main(fast=False, out="out/examples"):
 
 # %%
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=f"Claim: {CLAIM}")
-    ap.add_argument("--fast", action="store_true", help="a short run (the test suite's)")
-    ap.add_argument("--out", default="out/examples", help="folder for the figure")
-    a = ap.parse_args()
-    main(fast=a.fast, out=a.out)
+    run_lab(main, f"Claim: {CLAIM}")

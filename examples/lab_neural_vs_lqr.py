@@ -1,5 +1,8 @@
-"""Claim: on the paper's example, at equal peak |u| LQR designed on the true model
-tracks better than the neural controller while the neural controller tracks better than
+"""The neural controller against LQR at equal effort
+=================================================
+
+Claim: on the paper's example, at equal peak control magnitude LQR designed on the true
+model tracks better than the neural controller while the neural controller tracks better than
 LQR designed on a model 30% off (at equal control energy too), and in both cases LQR's
 runs dominate the neural controller's in chattering and error together.
 
@@ -13,7 +16,6 @@ jupytext's percent format, so ``jupytext --to notebook`` opens it as a notebook.
 """
 
 # %%
-import argparse
 
 import matplotlib
 
@@ -23,12 +25,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import adaptive_nn_control as anc  # noqa: E402
 from adaptive_nn_control.studies.effort import EFFORT_METRICS  # noqa: E402
 from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
-                                              plain_numbers)
+                                              plain_numbers, run_lab)
 from adaptive_nn_control.studies.setups.paper import paper_study  # noqa: E402
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).
-CLAIM = ("on the paper's example, at equal peak |u| LQR designed on the true model tracks "
-         "better than the neural controller while the neural controller tracks better than LQR "
+CLAIM = ("on the paper's example, at equal peak control magnitude LQR designed on the true "
+         "model tracks better than the neural controller while the neural controller tracks "
+         "better than LQR "
          "designed on a model 30% off (at equal control energy too), and in both cases LQR's "
          "runs dominate the neural controller's in chattering and error together.")
 
@@ -74,7 +77,9 @@ def verdicts(table):
 
 # %%
 def main(fast=False, out="out/examples"):
+    """Run the lab; returns the verdicts behind the claim as a plain dict."""
     fast, out = check_lab_args(fast, out)
+    print(f"Claim: {CLAIM}\n")
     st = study(fast)
     table = anc.effort_sweep(st, executor="serial")
     failed = [r["message"] for r in table if not r["success"]]
@@ -116,8 +121,4 @@ def main(fast=False, out="out/examples"):
 
 # %%
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--fast", action="store_true")
-    ap.add_argument("--out", default="out/examples")
-    a = ap.parse_args()
-    main(fast=a.fast, out=a.out)
+    run_lab(main, f"Claim: {CLAIM}")

@@ -1,4 +1,7 @@
-"""Claim: sampled at a period Ts, the paper's controller tracks within 10% of its fastest
+"""How fast must the controller be sampled
+=======================================
+
+Claim: sampled at a period Ts, the paper's controller tracks within 10% of its fastest
 rate's error up to Ts = 5 ms, and the error then grows steeply (at least fivefold before
 the loop is lost); the loop stays bounded up to a largest stable period between 20 and
 100 ms; and faster sampling does not reduce the chattering: at 1 ms the control's total
@@ -10,7 +13,6 @@ in jupytext's percent format, so ``jupytext --to notebook`` opens it as a notebo
 """
 
 # %%
-import argparse
 import warnings
 
 import matplotlib
@@ -21,7 +23,7 @@ import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
 from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
-                                              plain_numbers)
+                                              plain_numbers, run_lab)
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).
 CLAIM = ("sampled at a period Ts, the paper's controller tracks within 10% of its fastest "
@@ -59,7 +61,7 @@ RESOLUTION = 0.002
 #
 # For each period the lab prints the RMS tracking error over the last third,
 # the chattering index (the total variation of u* per second, exact for a
-# held signal) and the peak |u*|, and it reports how far forward Euler's
+# held signal) and the peak `|u*|`, and it reports how far forward Euler's
 # adaptation step is from the exact solution of (27)-(28) over one period
 # with the samples held.
 
@@ -230,8 +232,4 @@ def main(fast=False, out="out/examples"):
 
 # %%
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=f"Claim: {CLAIM}")
-    ap.add_argument("--fast", action="store_true", help="a short run (the test suite's)")
-    ap.add_argument("--out", default="out/examples", help="folder for the figure")
-    a = ap.parse_args()
-    main(fast=a.fast, out=a.out)
+    run_lab(main, f"Claim: {CLAIM}")

@@ -1,7 +1,10 @@
-"""Claim: under a persistent disturbance, with no learning modification (the pure
+"""Learning modifications under a persistent disturbance
+=====================================================
+
+Claim: under a persistent disturbance, with no learning modification (the pure
 gradient) the adaptive bounds psi only grow and are still growing at the end of the run,
 while with sigma-modification (sigma = 0.05) and with e-modification (sigma = 2, scaled by
-|s|) they level off and fall back from their peak, and the weights stay less than half as
+the size of s) they level off and fall back from their peak, and the weights stay less than half as
 far from their priors.
 
 Lab: what drifts without a learning modification, on the paper's plant with a
@@ -12,7 +15,6 @@ notebook.
 """
 
 # %%
-import argparse
 
 import matplotlib
 
@@ -22,13 +24,13 @@ import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
 from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
-                                              plain_numbers)
+                                              plain_numbers, run_lab)
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).
 CLAIM = ("under a persistent disturbance, with no learning modification (the pure gradient) "
          "the adaptive bounds psi only grow and are still growing at the end of the run, while "
          "with sigma-modification (sigma = 0.05) and with e-modification (sigma = 2, scaled by "
-         "|s|) they level off and fall back from their peak, and the weights stay less than "
+         "the size of s) they level off and fall back from their peak, and the weights stay less than "
          "half as far from their priors.")
 
 #: Horizon (s) of each mode. The bounds rise for the first 10-20 s under
@@ -202,8 +204,4 @@ def main(fast=False, out="out/examples"):
 
 # %%
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=f"Claim: {CLAIM}")
-    ap.add_argument("--fast", action="store_true", help="a short run (the test suite's)")
-    ap.add_argument("--out", default="out/examples", help="folder for the figure")
-    a = ap.parse_args()
-    main(fast=a.fast, out=a.out)
+    run_lab(main, f"Claim: {CLAIM}")

@@ -5,11 +5,14 @@
 # control takes a larger share of the control and the sliding mode a smaller one. This
 # lab measures that share, RMS|u_s| / RMS|u_ce| per 10 s window, in the paper's example
 # under the settings that could make it fall, and measures why it does or does not.
-# (A separate leakage for psi and for the weights, "per-network sigma", does not exist
-# in the package yet, so it is not among the settings.)
+# (The per-network leakage, `nsmc_sigma_<network>`, acts on the weights, not on psi,
+# whose leakage is the shared sigma, so it is not among the settings.)
 
 # %%
-"""Claim: in the paper's example the sliding mode's share of the control,
+"""The sliding mode's share of the control
+=======================================
+
+Claim: in the paper's example the sliding mode's share of the control,
 RMS|u_s| / RMS|u_ce|, grows as the networks learn whenever the bounds psi adapt by the
 paper's law (28), whatever sigma, eps, rate or leakage of psi, psi0 or sliding variant
 is tried, because psi only rises; it falls, as section 4 says, only with psi held fixed
@@ -32,17 +35,24 @@ Run ``python examples/lab_sliding_share.py [--fast] [--out DIR]``; ``--fast`` ru
 only the default, the fixed bounds with eps = 20 and both with the networks frozen.
 """
 
-import argparse
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-import adaptive_nn_control as anc  # noqa: E402
+import adaptive_nn_control as anc
+from adaptive_nn_control.studies.labs import run_lab  # noqa: E402
 from adaptive_nn_control.studies.sliding_share import run_study  # noqa: E402
 
-CLAIM = " ".join(__doc__.split("\n\n")[0].split())
+#: The docstring's claim, as a constant: a lab opened as a notebook has no docstring.
+CLAIM = ("Claim: in the paper's example the sliding mode's share of the control, RMS|u_s| / "
+         "RMS|u_ce|, grows as the networks learn whenever the bounds psi adapt by the paper's "
+         'law (28), whatever sigma, eps, rate or leakage of psi, psi0 or sliding variant is '
+         'tried, because psi only rises; it falls, as section 4 says, only with psi held fixed '
+         '(gamma_psi = 0, psi0 > 0) and a boundary layer eps wide enough for tanh(s q / eps) '
+         'to leave saturation as s shrinks, and then because the networks learn: with them '
+         'frozen it stays flat.')
 
 #: The cases drawn in the figure (those the run has).
 SHOWN = ("default", "fixed, eps=20", "fixed, eps=20, frozen", "default, frozen")
@@ -52,8 +62,8 @@ SHOWN = ("default", "fixed, eps=20", "fixed, eps=20, frozen", "default, frozen")
 # ## What sets the share, window by window
 #
 # For each case: the share, psi's multiplier channels (RMS of their norm), the value
-# they relax towards, the |q|-weighted |tanh(s q / eps)|, the fraction of samples with
-# |s q / eps| > 2, and the share the sliding term would need to cancel the networks'
+# they relax towards, the `|q|`-weighted `|tanh(s q / eps)|`, the fraction of samples with
+# `|s q / eps| > 2`, and the share the sliding term would need to cancel the networks'
 # remaining model error exactly (their reconstruction error, relative to u_ce).
 
 # %%
@@ -164,8 +174,4 @@ def main(fast=False, out="out/examples"):
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--fast", action="store_true")
-    ap.add_argument("--out", default="out/examples")
-    a = ap.parse_args()
-    main(fast=a.fast, out=a.out)
+    run_lab(main, f"Claim: {CLAIM}")

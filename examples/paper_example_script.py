@@ -1,4 +1,7 @@
-"""The paper's example, wired by hand with plain python-control.
+"""The paper's example, step by step
+=================================
+
+The paper's example, wired by hand with plain python-control.
 
 This is what a user's own comparison script looks like: build the truth
 plant and the neural sliding-mode controller, connect them by signal name
@@ -6,7 +9,6 @@ with ``ct.interconnect``, simulate with ``ct.input_output_response``, and
 plot. Run it with ``python examples/paper_example_script.py [--fast]``.
 """
 
-import argparse
 
 import control as ct
 import matplotlib
@@ -15,7 +17,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-import adaptive_nn_control as anc  # noqa: E402
+import adaptive_nn_control as anc
+from adaptive_nn_control.studies.labs import run_lab  # noqa: E402
 
 
 def main(fast=False, out="out/examples"):
@@ -53,8 +56,4 @@ def main(fast=False, out="out/examples"):
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--fast", action="store_true", help="8 s instead of 60 s")
-    ap.add_argument("--out", default="out/examples")
-    args = ap.parse_args()
-    main(fast=args.fast, out=args.out)
+    run_lab(main, "The paper's example, step by step")

@@ -1,11 +1,13 @@
-"""A 3 x 3 plant through the same builder: hat-function networks, learning from zero.
+"""A three-state plant of your own
+===============================
+
+A 3 x 3 plant through the same builder: hat-function networks, learning from zero.
 
 The plant is ``xdot = -x + 0.5 sin(roll(x)) + G(x) u`` with a diagonally
 dominant, state-dependent G. The controller knows only elementwise bounds
 on G. Run ``python examples/three_state_plant.py [--fast]``.
 """
 
-import argparse
 
 import control as ct
 import matplotlib
@@ -14,7 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-import adaptive_nn_control as anc  # noqa: E402
+import adaptive_nn_control as anc
+from adaptive_nn_control.studies.labs import run_lab  # noqa: E402
 
 
 def f(x):
@@ -64,8 +67,4 @@ def main(fast=False, out="out/examples"):
 
 
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--fast", action="store_true")
-    ap.add_argument("--out", default="out/examples")
-    args = ap.parse_args()
-    main(fast=args.fast, out=args.out)
+    run_lab(main, 'A three-state plant of your own')

@@ -1,4 +1,7 @@
-"""Claim: on a plant of your own, bounds on G measured over the domain, hat-function
+"""Tuning on your own plant: a worked example
+==========================================
+
+Claim: on a plant of your own, bounds on G measured over the domain, hat-function
 networks on that domain and rates scaled to the channels they learn give a loop whose
 tracking error over the last third is less than a fifth of its error over the first
 third, while bounds that are wrong (a lower bound above the truth) show: the adaptive
@@ -10,7 +13,6 @@ plant that is not in the package. Run ``python examples/tuning_worked_example.py
 """
 
 # %%
-import argparse
 
 import matplotlib
 
@@ -20,7 +22,7 @@ import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
 from adaptive_nn_control.plants.demo import widen_bounds  # noqa: E402
-from adaptive_nn_control.studies.labs import check_lab_args, plain_numbers  # noqa: E402
+from adaptive_nn_control.studies.labs import run_lab, check_lab_args, plain_numbers  # noqa: E402
 
 #: The docstring's claim, without its prefix.
 CLAIM = ("on a plant of your own, bounds on G measured over the domain, hat-function "
@@ -84,7 +86,7 @@ def measured_bounds(margin=0.2, num=41):
 #   and one on x2 per unknown function (summed), so every f_j and g_jk is
 #   learned. Hat functions are a partition of unity, so the weights of the G
 #   networks are projected into the bounds.
-# - Rates: the f networks see `s_j`, the G networks `s_j u_k` with |u| of a
+# - Rates: the f networks see `s_j`, the G networks `s_j u_k` with `|u|` of a
 #   few units here, so their rate is ten times smaller.
 # - eps (the tanh layer of psi's switching) 0.1, sigma 0.01, c = 1, k = 1.
 
@@ -181,8 +183,4 @@ def main(fast=False, out="out/examples"):
 
 # %%
 if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=f"Claim: {CLAIM}")
-    ap.add_argument("--fast", action="store_true", help="a short run (the test suite's)")
-    ap.add_argument("--out", default="out/examples", help="folder for the figure")
-    a = ap.parse_args()
-    main(fast=a.fast, out=a.out)
+    run_lab(main, f"Claim: {CLAIM}")

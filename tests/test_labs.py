@@ -189,7 +189,7 @@ def test_claim_holds_in_the_full_mode(name, tmp_path):
 @pytest.mark.parametrize("name", LABS)
 def test_the_claim_is_one_sentence_at_the_top_of_the_docstring(name):
     module = lab(name)
-    assert " ".join(module.__doc__.split()).startswith("Claim: " + module.CLAIM)
+    assert "Claim: " + module.CLAIM in " ".join(module.__doc__.split())
     assert module.CLAIM == labs.claim_of(module.__doc__)
 
 

@@ -196,7 +196,8 @@ def test_cases_pickle():
 def test_lab_claim_is_its_docstring_first_paragraph(lab_fast):
     lab, _, _ = lab_fast
     assert lab.CLAIM.startswith("Claim: ")
-    assert lab.CLAIM == " ".join(lab.__doc__.split("\n\n")[0].split())
+    from adaptive_nn_control.studies.labs import claim_of
+    assert lab.CLAIM == "Claim: " + claim_of(lab.__doc__)
 
 
 def test_lab_fast_mode_holds_its_claim(lab_fast):

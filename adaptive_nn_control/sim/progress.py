@@ -7,12 +7,18 @@ token of :func:`watching`), moves a :mod:`tqdm` bar and says whether the
 wall-time budget is spent.
 """
 
+import importlib.util
 import itertools
 import sys
 import time
 from contextlib import contextmanager
 
-from tqdm.auto import tqdm
+# tqdm's notebook bars need ipywidgets; without it tqdm.auto warns on import in a
+# notebook, so the plain bar is taken there
+if importlib.util.find_spec("ipywidgets") is not None:
+    from tqdm.auto import tqdm
+else:
+    from tqdm.std import tqdm
 
 __all__ = ["Watch", "watching", "report"]
 

@@ -10,20 +10,30 @@ numbers cannot drift apart unnoticed.
   it equal to the lab's ``CLAIM``, which the lab prints; a constant, since
   a lab opened as a notebook has no module docstring);
 - :func:`check_lab_args` checks the ``fast`` and ``out`` arguments of a
-  lab's ``main``;
+  lab's ``main``, and :func:`run_lab` runs it from a command line, a
+  notebook or the documentation's gallery;
 - :func:`format_table` lays out columns of numbers as a plain-text table;
 - :func:`plain_numbers` turns a lab's results into JSON-ready floats and
   lists, refusing NaN and inf.
 """
 
+import argparse
 import math
 import numbers
 import os
 import re
+import sys
 
 import numpy as np
 
-__all__ = ["claim_of", "check_lab_args", "format_table", "plain_numbers"]
+__all__ = ["claim_of", "check_lab_args", "run_lab", "format_table", "plain_numbers",
+           "FAST_ENV", "OUT_ENV"]
+
+#: Environment variables a lab reads where its command line is not its own (a
+#: notebook's kernel, the documentation's gallery): "1" for the fast mode, and the
+#: folder of its figures.
+FAST_ENV = "ADAPTIVE_NN_CONTROL_FAST"
+OUT_ENV = "ADAPTIVE_NN_CONTROL_OUT"
 
 #: How a lab's docstring begins.
 CLAIM_PREFIX = "Claim: "
@@ -37,14 +47,22 @@ def _shown(value, limit=80):
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
+def _is_title(paragraph):
+    """Whether a paragraph is a reST title: one line over an underline of = or -."""
+    lines = paragraph.strip().splitlines()
+    return (len(lines) == 2 and len(lines[1]) >= len(lines[0].rstrip())
+            and set(lines[1].strip()) <= {"=", "-"} and lines[1].strip() != "")
+
+
 def claim_of(doc):
     """The claim of a lab: the first paragraph of its docstring, after ``"Claim: "``.
 
     Parameters
     ----------
     doc : str
-        The lab's module docstring. Its first paragraph must start with
-        ``"Claim: "`` and be one sentence, ending with a full stop.
+        The lab's module docstring. Its first paragraph (after a reST title,
+        if it has one, for the gallery) must start with ``"Claim: "`` and be
+        one sentence, ending with a full stop.
 
     Returns
     -------
@@ -62,7 +80,10 @@ def claim_of(doc):
     """
     if not isinstance(doc, str):
         raise TypeError(f"doc: expected a lab's docstring (a str); received {_shown(doc)}")
-    first = " ".join(doc.strip().split("\n\n")[0].split())
+    paragraphs = doc.strip().split("\n\n")
+    if _is_title(paragraphs[0]) and len(paragraphs) > 1:      # a gallery page's title
+        paragraphs = paragraphs[1:]
+    first = " ".join(paragraphs[0].split())
     if not first.startswith(CLAIM_PREFIX):
         raise ValueError(f"doc: expected a first paragraph starting with {CLAIM_PREFIX!r}; "
                          f"received {_shown(first)}")
@@ -114,6 +135,29 @@ def _cell(name, value, spec):
         raise TypeError(f"columns: expected numbers or str in column {name!r}; received "
                         f"{_shown(value)}")
     return format(value, spec)
+
+
+def run_lab(main, description, argv=None):
+    """Run a lab's ``main(fast, out)`` from its command line, a notebook or the gallery.
+
+    On a command line: ``--fast`` (the test suite's short run) and ``--out
+    DIR`` (the folder of the figures, default ``out/examples``), parsed
+    strictly. In a notebook's kernel or the documentation's gallery the
+    command line belongs to them: unknown arguments are ignored there, and
+    the environment variables :data:`FAST_ENV` (``"1"``) and :data:`OUT_ENV`
+    make the same choices.
+
+    Returns what ``main`` returns (the lab's numbers).
+    """
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--fast", action="store_true", help="a short run (the test suite's)")
+    ap.add_argument("--out", default=None, help="folder for the figures")
+    args = sys.argv[1:] if argv is None else list(argv)
+    hosted = FAST_ENV in os.environ or OUT_ENV in os.environ or "ipykernel" in sys.modules
+    parsed = ap.parse_known_args(args)[0] if hosted else ap.parse_args(args)
+    fast = parsed.fast or os.environ.get(FAST_ENV, "") == "1"
+    out = parsed.out or os.environ.get(OUT_ENV) or "out/examples"
+    return main(fast=fast, out=out)
 
 
 def format_table(columns, formats=None):
