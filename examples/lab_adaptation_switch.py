@@ -46,7 +46,8 @@ FACTOR, MARGIN = 0.7, (0.35, 0.2)
 RATE, EVALUATIONS_PER_SECOND = 50, 40_000
 
 # %% [markdown]
-# ## The switch
+# The switch
+# ----------
 #
 # With `adapt_input=True` the controller has one more input, `adapt`: the
 # updates of the weights theta (27) and the bounds psi (28) are multiplied by
@@ -115,7 +116,8 @@ def measure(s, ctrl, t, X, e):
 
 
 # %% [markdown]
-# ## What the numbers show
+# What the numbers show
+# ---------------------
 #
 # - Frozen, theta and psi do not move at all (the change is exactly 0), and
 #   eta goes on integrating the error.

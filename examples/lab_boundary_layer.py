@@ -47,7 +47,8 @@ EVALUATIONS_PER_SECOND = 4000
 SATURATED = 3.0
 
 # %% [markdown]
-# ## What eps does in this law
+# What eps does in this law
+# -------------------------
 #
 # The sliding term (33)-(34) is `u_s[p(k)] = -sgn(s_k) sgn(g_k,p(k)) (M^-1 w)_k`
 # with `w_j = sum_m psi_jm |tanh(s_j q_m / eps)| |q_m|` and `q = (1, u_ce)`.
@@ -145,7 +146,8 @@ def frozen(ctrl):
 
 
 # %% [markdown]
-# ## Why the error is flat
+# Why the error is flat
+# ---------------------
 #
 # The table answers the hypotheses one by one:
 #

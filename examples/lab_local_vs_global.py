@@ -46,7 +46,8 @@ SEED = 2026
 GRID = np.linspace(-7.0, 7.0, 561)
 
 # %% [markdown]
-# ## Set-up
+# Set-up
+# ------
 #
 # The target is `y(z) = sin(1.2 z) + 0.1 z^2`. Each approximator is
 # `theta^T xi(z)`: 33 Gaussian RBFs on a grid over [-8, 8] (local: each feature
@@ -97,7 +98,8 @@ def learn(basis, steps):
 
 
 # %% [markdown]
-# ## What the numbers show
+# What the numbers show
+# ---------------------
 #
 # Both approximators learn B: their error on B falls more than fivefold in the
 # second phase. The RBF network's error on A barely moves while it learns B (by

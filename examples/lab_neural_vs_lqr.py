@@ -42,7 +42,8 @@ SCENARIOS = ("truth-known", "model-mismatch")
 CONTROLLERS = ("neural", "lqr")
 
 # %% [markdown]
-# ## Set-up
+# Set-up
+# ------
 #
 # The paper's plant and reference, in two of the comparison's scenarios: LQR
 # (with model-inverting feedforward and integral action) designed on the true
@@ -73,7 +74,8 @@ def verdicts(table):
 
 
 # %% [markdown]
-# ## The fronts and the verdict
+# The fronts and the verdict
+# --------------------------
 
 # %%
 def main(fast=False, out="out/examples"):

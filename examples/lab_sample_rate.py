@@ -43,7 +43,8 @@ PERIODS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.04, 0.06, 0.08, 0.1)
 RESOLUTION = 0.002
 
 # %% [markdown]
-# ## The sampled-data loop
+# The sampled-data loop
+# ---------------------
 #
 # `anc.paper_example(Ts=...)` builds the paper's example as a computer would
 # run it: the plant sampled by `anc.sampled_plant` (integrated over each
@@ -118,7 +119,8 @@ def euler_step_gap(Ts):
 
 
 # %% [markdown]
-# ## What the numbers show
+# What the numbers show
+# ---------------------
 #
 # - Up to a few milliseconds the sampled loop is the continuous one: the
 #   error is within 10% of the fastest rate's (the convergence test of the

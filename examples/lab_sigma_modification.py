@@ -50,7 +50,8 @@ GAMMA_PSI = ((0.5, 1e-4, 1e-4), (0.5, 1e-4, 1e-4))
 EVALUATIONS_PER_SECOND = 3000
 
 # %% [markdown]
-# ## The law without and with leakage
+# The law without and with leakage
+# --------------------------------
 #
 # The adaptive bounds follow (28), `psi' = gamma_psi (s q tanh(s q / eps) -
 # l_j sigma (psi - psi0))`, where the learning modification sets `l_j`: 1 for
@@ -120,7 +121,8 @@ def measure(ctrl, resp):
 
 
 # %% [markdown]
-# ## What the numbers show
+# What the numbers show
+# ---------------------
 #
 # - With no modification, `|psi|` ends at its peak (it has fallen by nothing)
 #   and grew over the last third of the run; nothing in the law ever lowers

@@ -59,7 +59,8 @@ SHOWN = ("default", "fixed, eps=20", "fixed, eps=20, frozen", "default, frozen")
 
 
 # %% [markdown]
-# ## What sets the share, window by window
+# What sets the share, window by window
+# -------------------------------------
 #
 # For each case: the share, psi's multiplier channels (RMS of their norm), the value
 # they relax towards, the `|q|`-weighted `|tanh(s q / eps)|`, the fraction of samples with
@@ -95,7 +96,8 @@ def print_mechanism(case):
 
 
 # %% [markdown]
-# ## The claim, checked against the run's own numbers
+# The claim, checked against the run's own numbers
+# ------------------------------------------------
 
 # %%
 def check_claim(result):
@@ -132,7 +134,8 @@ def check_claim(result):
 
 
 # %% [markdown]
-# ## The figure
+# The figure
+# ----------
 
 # %%
 def plot(result, out):
@@ -157,7 +160,8 @@ def plot(result, out):
 
 
 # %% [markdown]
-# ## Run it
+# Run it
+# ------
 
 # %%
 def main(fast=False, out="out/examples"):

@@ -39,7 +39,8 @@ SETTINGS = {"full": {"T": 60.0}, "fast": {"T": 30.0}}
 DOMAIN = (-4.0, 4.0)
 
 # %% [markdown]
-# ## Step 0: the plant
+# Step 0: the plant
+# -----------------
 #
 # Two rooms, temperatures x1 and x2 (deviations from ambient), heat loss to
 # outside and between the rooms, and a heater per room whose effectiveness
@@ -65,7 +66,8 @@ def the_plant():
 
 
 # %% [markdown]
-# ## Step 1: bounds on G, and the M-matrix condition
+# Step 1: bounds on G, and the M-matrix condition
+# -----------------------------------------------
 #
 # Sample G over the domain, take each entry's range and widen it by a margin
 # (here 20%) for what the model does not know. The bounds must pass the
@@ -80,7 +82,8 @@ def measured_bounds(margin=0.2, num=41):
 
 
 # %% [markdown]
-# ## Step 2: bases, rates, eps, sigma, c and k
+# Step 2: bases, rates, eps, sigma, c and k
+# -----------------------------------------
 #
 # - Bases: hat functions on the domain, 9 knots per state; a network on x1
 #   and one on x2 per unknown function (summed), so every f_j and g_jk is
@@ -133,7 +136,8 @@ def run(L, U, T):
 
 
 # %% [markdown]
-# ## Step 3: read the diagnostics, and what wrong bounds look like
+# Step 3: read the diagnostics, and what wrong bounds look like
+# -------------------------------------------------------------
 #
 # The controller's outputs `G_clipped` (how many entries of the raw estimate
 # of G are held at a bound), `domain_excess` (how far the state is outside
