@@ -29,17 +29,28 @@ def test_every_public_name_is_in_the_api_reference():
         assert not callable(obj) or isinstance(obj, dict), name
 
 
-def test_no_file_of_the_project_points_outside_it():
-    """Users never see the design notes the developers read: nothing may refer to them."""
-    bad = []
+def _project_files():
+    """The project's own text files (sources, tests, examples, docs), not what tools make."""
+    skip = {".venv", ".git", "out", "build", "__pycache__", "generated", "gallery"}
     for path in ROOT.rglob("*"):
-        if (not path.is_file() or any(part in {".venv", ".git", "out", "build"} or
-                                      part.startswith(".") or part.endswith(".egg-info")
-                                      or part in {"__pycache__", "generated"}
-                                      for part in path.relative_to(ROOT).parts)
-                or path.suffix not in {".py", ".md", ".rst", ".toml", ".txt", ".cfg", ""}):
-            continue
-        text = path.read_text(errors="ignore")
-        if re.search(r"\.\./shared|shared/(design|paper)", text):
-            bad.append(str(path.relative_to(ROOT)))
+        parts = path.relative_to(ROOT).parts
+        if (path.is_file() and path.suffix in {".py", ".md", ".rst", ".toml", ".txt", ".cfg"}
+                and not any(p in skip or p.startswith(".") or p.endswith(".egg-info")
+                            for p in parts)):
+            yield path
+
+
+def test_every_document_the_project_names_by_path_is_in_the_project():
+    """A user has the project and nothing else: every Markdown file a source, test, example
+    or page names by its path exists in the project, and no such path leaves it."""
+    root = ROOT.resolve()
+    bad = []
+    for path in _project_files():
+        for ref in re.findall(r"[\w./-]*/[\w.-]*\.md\b", path.read_text(errors="ignore")):
+            if pathlib.PurePosixPath(ref).name.startswith("."):
+                continue                                  # an extension, as in '.csv/.md'
+            found = [c for c in ((ROOT / ref).resolve(), (path.parent / ref).resolve())
+                     if c.is_file() and root in c.parents]
+            if not found:
+                bad.append(f"{path.relative_to(ROOT)}: {ref}")
     assert not bad, bad
