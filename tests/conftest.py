@@ -128,3 +128,31 @@ def check_raised_by_the_package(make, arg, test_file, *args, kinds=(ValueError, 
     for text in foreign:
         assert text not in str(caught), f"a message from deep inside leaked through: {caught}"
     return caught
+
+
+# -- tables of bad inputs ---------------------------------------------------------------
+
+def case(id, fn, exc, regex, arg):
+    """One row of a table of bad inputs: ``fn()`` must raise ``exc`` matching ``regex``,
+    naming ``arg``."""
+    return pytest.param(fn, exc, regex, arg, id=id)
+
+
+def bad_input_tests(cases, test_file):
+    """The two tests every table of bad inputs gets, for its module to take as its own::
+
+        test_bad_input_gets_a_specific_message, \\
+            test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
+    """
+    @pytest.mark.parametrize("make, exc, regex, arg", cases)
+    def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
+        check_specific_message(make, exc, regex, arg)
+
+    @pytest.mark.parametrize("make, exc, regex, arg", cases)
+    def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
+        """A plain ValueError/TypeError raised by the package's own code, naming the
+        argument, with no message from deep inside numpy or scipy."""
+        check_raised_by_the_package(make, arg, test_file)
+
+    return test_bad_input_gets_a_specific_message, \
+        test_bad_input_never_escapes_from_numpy_or_scipy

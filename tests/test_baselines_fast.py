@@ -24,7 +24,7 @@ import adaptive_nn_control as anc
 from adaptive_nn_control.studies import _lqr_law, compare
 from adaptive_nn_control.studies.setups import paper as paper_setup
 
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
 #: The comparison's LQR weights (setups.paper.paper_controller_specs).
 W = dict(Q=[400.0, 400.0], Qi=[400.0, 400.0], R=[1 / 900, 1 / 900])
@@ -317,11 +317,6 @@ def test_the_blocks_pickle_and_copy_without_their_last_evaluation():
 
 # -- bad input and failing runs -------------------------------------------------------------
 
-def case(id, fn, exc, regex, arg):
-    """One row: ``fn()`` must raise ``exc`` matching ``regex``, naming ``arg``."""
-    return pytest.param(fn, exc, regex, arg, id=id)
-
-
 VE = ValueError
 
 
@@ -358,14 +353,8 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", BAD)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", BAD)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(BAD, __file__)
 
 
 def test_a_run_through_a_singular_model_says_when_where_and_why():

@@ -23,7 +23,7 @@ import pytest
 import adaptive_nn_control as anc
 from adaptive_nn_control.studies import labs
 
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
 EXAMPLES = pathlib.Path(__file__).parent.parent / "examples"
 LABS = ("lab_boundary_layer", "lab_sigma_modification", "lab_local_vs_global",
@@ -294,11 +294,6 @@ def test_the_residual_and_push_add_up_to_ds_dt():
 
 # -- bad inputs of the labs' helpers -------------------------------------------------------
 
-def case(id, fn, exc, regex, arg):
-    """One row: ``fn()`` must raise ``exc`` matching ``regex``, naming ``arg``."""
-    return pytest.param(fn, exc, regex, arg, id=id)
-
-
 VE, TE = ValueError, TypeError
 
 CASES = [
@@ -357,15 +352,8 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    """A plain ValueError/TypeError raised by the package's own code."""
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
 
 
 def test_the_helpers_do_not_change_what_they_are_given():

@@ -16,7 +16,7 @@ import pytest
 import adaptive_nn_control as anc
 from adaptive_nn_control.bases import HatBasis
 
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
 VE, TE = ValueError, TypeError
 BUDGET = 20_000
@@ -46,10 +46,6 @@ def sim1(sys=None, X0=None, T=1.0, **kw):
 
 def _assign(mapping, key, value):
     mapping[key] = value
-
-
-def case(id, fn, exc, regex, arg):
-    return pytest.param(fn, exc, regex, arg, id=id)
 
 
 def _with_psi(value):
@@ -171,14 +167,8 @@ def test_the_table_is_large_and_distinct():
     assert len(ids) == len(set(ids)) and len(ids) >= 35
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
 
 
 # -- behaviour -----------------------------------------------------------------------

@@ -21,13 +21,8 @@ from adaptive_nn_control.bases import (Basis, FunctionBasis, GaussianRBF, HatBas
                                        TensorProductBasis)
 from adaptive_nn_control.bases import base, claims
 
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
-
-
-def case(id, fn, exc, regex, arg):
-    """One row: ``fn()`` must raise ``exc`` matching ``regex``, naming ``arg``."""
-    return pytest.param(fn, exc, regex, arg, id=id)
 
 
 VE, TE = ValueError, TypeError
@@ -242,15 +237,8 @@ def test_the_table_is_large_and_distinct():
     assert len(set(ids)) == len(ids), sorted({i for i in ids if ids.count(i) > 1})
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    """A plain ValueError/TypeError raised by our own code (or by Python's call check)."""
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
 
 
 # -- sizes are refused before anything is allocated ---------------------------------------

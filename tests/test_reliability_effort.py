@@ -20,7 +20,7 @@ from adaptive_nn_control.bases import HatBasis
 from adaptive_nn_control.studies import setups
 from adaptive_nn_control.studies.compare_command import compare_main
 
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
 VE, TE = ValueError, TypeError
 BUDGET = 20_000
@@ -95,10 +95,6 @@ def _smooth():
 SMOOTH = _smooth()
 PSI, UCE = np.ones((2, 5)), np.ones((1, 5))
 A, B = anc.Front("a", [1.0, 2.0], [2.0, 1.0]), anc.Front("b", [1.0, 2.0], [3.0, 1.5])
-
-
-def case(id, fn, exc, regex, arg):
-    return pytest.param(fn, exc, regex, arg, id=id)
 
 
 CASES = [
@@ -236,14 +232,8 @@ def test_the_table_is_large_and_distinct():
     assert len(ids) == len(set(ids)) and len(ids) >= 40
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
 
 
 # -- behaviour -----------------------------------------------------------------------

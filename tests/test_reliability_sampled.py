@@ -33,7 +33,7 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
 TS = 0.05
 
@@ -81,11 +81,6 @@ def uub_of_sampled():
     ctrl = sampled_loop()[0]
     return anc.uub_bound(ctrl, lambda x: -0.7 * x, lambda x: np.array([[1.3]]), [-2.0],
                          [2.0])
-
-
-def case(id, fn, exc, regex, arg):
-    """One row: ``fn()`` must raise ``exc`` matching ``regex``, naming ``arg``."""
-    return pytest.param(fn, exc, regex, arg, id=id)
 
 
 VE, TE = ValueError, TypeError
@@ -149,15 +144,8 @@ def test_the_table_is_distinct():
     assert len(set(ids)) == len(ids) == 15
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    """A plain ValueError/TypeError raised by our own code, naming the argument."""
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
 
 
 # ---------------------------------------------------------------------------

@@ -23,7 +23,7 @@ import pytest
 import adaptive_nn_control as anc
 from adaptive_nn_control.sim.sampled_plant import PERIOD_EVALUATIONS
 
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
 VE, TE = ValueError, TypeError
 TS = 0.1
@@ -95,10 +95,6 @@ def uub_of_sampled():
     ctrl = anc.NeuralSMCController(sampled(), [anc.Network(hat, 0)], None, [[0.5]], [[2.0]],
                                    dt=TS)
     return anc.uub_bound(ctrl, _f, _G, [-2.0], [2.0])
-
-
-def case(id, fn, exc, regex, arg):
-    return pytest.param(fn, exc, regex, arg, id=id)
 
 
 CASES = [
@@ -199,14 +195,8 @@ def test_the_table_is_large_and_its_ids_unique():
     assert len(ids) == len(set(ids)) and len(ids) >= 20
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
 
 
 # -- behaviour -----------------------------------------------------------------------

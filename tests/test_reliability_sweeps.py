@@ -30,7 +30,7 @@ from adaptive_nn_control.studies.setups.paper import paper_scenarios
 from adaptive_nn_control.studies.paper_sweep import (EVALUATIONS_PER_SECOND, MIN_EVALUATIONS,
                                                      evaluation_budget)
 
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
 #: Generous for a run that returns at once, even on a loaded machine; short for a hang.
 BUDGET_S = 2.0
@@ -94,11 +94,6 @@ def unsendable(x):
 
 
 # -- the table of bad inputs (as tests/test_validation.py) ---------------------------
-
-def case(id, fn, exc, regex, arg):
-    """One row: ``fn()`` must raise ``exc`` matching ``regex``, naming ``arg``."""
-    return pytest.param(fn, exc, regex, arg, id=id)
-
 
 VE, TE = ValueError, TypeError
 
@@ -167,15 +162,8 @@ def test_the_table_is_distinct():
     assert len(ids) >= 10 and len(set(ids)) == len(ids)
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    """A plain ValueError/TypeError raised by our own code."""
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
 
 
 # -- a sweep survives hanging and dying runs -------------------------------------------

@@ -24,7 +24,7 @@ from adaptive_nn_control.studies.setups import STUDIES, rigid_body as rb, short_
 from adaptive_nn_control.studies.setups.common import LEVELS, QUICK_LEVELS
 from adaptive_nn_control.studies.setups.paper import paper_controller_specs
 
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
 SCENARIOS = ["truth-known", "model-mismatch", "effectiveness-loss", "wide-range"]
 
@@ -245,11 +245,6 @@ def test_quick_sweep_fronts_are_not_empty_and_verdicts_are_sentences(quick_table
 
 # -- bad arguments: one row each ------------------------------------------------------------
 
-def case(id, fn, exc, regex, arg):
-    """One row: ``fn()`` must raise ``exc`` matching ``regex``, naming ``arg``."""
-    return pytest.param(fn, exc, regex, arg, id=id)
-
-
 VE, TE = ValueError, TypeError
 
 
@@ -357,15 +352,8 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    """A plain ValueError/TypeError raised by our own code (or by Python's call check)."""
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
 
 
 def test_bad_inputs_are_not_mutated():

@@ -21,7 +21,7 @@ from adaptive_nn_control.studies import share as sh
 from adaptive_nn_control.studies import sliding_share as ss
 from adaptive_nn_control.studies.reproduce import reproduce, summarize
 
-from conftest import check_raised_by_the_package, check_specific_message
+from conftest import bad_input_tests, case
 
 ROOT = pathlib.Path(__file__).parent.parent
 COMMITTED = ROOT / "docs" / "results" / "sliding_share.json"
@@ -319,11 +319,6 @@ def test_command_writes_the_json(tmp_path, monkeypatch):
 
 # -- bad input: a specific message naming the argument ---------------------------------
 
-def case(id, fn, exc, regex, arg):
-    """One row: ``fn()`` must raise ``exc`` matching ``regex``, naming ``arg``."""
-    return pytest.param(fn, exc, regex, arg, id=id)
-
-
 VE, TE = ValueError, TypeError
 _T = np.linspace(0.0, 20.0, 201)
 _U = np.ones((2, _T.size))
@@ -383,12 +378,5 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_gets_a_specific_message(make, exc, regex, arg):
-    check_specific_message(make, exc, regex, arg)
-
-
-@pytest.mark.parametrize("make, exc, regex, arg", CASES)
-def test_bad_input_never_escapes_from_numpy_or_scipy(make, exc, regex, arg):
-    """A plain ValueError/TypeError raised by our own code (or by Python's call check)."""
-    check_raised_by_the_package(make, arg, __file__)
+test_bad_input_gets_a_specific_message, \
+    test_bad_input_never_escapes_from_numpy_or_scipy = bad_input_tests(CASES, __file__)
