@@ -39,7 +39,7 @@ bench: $(VENV)/.installed
 	MPLBACKEND=Agg $(PY) -m adaptive_nn_control bench --json docs/results/bench.json
 
 # the effort-matched comparison of every study (about 10 minutes on 2 cores),
-# its compact result committed in docs/results/, then the README's tables from it
+# its compact result committed in docs/results/, then the generated tables from it
 compare: $(VENV)/.installed
 	MPLBACKEND=Agg $(PY) -m adaptive_nn_control compare --out $(OUT)/compare \
 		--json docs/results/compare.json
@@ -51,7 +51,7 @@ readme: $(VENV)/.installed
 # numba keys a cached function on its own file only: after editing the kernel,
 # drop the compiled code so nothing stale is loaded
 clean-cache:
-	find adaptive_nn_control -name '*.nbi' -delete -o -name '*.nbc' -delete
+	find src/adaptive_nn_control -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-cache
-	rm -rf $(VENV) $(OUT) .pytest_cache build *.egg-info docs/generated docs/gallery docs/_gallery_figures docs/sg_execution_times.rst
+	rm -rf $(VENV) $(OUT) .pytest_cache build src/*.egg-info docs/generated docs/gallery docs/_gallery_figures docs/sg_execution_times.rst

@@ -54,3 +54,22 @@ def test_every_document_the_project_names_by_path_is_in_the_project():
             if not found:
                 bad.append(f"{path.relative_to(ROOT)}: {ref}")
     assert not bad, bad
+
+
+def test_the_law_points_to_the_theory_page_and_its_sections_exist():
+    """The law's modules send the reader to the theory page (not to notes outside the
+    project), and every section they name by its title is a heading of that page."""
+    law = ROOT / "src" / "adaptive_nn_control" / "law"
+    for name in ("gains", "analysis", "kernel", "networks", "controller", "build"):
+        assert "docs/theory.md" in (law / f"{name}.py").read_text(), name
+    named = 0
+    for path in (ROOT / "src").rglob("*.py"):
+        text = path.read_text()
+        for page, title in re.findall(r"``docs/(\w+)\.md``, \"([^\"]+)\"", text):
+            title = " ".join(title.split())
+            headings = [" ".join(h.split()) for h in
+                        re.findall(r"^#+ (.+)$", (ROOT / "docs" / f"{page}.md").read_text(),
+                                   re.M)]
+            assert any(h.startswith(title) for h in headings), (path.name, page, title)
+            named += 1
+    assert named >= 4                         # gains, analysis, networks, build name one

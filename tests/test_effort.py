@@ -12,12 +12,12 @@ from adaptive_nn_control.studies.compare import run_one
 from adaptive_nn_control.studies.pareto import TIE
 from adaptive_nn_control.studies.setups.paper import paper_study
 
-README = pathlib.Path(__file__).parent.parent / "README.md"
+PAGE = pathlib.Path(__file__).parent.parent / "docs" / "comparisons.md"
 
 
-def _readme_example():
-    """The README's effort-matched example on a plant of the user's own (run as written)."""
-    text = README.read_text()
+def _page_example():
+    """The comparisons page's effort-matched example on a plant of the user's own (run as written)."""
+    text = PAGE.read_text()
     code = text.split("<!-- effort example -->", 1)[1]
     return re.search(r"```python\n(.*?)```", code, re.S).group(1)
 
@@ -25,11 +25,11 @@ def _readme_example():
 @pytest.fixture(scope="module")
 def own_study():
     scope = {}
-    exec(compile(_readme_example(), "README.md", "exec"), scope)
+    exec(compile(_page_example(), "docs/comparisons.md", "exec"), scope)
     return scope["study"], scope["table"]
 
 
-def test_readme_example_runs_every_run(own_study):
+def test_page_example_runs_every_run(own_study):
     study, table = own_study
     levels = {s.label: s.sweep_levels for s in study.controllers}
     assert [(r["controller"], r["level"]) for r in table] == \
@@ -70,7 +70,7 @@ def _check_at_unseen_tunings(study, table, scenario, effort, rival="lqr"):
 
 @pytest.mark.parametrize("effort", ["control_energy", "peak_control", "chattering_index"])
 def test_the_verdict_holds_at_tunings_it_has_not_seen(own_study, effort):
-    """On the README's plant outside the package."""
+    """On the comparisons page's plant outside the package."""
     study, table = own_study
     _check_at_unseen_tunings(study, table, "model-mismatch", effort)
 
@@ -85,7 +85,7 @@ def paper_mismatch():
 
 @pytest.mark.parametrize("effort", ["control_energy", "peak_control"])
 def test_the_papers_verdict_holds_at_tunings_it_has_not_seen(paper_mismatch, effort):
-    """On the paper's plant under model mismatch, the verdict the README reports."""
+    """On the paper's plant under model mismatch, the verdict the comparisons page reports."""
     study, table = paper_mismatch
     _check_at_unseen_tunings(study, table, "model-mismatch", effort)
 

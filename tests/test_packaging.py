@@ -18,3 +18,22 @@ def test_license_is_an_spdx_expression_and_its_file_ships():
     # setuptools reads the SPDX form from version 77 on
     need = re.search(r'^requires = \["setuptools>=(\d+)', text, re.M)
     assert need and int(need.group(1)) >= 77
+
+
+def test_an_editable_install_prints_no_setuptools_warning(tmp_path):
+    """`make demo` installs the package editable: in a fresh environment that prints no
+    deprecation warning (the SPDX license) and no BuildBackendWarning (the src layout: a
+    flat layout makes setuptools warn that folders of the working directory may shadow the
+    package)."""
+    import subprocess
+    import sys
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
+    py = venv / ("Scripts" if sys.platform == "win32" else "bin") / "python"
+    r = subprocess.run([str(py), "-m", "pip", "install", "--no-deps", "--disable-pip-version-check",
+                        "-e", str(ROOT)], capture_output=True, text=True, timeout=600)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    assert not re.search(r"BuildBackendWarning|SetuptoolsDeprecationWarning|[Dd]eprecat", out), out
+    assert (ROOT / "src" / "adaptive_nn_control" / "__init__.py").is_file()
+    assert not (ROOT / "adaptive_nn_control").exists()         # the package lives in src/ only

@@ -1,4 +1,5 @@
-"""The README's usage example runs (on a shortened horizon) without warnings."""
+"""The README's and the usage page's examples run (on a shortened horizon) without warnings;
+every generated block of the README and the site's pages is the committed results."""
 
 import pathlib
 import re
@@ -18,8 +19,9 @@ def test_readme_usage_example_runs():
 
 
 def test_readme_sampled_data_example_runs():
-    """The sampled-data loop of the README, on python-control itself (a shortened horizon)."""
-    text = (pathlib.Path(__file__).parent.parent / "README.md").read_text()
+    """The sampled-data loop of the usage page, on python-control itself (a shortened
+    horizon)."""
+    text = (pathlib.Path(__file__).parent.parent / "docs" / "usage.md").read_text()
     code = [c for c in re.findall(r"```python\n(.*?)```", text, re.S) if "sampled_plant" in c]
     assert len(code) == 1
     code = code[0]
@@ -28,7 +30,7 @@ def test_readme_sampled_data_example_runs():
     scope = {}
     with warnings.catch_warnings():
         warnings.simplefilter("error", UserWarning)
-        exec(compile(code, "README.md", "exec"), scope)
+        exec(compile(code, "docs/usage.md", "exec"), scope)
     resp = scope["resp"]
     assert resp.success and resp.time.size == 101
     import numpy as np
@@ -38,13 +40,13 @@ def test_readme_sampled_data_example_runs():
     assert e[:, -10:].max() < e[:, 0].max()
 
 
-def test_readme_performance_table_is_the_committed_results():
+def test_performance_table_is_the_committed_results():
     """The table is generated from docs/results/ (`bench --table`), never typed by hand."""
     import json
 
     from adaptive_nn_control.studies.bench import TABLE_END, TABLE_START, performance_table
     root = pathlib.Path(__file__).parent.parent
-    text = (root / "README.md").read_text()
+    text = (root / "docs" / "performance.md").read_text()
     now = json.loads((root / "docs/results/bench.json").read_text())
     before = json.loads((root / "docs/results/bench_before.json").read_text())
     block = text.split(TABLE_START, 1)[1].split(TABLE_END, 1)[0]
@@ -52,12 +54,13 @@ def test_readme_performance_table_is_the_committed_results():
     assert now["quick"] is False and before["quick"] is False
 
 
-def test_every_generated_readme_block_is_the_committed_results():
-    """Each block between its markers is rendered from docs/results/ by `readme`, never typed."""
+def test_every_generated_block_is_the_committed_results():
+    """Each block between its markers is rendered from docs/results/ by `readme`, never typed;
+    no file of the project holds a block that `readme` does not write."""
     from adaptive_nn_control.studies import readme
     root = pathlib.Path(__file__).parent.parent
-    text = (root / "README.md").read_text()
-    for name in readme.BLOCKS:
+    for name, (rel, _) in readme.BLOCKS.items():
+        text = (root / rel).read_text()
         start, end = readme.start_marker(name), readme.end_marker(name)
         assert text.count(start) == 1 and text.count(end) == 1, name
         block = text.split(start, 1)[1].split(end, 1)[0]
@@ -77,3 +80,63 @@ def test_the_comparison_result_file_is_a_full_run():
     for st in res["studies"].values():
         assert all(c["levels"] == list(LEVELS) for c in st["controllers"].values())
         assert len(st["scenarios"]) == 4
+
+
+def test_no_block_is_left_where_readme_does_not_write():
+    """A page with markers of its own (a block moved, a file renamed) would go stale."""
+    from adaptive_nn_control.studies import readme
+    root = pathlib.Path(__file__).parent.parent
+    written = {(rel, name) for name, (rel, _) in readme.BLOCKS.items()}
+    found = set()
+    for path in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
+        for name in re.findall(r"^<!-- (.+?): written by python -m adaptive_nn_control readme",
+                               path.read_text(), re.M):
+            found.add((str(path.relative_to(root)), name))
+    assert found == written
+
+
+def _committed(name):
+    import json
+    return json.loads((pathlib.Path(__file__).parent.parent / "docs/results" / name).read_text())
+
+
+def test_headline_says_what_the_committed_numbers_show():
+    from adaptive_nn_control.studies.readme import headline_markdown
+    bench, compare, share = (_committed(n) for n in ("bench.json", "compare.json",
+                                                     "sliding_share.json"))
+    text = headline_markdown(bench, compare, share)
+    runs = {r["path"]: r["wall_time_s"] for r in bench["paper_run"] if r["sliding"] == "exact"}
+    pc, cc = runs["ct.input_output_response, ct.interconnect"], runs[
+        "compiled engine, ct.interconnect"]
+    assert f"{pc:.2f} s" in text and f"{cc:.3f} s" in text and f"(x{pc / cc:.0f})" in text
+    rows = [line for line in text.splitlines() if line.startswith("  | ") and "---" not in line]
+    assert [r.split("|")[1].strip() for r in rows[1:]] == list(compare["studies"])
+    default = next(c for c in share["cases"] if c["key"] == "default")
+    assert ("**not reproduced**" in text) == (default["trend"] != "falls")
+
+
+def test_headline_follows_the_numbers_not_a_script():
+    """Flip one verdict in a copy: the sentence that generalizes over them goes (the original
+    is kept); flip the share's trend: the claim's verdict flips."""
+    import copy
+    import json
+
+    from adaptive_nn_control.studies.readme import headline_markdown
+    bench, compare, share = (_committed(n) for n in ("bench.json", "compare.json",
+                                                     "sliding_share.json"))
+    assert "on every plant" in headline_markdown(bench, compare, share)
+    flipped = copy.deepcopy(compare)
+    before = json.dumps(flipped, sort_keys=True)
+    study = next(iter(flipped["studies"].values()))
+    for v in study["scenarios"]["truth-known"]["verdict"]["peak_control"]:
+        if v["rival"] == "lqr":
+            v["outcome"] = "a dominates"
+    assert json.dumps(compare, sort_keys=True) != json.dumps(flipped, sort_keys=True)
+    text = headline_markdown(bench, flipped, share)
+    assert "on every plant" not in text and "**neural** dominates" in text
+    assert json.dumps(flipped, sort_keys=True) != before   # the copy changed, not compare
+    share2 = copy.deepcopy(share)
+    default = next(c for c in share2["cases"] if c["key"] == "default")
+    default["trend"] = "falls" if default["trend"] != "falls" else "grows"
+    assert ("**not reproduced**" in headline_markdown(bench, compare, share)) != (
+        "**not reproduced**" in headline_markdown(bench, compare, share2))

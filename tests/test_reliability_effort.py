@@ -343,16 +343,33 @@ def test_readme_in_a_folder_without_readme_is_one_line(tmp_path, monkeypatch, ca
     assert "readme: expected the project's README.md" in err and "project's folder" in err
 
 
-def test_readme_without_results_or_markers_leaves_the_file_as_it_was(tmp_path, monkeypatch,
-                                                                     capsys):
-    (tmp_path / "README.md").write_text("my own notes\n")
+def test_readme_without_results_or_markers_leaves_the_files_as_they_were(tmp_path,
+                                                                         monkeypatch, capsys):
+    from adaptive_nn_control.studies.readme import FILES
+    for rel in FILES:
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("my own notes\n")
     status, err = _readme_cli(tmp_path, monkeypatch, capsys)
     assert status == 2 and err.count("\n") == 1 and "root: expected the result file" in err
     results = pathlib.Path(__file__).parent.parent / "docs" / "results"
     shutil.copytree(results, tmp_path / "docs" / "results")
     status, err = _readme_cli(tmp_path, monkeypatch, capsys)
     assert status == 2 and err.count("\n") == 1 and "readme: expected the markers" in err, err
-    assert (tmp_path / "README.md").read_text() == "my own notes\n"
+    assert all((tmp_path / rel).read_text() == "my own notes\n" for rel in FILES)
+
+
+def test_readme_with_a_page_missing_names_it_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    """Every file is read before any is written: the README is not left half updated."""
+    from adaptive_nn_control.studies.readme import FILES
+    root = pathlib.Path(__file__).parent.parent
+    shutil.copytree(root / "docs" / "results", tmp_path / "docs" / "results")
+    for rel in FILES[:-1]:
+        (tmp_path / rel).write_text((root / rel).read_text().replace("| figure |", "| x |"))
+    before = {rel: (tmp_path / rel).read_text() for rel in FILES[:-1]}
+    status, err = _readme_cli(tmp_path, monkeypatch, capsys)
+    assert status == 2 and err.count("\n") == 1, err
+    assert f"readme: expected the project's {FILES[-1]}" in err
+    assert {rel: (tmp_path / rel).read_text() for rel in FILES[:-1]} == before
 
 
 def test_effort_runs_json_is_strict_json_when_a_run_never_settles():

@@ -235,7 +235,7 @@ def test_lab_fast_mode_holds_its_claim(lab_fast):
     assert cases["fixed, eps=20, frozen"]["control_of"] == "fixed, eps=20"
 
 
-# -- the committed result and the README's text ----------------------------------------
+# -- the committed result and the page's text ----------------------------------------
 
 @pytest.fixture(scope="module")
 def committed():
@@ -265,7 +265,7 @@ def test_the_committed_full_run_holds_the_lab_claim(committed, lab_fast):
 
 
 def test_committed_result_is_what_the_code_computes_now(committed):
-    """The README's numbers stay in step: the default case run again gives the same shares."""
+    """The page's numbers stay in step: the default case run again gives the same shares."""
     ex, resp, info = _run(T=committed["T"])
     fresh = summarize(ex, resp, info)["sliding_share"]
     default = next(c for c in committed["cases"] if c["key"] == "default")

@@ -9,7 +9,7 @@ measure) and a figure with one front per controller
 equal effort, the guarantee of the paper-exact and the smooth law, and the
 single-tuning table, labelled as such), ``effort_runs.csv`` / ``.json``
 (every run) and ``summary.json`` (the verdict, the record of the run).
-``--json PATH`` also writes the compact result file that the README's tables
+``--json PATH`` also writes the compact result file that the comparison tables
 are generated from (``docs/results/compare.json``).
 """
 

@@ -44,8 +44,9 @@ def _parser():
                       help="which plants (default all: paper short-period rigid-body)")
     cmp_.add_argument("--json", default=None, dest="json_path",
                       help="also write the compact result file (docs/results/compare.json)")
-    sub.add_parser("readme", help="rewrite the README's generated tables from the result "
-                                  "files in docs/results/ (run in the project's folder)")
+    sub.add_parser("readme", help="rewrite the generated blocks of the README and the docs "
+                                  "pages from the result files in docs/results/ (run in the "
+                                  "project's folder)")
     sub.add_parser("bench", add_help=False,
                    help="benchmark: every path's cost, start-up, solvers, scaling, memory, "
                         "sweeps (options: bench --help)")
@@ -67,8 +68,8 @@ def _compare(args):
 
 def _readme(args):
     from .studies.readme import update
-    names = update("README.md", ".")
-    print(f"wrote the blocks {names} of README.md")
+    files = update(".")
+    print(f"wrote the generated blocks of {', '.join(files)}")
     return 0
 
 

@@ -23,6 +23,9 @@ The controller state is ``xc = [eta (n), theta (all weights), psi (n (n+1))]``,
 ``psi[j, m]`` in row-major order. Symbols: ``e = x - x_d``, ``s`` the
 sliding variable, ``q = (1, u_1, ..., u_n)`` the channels, ``t_jm =
 tanh(s_j q_m / eps)``.
+
+The equations are stated, in general form, on the theory page of the
+documentation (``docs/theory.md``).
 """
 
 from math import tanh

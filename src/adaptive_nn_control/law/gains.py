@@ -15,6 +15,9 @@ general form, for any n, is:
 
 For n = 2 and the identity pairing this is exactly (44)-(45), with
 ``K_km = a_km / |t_km|``; it has no division by ``tanh(s/eps)``.
+
+The derivation, with the proof sketch that (23) holds, is on the theory
+page of the documentation (``docs/theory.md``, "The sliding term for any n").
 """
 
 import itertools

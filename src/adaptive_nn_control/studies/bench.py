@@ -551,7 +551,7 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True, startup=Tru
     return res
 
 
-#: Markers around the generated performance table in the README.
+#: Markers around the generated performance table (docs/performance.md).
 TABLE_START = _readme.start_marker("performance table")
 TABLE_END = _readme.end_marker("performance table")
 
@@ -561,7 +561,7 @@ def _f(v, fmt):
 
 
 def performance_table(now, before=None):
-    """The README's performance table (markdown) from two ``bench --json`` files.
+    """The performance table (markdown, docs/performance.md) from two ``bench --json`` files.
 
     ``now``: this code's figures; ``before``: the same benchmark's figures
     of the code before the compiled kernel (their keys are a subset).
@@ -644,18 +644,12 @@ def main(argv=None):
     parser.add_argument("--no-startup", action="store_true",
                         help="skip the start-up timing (cold compile, cached start)")
     parser.add_argument("--table", action="store_true",
-                        help="measure nothing: write the README's performance table from "
-                             "docs/results/bench.json and bench_before.json")
+                        help="measure nothing: write the performance table (docs/performance.md) "
+                             "and the README's headline from docs/results/")
     args = parser.parse_args(argv)
     if args.table:
-        with open(RESULTS_NOW) as fh:
-            now = json.load(fh)
-        with open(RESULTS_BEFORE) as fh:
-            before = json.load(fh)
-        with open("README.md") as fh:
-            text = fh.read()
-        atomic_write_text("README.md", update_readme(text, now, before))
-        print("wrote the performance table of README.md")
+        files = _readme.update(".")            # the table, and the README's headline from it
+        print(f"wrote the generated blocks of {', '.join(files)}")
         return 0
     if args.json:                                # before the benchmark's minutes, not after
         check_output_file(args.json, "--json")

@@ -15,6 +15,10 @@ each a function below:
    like any override.
 
 Controller state ``xc = [eta (n), theta (all weights), psi (n (n+1))]``.
+
+Why the bounds keep G_hat invertible is on the theory page of the
+documentation (``docs/theory.md``, "Bounded estimates keep G_hat
+invertible").
 """
 
 import numpy as np

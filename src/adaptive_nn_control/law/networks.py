@@ -4,6 +4,9 @@ A :class:`Network` is a *specification*: a basis, which states it reads,
 its prior weights ``theta_0`` (initial value and sigma-modification target,
 (27)) and its adaptation rate. The weights themselves are controller states
 during a simulation; a Network never changes.
+
+The networks' role in the law is on the theory page of the documentation
+(``docs/theory.md``, "The networks (7)").
 """
 
 import numbers

@@ -8,7 +8,7 @@ boundary layer eps, faster rates and leakage of psi, psi0 > 0, bounds held
 fixed, the smooth variant) and, as controls, with the networks frozen; it
 records per window the share and what sets it
 (:func:`~adaptive_nn_control.studies.share.case_measures`).
-:func:`sliding_share_markdown` renders the README's paragraph from the
+:func:`sliding_share_markdown` renders the paragraph of docs/paper_example.md from the
 committed result::
 
     python -m adaptive_nn_control.studies.sliding_share --json docs/results/sliding_share.json
@@ -36,7 +36,7 @@ __all__ = ["Case", "CASES", "FAST_CASES", "RESULT", "README_START", "README_END"
 #: The committed full run of the study.
 RESULT = "docs/results/sliding_share.json"
 
-#: The markers of the README's text written by :func:`update_readme`.
+#: The markers of the text written by :func:`update_readme`.
 README_START = _readme.start_marker("sliding-mode share")
 README_END = _readme.end_marker("sliding-mode share")
 
@@ -245,7 +245,7 @@ def _case_line(c):
             f"{_g(w3['needed_share'])}; |e| last third {_g(c['rms_error_last_third'])}")
 
 
-# -- the README's paragraph, from the committed result -------------------------------
+# -- the paragraph of docs/paper_example.md, from the committed result -------------------------------
 
 def _keys(keys):
     return ", ".join(f"`{k}`" for k in keys) if keys else "none"
@@ -318,7 +318,7 @@ def _where_it_falls(result, ok):
 
 
 def sliding_share_markdown(result):
-    """The README's paragraphs and table on the paper's third claim, from :func:`run_study`.
+    """The paragraphs and table on the paper's third claim, from :func:`run_study`.
 
     Every number and every verdict comes from ``result`` (the committed
     ``docs/results/sliding_share.json``).
@@ -351,25 +351,21 @@ def main(argv=None):
     """The command ``python -m adaptive_nn_control.studies.sliding_share``.
 
     ``--fast``: only :data:`FAST_CASES`; ``--json FILE``: write the result
-    (checked before the runs); ``--markdown``: print the README's text;
-    ``--readme``: run nothing, rewrite the README's text between the markers
+    (checked before the runs); ``--markdown``: print that text;
+    ``--readme``: run nothing, rewrite the generated blocks
     from :data:`RESULT`.
     """
     parser = argparse.ArgumentParser(prog="python -m adaptive_nn_control.studies.sliding_share")
     parser.add_argument("--fast", action="store_true", help=f"only the cases {FAST_CASES}")
     parser.add_argument("--json", metavar="FILE", help="write the result as JSON")
     parser.add_argument("--markdown", action="store_true",
-                        help="print the README's paragraphs and table")
+                        help="print the paragraph of docs/paper_example.mds and table")
     parser.add_argument("--readme", action="store_true",
-                        help=f"run nothing: rewrite README.md's text from {RESULT}")
+                        help=f"run nothing: rewrite the generated text from {RESULT}")
     args = parser.parse_args(argv)
     if args.readme:
-        with open(RESULT) as fh:
-            result = json.load(fh)
-        with open("README.md") as fh:
-            text = fh.read()
-        atomic_write_text("README.md", update_readme(text, result))
-        print("wrote the sliding-mode share text of README.md")
+        files = _readme.update(".")            # docs/paper_example.md, the README's headline
+        print(f"wrote the generated blocks of {', '.join(files)}")
         return 0
     if args.json:                                # before the runs, not after
         check_output_file(args.json, "--json")

@@ -1,11 +1,14 @@
-"""The README's generated blocks: every figure in them comes from a committed result file.
+"""The generated blocks of the README and the site's pages: every figure in them comes
+from a committed result file.
 
-Each block sits between two markers in ``README.md``,
+Each block sits in one file of the project (:data:`BLOCKS` says which: the
+README's headline figures, the comparison and performance tables of the
+site's pages) between two markers,
 ``<!-- NAME: written by python -m adaptive_nn_control readme -->`` and
 ``<!-- end of NAME -->``, and is rendered from files in ``docs/results/``
 (written by the package's own commands: ``bench --json``, ``compare --json``,
 the sliding-share study). ``python -m adaptive_nn_control readme`` rewrites
-every block; ``tests/test_readme.py`` fails when the README and the files
+every block; ``tests/test_readme.py`` fails when a page and the files
 disagree.
 """
 
@@ -14,7 +17,8 @@ import pathlib
 
 from .output import UsageError, atomic_write_text
 
-__all__ = ["BLOCKS", "render", "check_markers", "replace_block", "update", "start_marker", "end_marker",
+__all__ = ["BLOCKS", "FILES", "render", "headline_markdown", "check_markers", "replace_block",
+           "update", "start_marker", "end_marker",
            "comparison_verdict_markdown", "single_tuning_markdown"]
 
 COMMAND = "python -m adaptive_nn_control readme"
@@ -77,7 +81,7 @@ def _cell(v, subject="neural", rival=None):
 
 
 def comparison_verdict_markdown(result):
-    """The README's verdict tables, one per study, from ``docs/results/compare.json``."""
+    """The verdict tables of ``docs/comparisons.md``, one per study, from ``docs/results/compare.json``."""
     out = []
     for name, st in result["studies"].items():
         rivals = [r for r in _RIVALS if r in st["controllers"]]
@@ -136,18 +140,75 @@ def _sliding_share(root):
     return sliding_share_markdown(_load(root, "sliding_share.json"))
 
 
-#: name -> render(root): the README's generated blocks.
+def _first(windows):
+    return windows[0]["share"]
+
+
+def headline_markdown(bench, compare, share):
+    """The README's headline figures: speed (``bench.json``), the comparison against LQR at
+    equal peak |u| (``compare.json``) and the paper's third claim (``sliding_share.json``)."""
+    runs = {r["path"]: r for r in bench["paper_run"] if r["sliding"] == "exact"}
+    pc = runs["ct.input_output_response, ct.interconnect"]["wall_time_s"]
+    cc = runs["compiled engine, ct.interconnect"]["wall_time_s"]
+    out = [f"- **Speed.** The paper's 60 s example takes {pc:.2f} s on "
+           f"`ct.input_output_response` and {cc:.3f} s on the package's compiled engine "
+           f"(x{pc / cc:.0f}), which returns the same response."]
+    sw = bench.get("sweep")
+    if sw:
+        out[-1] += (f" A Monte Carlo sweep of {sw['runs']} such runs takes "
+                    f"{sw['process_pool_s']:.0f} s on {sw['workers']} cores.")
+    scenarios = ("truth-known", "model-mismatch", "effectiveness-loss")
+    out.append("- **Against LQR at equal peak |u|** (each controller swept over its "
+               "aggressiveness; the factor is the ratio of RMS tracking errors):\n")
+    out.append("  | plant | " + " | ".join(scenarios) + " |")
+    out.append("  |---|" + "---|" * len(scenarios))
+    outcomes = {}
+    for name, st in compare["studies"].items():
+        cells = []
+        for sc in scenarios:
+            by_rival = {v["rival"]: v for v in st["scenarios"][sc]["verdict"]["peak_control"]}
+            cells.append(_cell(by_rival["lqr"]) if "lqr" in by_rival else "")
+            outcomes.setdefault(sc, []).append(by_rival.get("lqr", {}).get("outcome"))
+        out.append(f"  | {name} | " + " | ".join(cells) + " |")
+    lqr_wins = all(o in ("b better", "b dominates") for o in outcomes["truth-known"])
+    neural_wins = all(o in ("a better", "a dominates") for sc in scenarios[1:]
+                      for o in outcomes[sc])
+    if lqr_wins and neural_wins:               # said only where every verdict says it
+        out.append("\n  LQR carries a model-inverting feedforward: with the true model it is "
+                   "exact and LQR wins on every plant; with the model off or the actuators "
+                   "weakened, learning wins on every plant.")
+    default = next(c for c in share["cases"] if c["key"] == "default")
+    verdict = "reproduced" if default["trend"] == "falls" else "**not reproduced**"
+    out.append(f"- **The paper's third claim** (the sliding mode's share of the control falls "
+               f"as the networks learn): {verdict}; with the default settings the share is "
+               f"{_first(default['windows']):.3g} in the first {share['window_s']:g} s and "
+               f"{default['last_third']['share']:.3g} over the last third.")
+    return "\n".join(out) + "\n"
+
+
+def _headline(root):
+    return headline_markdown(_load(root, "bench.json"), _load(root, "compare.json"),
+                             _load(root, "sliding_share.json"))
+
+
+#: name -> (file, render(root)): the generated blocks, each in one file of the project.
 BLOCKS = {
-    "performance table": _performance,
-    "comparison verdict": lambda root: comparison_verdict_markdown(_load(root, "compare.json")),
-    "single-tuning table": lambda root: single_tuning_markdown(_load(root, "compare.json")),
-    "sliding-mode share": _sliding_share,
+    "headline": ("README.md", _headline),
+    "sliding-mode share": ("docs/paper_example.md", _sliding_share),
+    "comparison verdict": ("docs/comparisons.md",
+                           lambda root: comparison_verdict_markdown(_load(root, "compare.json"))),
+    "single-tuning table": ("docs/comparisons.md",
+                            lambda root: single_tuning_markdown(_load(root, "compare.json"))),
+    "performance table": ("docs/performance.md", _performance),
 }
+
+#: The files that hold generated blocks, in the order :data:`BLOCKS` names them.
+FILES = tuple(dict.fromkeys(path for path, _ in BLOCKS.values()))
 
 
 def render(name, root="."):
     """The text of block ``name`` from the result files under ``root``."""
-    return BLOCKS[name](root).strip() + "\n"
+    return BLOCKS[name][1](root).strip() + "\n"
 
 
 def check_markers(text, name):
@@ -168,18 +229,23 @@ def replace_block(text, name, body):
     return head + start + "\n" + body + end + tail
 
 
-def update(readme="README.md", root="."):
-    """Rewrite every generated block of ``readme`` from the result files under ``root``.
+def update(root="."):
+    """Rewrite every generated block of the project under ``root`` from its result files.
 
-    Every block is rendered before the file is written (atomically), so a
-    missing result file or marker leaves ``readme`` as it was.
+    Every file and block is read and rendered before any file is written (each
+    atomically), so a missing file, result or marker leaves every file as it was.
+    Returns the names of the files written.
     """
-    if not pathlib.Path(readme).is_file():
-        raise UsageError(f"readme: expected the project's README.md (run {COMMAND} in the "
-                         f"project's folder); received {str(readme)!r}, which is not a file")
-    with open(readme) as fh:
-        text = fh.read()
-    for name in BLOCKS:
-        text = replace_block(text, name, render(name, root))
-    atomic_write_text(readme, text)
-    return list(BLOCKS)
+    root = pathlib.Path(root)
+    texts = {}
+    for rel in FILES:
+        if not (root / rel).is_file():
+            raise UsageError(f"readme: expected the project's {rel} (run {COMMAND} in the "
+                             f"project's folder); received {str(root)!r}, which has no such "
+                             f"file")
+        texts[rel] = (root / rel).read_text()
+    for name, (rel, _) in BLOCKS.items():
+        texts[rel] = replace_block(texts[rel], name, render(name, root))
+    for rel, text in texts.items():
+        atomic_write_text(root / rel, text)
+    return list(FILES)

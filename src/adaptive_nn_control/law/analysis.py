@@ -63,6 +63,9 @@ certainty-equivalent control. The residual is not a constant of the
 design: it grows with psi and |u|. :func:`smooth_residual` bounds its sum
 along a trajectory (with ``|tanh| <= 1``), and ``uub_bound(...,
 residual=r)`` adds it to lambda: an *a posteriori* bound for that run.
+
+The theory page of the documentation (``docs/theory.md``, "The ultimate
+bound (29)-(30)") states what these numbers mean and where they hold.
 """
 
 import numbers

@@ -1,4 +1,9 @@
-"""The neural sliding-mode controller as a python-control block, and its builder."""
+"""The neural sliding-mode controller as a python-control block, and its builder.
+
+The law it runs is stated on the theory page of the documentation
+(``docs/theory.md``), and how to choose its bounds and gains in the tuning
+guide (``docs/tuning.md``).
+"""
 
 import control as ct
 import numpy as np
