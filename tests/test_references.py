@@ -302,7 +302,8 @@ def test_bad_omega_zeta(arg, value, exc, pattern):
         command_filter(2, **{arg: value})
 
 
-@pytest.mark.parametrize("kw", [dict(name=""), dict(name=3), dict(ref=None), dict(cmd=["r"])])
+@pytest.mark.parametrize("kw", [dict(name=""), dict(name=3), dict(ref=3), dict(ref=""),
+                                dict(cmd=["r"])])
 def test_bad_labels(kw):
     (arg,) = kw
     with pytest.raises(TypeError, match=rf"^{arg}: expected a non-empty string; received"):

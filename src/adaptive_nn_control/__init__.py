@@ -23,10 +23,15 @@ from .law.networks import Network, fit_weights
 
 # -- plants --------------------------------------------------------------
 from .plants import ControlAffinePlant, control_affine_plant, paper_plant
+from .plants.mechanical import MechanicalPlant, mechanical_plant
+from .plants.transform import input_transform
+from .plants.arm import (TWO_LINK_ARM, TWO_LINK_ARM_DOMAIN, arm_inertia, two_link_arm,
+                         two_link_arm_bounds)
 from .sim.sampled_plant import PERIOD_EVALUATIONS, SAMPLED_SOLVER, SampledPlant, sampled_plant
 
 # -- gains and the M-matrix condition ------------------------------------
 from .law.gains import KAPPA, comparison_matrix, find_pairing, m_matrix_margin, sliding_control
+from .law.bounds import BoundsReport, bounds_report, largest_tolerated_error
 
 # -- fused closed loop (one block, the law evaluated once per step) ---------
 from .sim.fused import fused_closed_loop
@@ -94,8 +99,10 @@ from .studies.compare import ComparisonTable, ControllerSpec, Scenario, run_comp
 # -- effort-matched comparisons: Pareto fronts, equal-effort verdicts, the ready studies --
 from .studies.effort import EffortTable, Study, effort_sweep
 from .studies.pareto import Front, compare_fronts, pareto_front
-from .studies.setups import (STUDIES, paper_study, rigid_body_controller, rigid_body_study,
-                             short_period_controller, short_period_study)
+from .studies.setups import (STUDIES, arm_controller, paper_study, rigid_body_controller,
+                             rigid_body_study, short_period_controller, short_period_study,
+                             two_link_arm_study)
+from .studies.computed_torque import computed_torque_baseline
 
 # -- parameter sweeps and Monte Carlo (any concurrent.futures executor, Dask too) --
 from .sim import sweep
@@ -130,9 +137,11 @@ __all__ = [
     "Network", "fit_weights",
     # plants
     "ControlAffinePlant", "control_affine_plant", "paper_plant", "PERIOD_EVALUATIONS",
-    "SAMPLED_SOLVER", "SampledPlant", "sampled_plant",
+    "SAMPLED_SOLVER", "SampledPlant", "sampled_plant", "MechanicalPlant", "mechanical_plant",
+    "input_transform",
     # gains
     "KAPPA", "comparison_matrix", "find_pairing", "m_matrix_margin", "sliding_control",
+    "BoundsReport", "bounds_report", "largest_tolerated_error",
     # fused closed loop
     "fused_closed_loop",
     # simulation
@@ -143,7 +152,8 @@ __all__ = [
     "paper_reference",
     # demo plants
     "RIGID_BODY_DOMAIN", "SHORT_PERIOD_DOMAIN", "rigid_body_bounds", "rigid_body_plant",
-    "short_period_bounds", "short_period_plant",
+    "short_period_bounds", "short_period_plant", "TWO_LINK_ARM", "TWO_LINK_ARM_DOMAIN",
+    "arm_inertia", "two_link_arm", "two_link_arm_bounds",
     # references
     "Sinusoid", "command_filter", "command_filter_initial_state", "sample_reference",
     "sinusoid",
@@ -152,12 +162,14 @@ __all__ = [
     "peak_control", "peak_error", "response_metrics", "rms_error", "settling_time", "tracking_metrics",
     # baselines and comparisons
     "fixed_smc_baseline", "gainsched_lqr_baseline", "lqr_baseline", "model_feedforward",
+    "computed_torque_baseline",
     "neural_no_sliding_baseline", "ComparisonTable", "ControllerSpec", "Scenario",
     "run_comparison",
     # effort-matched comparisons
     "EffortTable", "Study", "effort_sweep", "Front", "compare_fronts", "pareto_front",
     "STUDIES", "paper_study", "short_period_study", "rigid_body_study",
-    "short_period_controller", "rigid_body_controller",
+    "short_period_controller", "rigid_body_controller", "two_link_arm_study",
+    "arm_controller",
     # sweeps
     "sweep", "SweepError", "SweepTable", "run_sweep", "paper_scenario",
     # figures

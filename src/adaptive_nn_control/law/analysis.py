@@ -96,7 +96,8 @@ def best_weights(ctrl, f, G, lower, upper, num=None):
     f, G : callable
         Truth ``f(x) -> (n,)`` and ``G(x) -> (n, n)`` of the full state.
     lower, upper : array_like, shape (n,)
-        The domain Omega (a box of plant states).
+        The domain Omega (a box of plant states; for a mechanical plant of
+        all 2 n states, q and qdot).
     num : int, optional
         Grid points per state (default: 401 for n = 1, 121 for n = 2,
         31 for n = 3, fewer above).
@@ -112,14 +113,14 @@ def best_weights(ctrl, f, G, lower, upper, num=None):
     """
     _check_ctrl(ctrl)
     law = ctrl.law
-    n = law.n
-    lower = _domain_end(lower, n, "lower")
-    upper = _domain_end(upper, n, "upper")
+    n, nx = law.n, law.nx                    # rows; plant states (2 n for a mechanical plant)
+    lower = _domain_end(lower, nx, "lower")
+    upper = _domain_end(upper, nx, "upper")
     if np.any(lower >= upper):
         raise ValueError(f"lower, upper: expected lower < upper in every state; received "
                          f"lower={lower.tolist()}, upper={upper.tolist()}")
     if num is None:
-        num = {1: 401, 2: 121, 3: 31}.get(n, 11)
+        num = {1: 401, 2: 121, 3: 31}.get(nx, 11)
     if isinstance(num, (bool, np.bool_)) or not isinstance(num, numbers.Integral) or num < 2:
         raise ValueError(f"num: expected an integer >= 2 (grid points per state); "
                          f"received {num!r}")

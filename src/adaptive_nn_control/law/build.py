@@ -152,8 +152,9 @@ def _named_entries(n, f_nets, G_nets):
     return named
 
 
-def _resolve_inputs(net, name, state_labels, n):
+def _resolve_inputs(net, name, state_labels):
     """The plant-state indices a network reads."""
+    n = len(state_labels)
     label_index = {lab: i for i, lab in enumerate(state_labels)}
     idx = []
     for i in net.inputs:
@@ -230,7 +231,7 @@ def network_layout(n, state_labels, f_nets, G_nets):
     """
     groups = {}
     for net, j, m, lab, name in _named_entries(n, f_nets, G_nets):
-        key = (id(net.basis), _resolve_inputs(net, name, state_labels, n))
+        key = (id(net.basis), _resolve_inputs(net, name, state_labels))
         groups.setdefault(key, []).append((net, j, m, lab, name))
     group_list = [dict(basis=members[0][0].basis, inputs=inputs, members=members)
                   for (_, inputs), members in groups.items()]
@@ -282,6 +283,18 @@ def state_layout(n, networks):
     return slice(0, n), slice(n, n + n_theta), slice(n + n_theta, nstates), labels
 
 
+def check_order(order, Lambda):
+    """The plant's order, 1 (``xdot = f + G u``) or 2 (mechanical: ``qddot = f + G u``)."""
+    if isinstance(order, (bool, np.bool_)) or order not in (1, 2):
+        raise ValueError(f"order: expected 1 (xdot = f(x) + G(x) u) or 2 (a mechanical "
+                         f"plant, qddot = f(q, qdot) + G(q) u); received {order!r}")
+    if order == 1 and Lambda is not None:
+        raise ValueError(f"Lambda: the gain of the filtered error r = edot + Lambda e is for "
+                         f"mechanical (second-order) plants; received Lambda={Lambda!r} for "
+                         f"a first-order plant")
+    return int(order)
+
+
 class NeuralSMCLaw(Portable):
     """Compiled neural sliding-mode control law (pure; holds no run state).
 
@@ -302,13 +315,21 @@ class NeuralSMCLaw(Portable):
                  pairing="auto", sliding="exact", f0=None, G0=None,
                  projection=True, prefix="nsmc_", x_probe=None, u_max=None,
                  freeze=True, aw_layer=0.05, diagnostics=True, modification="sigma",
-                 adapt_input=False):
+                 adapt_input=False, order=1, Lambda=None):
         # the tunables, captured before any loop variable can shadow them
         tunables = dict(c=c, k=k, eps=eps, sigma=sigma, gamma_psi=gamma_psi, psi0=psi0,
                         delta=delta)
         self.n = n = int(n)
         self.prefix = prefix
         self.state_labels = list(state_labels)
+        # order 2: a mechanical plant, states (q, qdot), tracked through r = edot + Lambda e
+        self.order = order = check_order(order, Lambda)
+        self.nx = nx = order * n
+        if len(self.state_labels) != nx:
+            raise ValueError(f"state_labels: expected {nx} plant states ({order} per input); "
+                             f"received {len(self.state_labels)}")
+        if order == 2:
+            tunables["Lambda"] = 1.0 if Lambda is None else Lambda
         if sliding not in SLIDING_MODES:
             raise ValueError(f"sliding: expected one of {SLIDING_MODES}; received {sliding!r}")
         self.sliding = sliding
@@ -323,7 +344,7 @@ class NeuralSMCLaw(Portable):
         # 1. bounds, pairing and comparison matrix (stabilizability, (46))
         (self.G_lower, self.G_upper, self.pairing, self.M, self.rho, self.Minv,
          self.diag_sign) = bounds_and_pairing(G_lower, G_upper, n, pairing)
-        x_probe = np.zeros(n) if x_probe is None else np.asarray(x_probe, float)
+        x_probe = np.zeros(nx) if x_probe is None else np.asarray(x_probe, float)
         # nominal model (a priori knowledge the networks correct)
         self.f0 = _check_callable_vec(f0, "f0", n, (n,), x_probe)
         self.G0 = _check_callable_vec(G0, "G0", n, (n, n), x_probe)
@@ -371,7 +392,8 @@ class NeuralSMCLaw(Portable):
             u_max=_floats([] if u_max is None else u_max), freeze=bool(freeze),
             aw_layer=float(aw_layer), diagnostics=bool(diagnostics),
             domain_lower=_floats(self.domain_lower), domain_upper=_floats(self.domain_upper),
-            modification=_MODIFICATION[modification], adapt_input=self.adapt_input)
+            modification=_MODIFICATION[modification], adapt_input=self.adapt_input,
+            order=order)
         self.packed = packed.pack(self.feature_map, self.spec)   # for cheap calls
         self.n_outputs = kernel.n_outputs(n, diagnostics, u_max is not None)
         self._zeros_f = np.zeros(n)
@@ -382,7 +404,8 @@ class NeuralSMCLaw(Portable):
                                  else None)
 
         # 4. default tunables, validated through the same parser as overrides
-        self.defaults = {prefix + key: tunables[key] for key in PARAM_NAMES}
+        self.param_names = PARAM_NAMES + (("Lambda",) if order == 2 else ())
+        self.defaults = {prefix + key: tunables[key] for key in self.param_names}
         for d in self.networks:
             self.defaults[prefix + "rate_" + d["name"]] = d["rate"]
             self.defaults[prefix + "sigma_" + d["name"]] = d["network"].sigma
@@ -391,7 +414,7 @@ class NeuralSMCLaw(Portable):
         parsed = self.parse_params(self.defaults)
         # store defaults as read-only arrays/floats (params are shallow-copied)
         self.defaults = {}
-        for key in PARAM_NAMES:
+        for key in self.param_names:
             val = parsed[key]
             if isinstance(val, np.ndarray):
                 val = val.copy()
@@ -414,7 +437,7 @@ class NeuralSMCLaw(Portable):
 
     def _domain(self):
         """The box every state must stay in for its networks (the diagnostics' domain)."""
-        lo, hi = np.full(self.n, -np.inf), np.full(self.n, np.inf)
+        lo, hi = np.full(self.nx, -np.inf), np.full(self.nx, np.inf)
         for g in self.groups:
             b = g["basis"]
             for d, i in enumerate(g["inputs"]):
@@ -476,6 +499,9 @@ class NeuralSMCLaw(Portable):
             "psi0": arr("psi0", (n, n + 1), 0.0),
             "delta": float(arr("delta", (), 0.0, strict=True)),
         }
+        # Lambda of the filtered error (mechanical plants only; unused, 1, otherwise)
+        out["Lambda"] = (arr("Lambda", (n,), 0.0, strict=True) if self.order == 2
+                         else np.ones(n))
         rates = np.array([float(arr("rate_" + d["name"], (), 0.0)) for d in self.networks])
         out["rates"] = rates
         # each network's leakage: its own sigma_<name>, else sigma
@@ -490,7 +516,7 @@ class NeuralSMCLaw(Portable):
         out["kernel"] = kernel.Tunables(
             c=out["c"], k=out["k"], eps=out["eps"], sigma=out["sigma"], delta=out["delta"],
             gamma_psi=out["gamma_psi"], psi0=out["psi0"], rate=out["rate_theta"],
-            sigma_theta=out["sigma_theta"])
+            sigma_theta=out["sigma_theta"], lam=out["Lambda"])
         out["packed"] = packed.pack(out["kernel"])
         self._cache = (params, out)
         return out
@@ -518,7 +544,8 @@ class NeuralSMCLaw(Portable):
     def step(self, xc, x, r, params):
         """``(dxc, y)``: the controller state's derivative and the block's outputs.
 
-        ``x``: the plant state; ``r``: ``(x_d, xdot_d)``. One call of the
+        ``x``: the plant state; ``r``: ``(x_d, xdot_d)``, or ``(q_d, qdot_d,
+        qddot_d)`` for a mechanical plant (order 2). One call of the
         compiled law (:func:`adaptive_nn_control.law.packed.step`).
         """
         P = self.parse_params(params)["packed"]
@@ -539,7 +566,9 @@ class NeuralSMCLaw(Portable):
     def evaluate(self, xc, x, xd, xd_dot, P, adapt=1.0):
         """Everything the law computes at one instant, as a dict of arrays (for tests).
 
-        ``e``, ``s``, ``u`` (certainty-equivalent), ``u_s``, ``ustar`` (u +
+        ``xd``, ``xd_dot``: the desired plant state and its derivative (for a
+        mechanical plant ``(q_d, qdot_d)`` and ``(qdot_d, qddot_d)``).
+        ``e`` (the filtered error r for a mechanical plant), ``s``, ``u`` (certainty-equivalent), ``u_s``, ``ustar`` (u +
         u_s, before any limit), ``u_out`` (after it), ``f_hat``, ``G_raw``
         (before clipping), ``G_hat`` (clipped), ``dxc`` (the state's
         derivative) and ``y`` (the block's outputs). ``P`` is a parsed params

@@ -9,7 +9,7 @@ import control as ct
 import numpy as np
 
 from .._checks import real_array, real_vector, sample_period
-from .build import MODIFICATIONS, NeuralSMCLaw
+from .build import MODIFICATIONS, NeuralSMCLaw, check_order
 
 __all__ = [
     "NeuralSMCController",
@@ -140,12 +140,21 @@ class NeuralSMCController(ct.NonlinearIOSystem):
       is used, and the weights of partition-of-unity networks on G are
       box-projected, so ``G_hat`` is nonsingular (an H-matrix) everywhere.
 
+    A mechanical plant ``qddot = f(q, qdot) + G(q) u`` (order 2, e.g. from
+    :func:`mechanical_plant`) is controlled through the filtered tracking
+    error ``r = edot + Lambda e``, ``e = q - q_d``: then ``rdot = f + G u -
+    (qddot_d - Lambda edot)``, the paper's form in r, and the law above runs
+    with r in place of e (*not in the paper*). r bounded bounds e, since
+    ``edot = -Lambda e + r`` is a stable filter.
+
     Parameters
     ----------
     plant : NonlinearIOSystem
         Full-state plant with n states, n inputs and outputs equal to its
-        states (e.g. from :func:`control_affine_plant`). Only its signal
-        labels and sizes are used; the law never calls its dynamics.
+        states (e.g. from :func:`control_affine_plant`), or a mechanical
+        plant with 2 n states ``(q, qdot)`` and n inputs (from
+        :func:`mechanical_plant`). Only its signal labels and sizes are
+        used; the law never calls its dynamics.
     f_nets : list of length n
         ``f_nets[j]``: None, a :class:`Network`, or a list of them, summed,
         approximating f_j.
@@ -237,21 +246,36 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         weights into their box and psi onto psi >= 0
         (:func:`~adaptive_nn_control.law.kernel.sampled_update`). The plant
         must be sampled at the same period.
-    ref : str
-        Prefix of the reference inputs: ``{ref}[i]`` and ``{ref}_dot[i]``.
+    order : {None, 1, 2}
+        1: ``xdot = f(x) + G(x) u``; 2: a mechanical plant, its first n
+        states the positions q, the next n the velocities qdot. None
+        (default): the plant's own ``order`` attribute (2 for
+        :func:`mechanical_plant`), else 1.
+    Lambda : float or array_like (n,), optional
+        Mechanical plants only: Lambda = diag(Lambda) > 0 of the filtered
+        error ``r = edot + Lambda e`` (default 1; a param,
+        ``{name}_Lambda``). The position error follows r through the
+        filter ``edot = -Lambda e + r``, so ``|e_j| <= sup |r_j| / Lambda_j``
+        once the initial error has decayed at the rate Lambda_j.
+    ref : str, optional
+        Prefix of the reference inputs: ``{ref}[i]`` and ``{ref}_dot[i]``
+        (default ``xd``); for a mechanical plant ``{ref}[i]``,
+        ``{ref}_dot[i]`` and ``{ref}_ddot[i]``, the positions' reference and
+        its two derivatives (default ``qd``).
     name : str
         System name; also the prefix of the params, ``{name}_eps`` etc.
 
     Notes
     -----
     Inputs: the plant's output labels, then ``xd[i]``, then ``xd_dot[i]``
-    (then ``adapt`` with ``adapt_input=True``).
+    (for a mechanical plant ``qd[i]``, ``qd_dot[i]``, ``qd_ddot[i]``), then
+    ``adapt`` with ``adapt_input=True``.
     Outputs: the plant's input labels (so ``ct.interconnect`` wires them by
     name), then the diagnostics. States: ``eta[j]``, ``theta_<net>[i]``,
     ``psi[j,m]``. Tunables in ``params`` (sweepable in
     ``ct.input_output_response(..., params=...)``): ``{name}_c``,
     ``{name}_k``, ``{name}_eps``, ``{name}_sigma``, ``{name}_gamma_psi``, ``{name}_psi0``,
-    ``{name}_delta``, one ``{name}_rate_<net>`` and one
+    ``{name}_delta`` (``{name}_Lambda`` for a mechanical plant), one ``{name}_rate_<net>`` and one
     ``{name}_sigma_<net>`` per network (None: the network leaks with
     ``{name}_sigma``).
 
@@ -266,18 +290,27 @@ class NeuralSMCController(ct.NonlinearIOSystem):
     def __init__(self, plant, f_nets=None, G_nets=None, G_lower=None, G_upper=None, *,
                  c=1.0, k=1.0, eps=0.1, sigma=0.01, gamma_psi=1.0, psi0=0.0, delta=0.05,
                  pairing="auto", sliding="exact", f0=None, G0=None, projection=True,
-                 u_max=None, anti_windup="freeze", diagnostics=True, ref="xd",
-                 name="nsmc", modification="sigma", adapt_input=False, dt=0):
+                 u_max=None, anti_windup="freeze", diagnostics=True, ref=None,
+                 name="nsmc", modification="sigma", adapt_input=False, dt=0, order=None,
+                 Lambda=None):
         if not isinstance(plant, ct.NonlinearIOSystem):
             raise TypeError(f"plant: expected a control.NonlinearIOSystem; received "
                             f"{type(plant).__name__}")
-        n = plant.nstates
-        if not (plant.ninputs == n and plant.noutputs == n and n >= 1):
+        order = check_order(getattr(plant, "order", 1) if order is None else order, Lambda)
+        n = plant.ninputs
+        if order == 1 and not (plant.nstates == n and plant.noutputs == n and n >= 1):
             raise ValueError(
                 "plant: expected a square full-state plant (n states, n inputs, "
                 f"n outputs = states); received {plant.nstates} states, "
                 f"{plant.ninputs} inputs, {plant.noutputs} outputs")
+        if order == 2 and not (plant.nstates == 2 * n and plant.noutputs == 2 * n and n >= 1):
+            raise ValueError(
+                "plant: expected a mechanical plant (2 n states q, qdot, n inputs, "
+                f"outputs = states); received {plant.nstates} states, {plant.ninputs} "
+                f"inputs, {plant.noutputs} outputs (as many inputs as positions are needed)")
         check_plant_outputs_are_states(plant)
+        if ref is None:
+            ref = "xd" if order == 1 else "qd"
         if G_lower is None or G_upper is None:
             raise ValueError("G_lower, G_upper: known bounds on G are required "
                              "(the sliding gains and the bounded estimates need them)")
@@ -298,7 +331,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
             pairing=pairing, sliding=sliding, f0=f0, G0=G0, projection=projection,
             prefix=prefix, u_max=u_max, freeze=anti_windup == "freeze",
             aw_layer=ANTI_WINDUP_LAYER, diagnostics=bool(diagnostics),
-            modification=modification, adapt_input=adapt_input)
+            modification=modification, adapt_input=adapt_input, order=order, Lambda=Lambda)
         clash = sorted(set(law.defaults) & set(plant.params))
         if clash:
             raise ValueError(f"name: controller params {clash} collide with the plant's "
@@ -312,11 +345,14 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                                   G0=G0, projection=projection, u_max=u_max,
                                   anti_windup=anti_windup, diagnostics=bool(diagnostics),
                                   ref=ref, modification=modification,
-                                  adapt_input=law.adapt_input, dt=dt)
+                                  adapt_input=law.adapt_input, dt=dt, order=order)
         self.plant = plant          # for its signal labels only; the law never calls it
         self.plant_outputs = list(plant.output_labels)
         self.ref_labels = [f"{ref}[{i}]" for i in range(n)]
         self.ref_dot_labels = [f"{ref}_dot[{i}]" for i in range(n)]
+        if order == 2:                               # qddot_d after qdot_d
+            self.ref_dot_labels += [f"{ref}_ddot[{i}]" for i in range(n)]
+        self.order = order
         self.control_labels = list(plant.input_labels)
         self.adapt_labels = [ADAPT_LABEL] if law.adapt_input else []
         self.u_max = u_max
@@ -333,6 +369,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         check_signal_clashes(plant, name, outputs, self.ref_labels + self.ref_dot_labels
                              + self.adapt_labels)
         self._n = n
+        self._nx = order * n
         super().__init__(self._updfcn, self._outfcn, inputs=inputs, outputs=outputs,
                          states=law.controller_state_labels, params=dict(law.defaults),
                          name=name, dt=dt)
@@ -347,14 +384,14 @@ class NeuralSMCController(ct.NonlinearIOSystem):
     # keeps what python-control asked for. Nothing is cached or mutated.
     # Sampled (dt > 0), the update is the state at the next sample.
     def _updfcn(self, t, xc, u, params):
-        n = self._n
+        nx = self._nx                                # the plant's states, then the references
         if self.dt:
-            return self.law.sampled_step(xc, u[:n], u[n:], params, self.dt)[0]
-        return self.law.step(xc, u[:n], u[n:], params)[0]
+            return self.law.sampled_step(xc, u[:nx], u[nx:], params, self.dt)[0]
+        return self.law.step(xc, u[:nx], u[nx:], params)[0]
 
     def _outfcn(self, t, xc, u, params):
-        n = self._n
-        return self.law.step(xc, u[:n], u[n:], params)[1]
+        nx = self._nx
+        return self.law.step(xc, u[:nx], u[nx:], params)[1]
 
     # -- conveniences ------------------------------------------------------
     @property
@@ -514,7 +551,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         if xc.ndim != 1:
             raise ValueError(f"xc: expected one state ({self.nstates},); received shape "
                              f"{xc.shape}")
-        x = real_vector(x, self._n, "x", "a plant state", "one value per plant state")
+        x = real_vector(x, self._nx, "x", "a plant state", "one value per plant state")
         f_hat, G_hat = self.law.estimates(x, xc[self.law.sl_theta])
         return f_hat, (self.law.clip_G(G_hat) if clip else G_hat)
 
@@ -587,7 +624,8 @@ def closed_loop(plant, ctrl, name=None):
     """Connect ``plant`` and a controller block by signal name.
 
     ``ctrl`` is a :class:`NeuralSMCController` or any block with the same
-    signals (the plant's outputs, ``xd[i]`` and ``xd_dot[i]`` in; the plant's
+    signals (the plant's outputs, ``xd[i]`` and ``xd_dot[i]`` in, or for a
+    mechanical plant ``qd[i]``, ``qd_dot[i]`` and ``qd_ddot[i]``; the plant's
     input labels first out), such as the baselines.
 
     Inputs of the result: ``xd[i]`` then ``xd_dot[i]``; outputs: the plant's
@@ -606,8 +644,12 @@ def closed_loop(plant, ctrl, name=None):
                 f"{list(plant.output_labels)} -> {list(plant.input_labels)}")
         refs = ctrl.external_labels
     else:
-        n = plant.nstates
-        refs = [f"xd[{i}]" for i in range(n)] + [f"xd_dot[{i}]" for i in range(n)]
+        n = plant.ninputs
+        if getattr(plant, "order", 1) == 2:          # a mechanical plant's reference
+            refs = ([f"qd[{i}]" for i in range(n)] + [f"qd_dot[{i}]" for i in range(n)]
+                    + [f"qd_ddot[{i}]" for i in range(n)])
+        else:
+            refs = [f"xd[{i}]" for i in range(n)] + [f"xd_dot[{i}]" for i in range(n)]
         check_plant_outputs_are_states(plant)
         check_signal_clashes(plant, ctrl.name, ctrl.output_labels, refs)
     check_timebase(plant, ctrl.dt, "ctrl", block=ctrl.name)
@@ -677,7 +719,7 @@ def check_in_domain(ctrl, x, argname="x0"):
     learned and no guarantee, so a run must start inside it.
     """
     law = ctrl.law
-    x = real_vector(x, law.n, argname, "a plant state", "one value per plant state")
+    x = real_vector(x, law.nx, argname, "a plant state", "one value per plant state")
     bad = np.flatnonzero((x < law.domain_lower) | (x > law.domain_upper))
     if bad.size:
         i = int(bad[0])

@@ -75,6 +75,7 @@ class LawSpec(NamedTuple):
     domain_upper: np.ndarray
     modification: int              # SIGMA_MOD, E_MOD or NO_LEAKAGE
     adapt_input: bool              # the block reads an input 'adapt' after xd_dot
+    order: int                     # 1: xdot = f + G u; 2: qddot = f + G u (x = (q, qdot))
 
 
 class Tunables(NamedTuple):
@@ -89,6 +90,7 @@ class Tunables(NamedTuple):
     psi0: np.ndarray               # (n, n + 1) leakage targets of psi
     rate: np.ndarray               # per weight: Gamma of its network (27)
     sigma_theta: np.ndarray        # per weight: the leakage sigma of its network (27)
+    lam: np.ndarray                # (n,) Lambda of the filtered error r = edot + Lambda e
 
 
 class Work(NamedTuple):
@@ -220,9 +222,19 @@ def law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, W,
             W.M[j, k] = G_hat[j, k]                  # the elimination's copy
 
     for j in range(n):
-        e[j] = x[j] - xd[j]                          # (13)-(14)
+        if S.order == 1:
+            e[j] = x[j] - xd[j]                      # (13)-(14)
+            v = xd_dot[j]                            # what x_j must follow: xdot_d
+        else:
+            # a mechanical plant, x = (q, qdot), xd = (q_d, qdot_d), xd_dot = (qdot_d,
+            # qddot_d): the filtered error r = edot + Lambda e takes the place of e,
+            # rdot = f + G u - (qddot_d - Lambda edot), the paper's form in r
+            e_q = x[j] - xd[j]
+            e_qdot = x[n + j] - xd[n + j]
+            e[j] = e_qdot + P.lam[j] * e_q           # r
+            v = xd_dot[n + j] - P.lam[j] * e_qdot
         s[j] = e[j] + P.c[j] * eta[j]                # (15)
-        W.r[j] = xd_dot[j] - f_hat[j] - P.c[j] * e[j] - P.k[j] * s[j]
+        W.r[j] = v - f_hat[j] - P.c[j] * e[j] - P.k[j] * s[j]
     # (19)-(20), general n: G_hat u = -K s - f_hat + xdot_d - C e
     _solve(W.M, W.r, u)
     q[0] = 1.0                                       # q = (1, u)
@@ -311,7 +323,8 @@ def law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, W,
             y[n + j] = s[j]
             y[2 * n + j] = u[j]
             y[3 * n + j] = u_s[j]
-            excess = max(excess, S.domain_lower[j] - x[j], x[j] - S.domain_upper[j])
+        for i in range(S.domain_lower.shape[0]):     # every plant state, n or 2 n
+            excess = max(excess, S.domain_lower[i] - x[i], x[i] - S.domain_upper[i])
         y[4 * n] = excess
         y[4 * n + 1] = clipped
         if S.u_max.shape[0]:

@@ -85,7 +85,7 @@ def unpack_law(I, X, H):
         _ivec(I, H, s + 12), _fmat(X, H, s + 13), _ivec(I, H, s + 14), _fvec(X, H, s + 15),
         _int(I, H, s + 16), _fvec(X, H, s + 17), _int(I, H, s + 18) != 0,
         _float(X, H, s + 19), _int(I, H, s + 20) != 0, _fvec(X, H, s + 21),
-        _fvec(X, H, s + 22), _int(I, H, s + 23), _int(I, H, s + 24) != 0)
+        _fvec(X, H, s + 22), _int(I, H, s + 23), _int(I, H, s + 24) != 0, _int(I, H, s + 25))
     return F, S
 
 
@@ -94,25 +94,27 @@ def unpack_tunables(I, X, H):
     """The :class:`Tunables` packed by ``pack(tunables)``."""
     return Tunables(_fvec(X, H, 0), _fvec(X, H, 1), _float(X, H, 2), _float(X, H, 3),
                     _float(X, H, 4), _fmat(X, H, 5), _fmat(X, H, 6), _fvec(X, H, 7),
-                    _fvec(X, H, 8))
+                    _fvec(X, H, 8), _fvec(X, H, 9))
 
 
 @njit(cache=True, error_model="numpy")
 def step(LI, LX, LH, PI, PX, PH, xc, x, r, f_nominal, G_nominal, xi_external, n_outputs):
     """The law at one instant from packed records: ``(dxc, y)``.
 
-    ``r`` = ``(x_d, xdot_d)``, then ``adapt`` if the law reads it. This is
-    what the python-control blocks call.
+    ``r`` = ``(x_d, xdot_d)``, then ``adapt`` if the law reads it; for a
+    mechanical plant (order 2, ``x = (q, qdot)``) ``r = (q_d, qdot_d,
+    qddot_d)``, so that the desired state is ``r[:2n]`` and its derivative
+    ``r[n:3n]``. This is what the python-control blocks call.
     """
     LI, LX, LH, PI, PX, PH = (borrowed(LI), borrowed(LX), borrowed(LH), borrowed(PI),
                               borrowed(PX), borrowed(PH))
     F, S = unpack_law(LI, LX, LH)
     P = unpack_tunables(PI, PX, PH)
-    n = S.n
+    n, nx = S.n, x.shape[0]                          # nx = order * n plant states
     dxc = np.empty(xc.shape[0])
     y = np.empty(n_outputs)
-    adapt = r[2 * n] if S.adapt_input else 1.0
-    law(F, S, P, xc, x, r[:n], r[n:2 * n], adapt, f_nominal, G_nominal, xi_external,
+    adapt = r[n + nx] if S.adapt_input else 1.0
+    law(F, S, P, xc, x, r[:nx], r[n:n + nx], adapt, f_nominal, G_nominal, xi_external,
         work(F, S), dxc, y, xi_external[:0])
     return dxc, y
 

@@ -143,7 +143,8 @@ def with_weights(ctrl, weights, name=None):
     _check_ctrl(ctrl)
     theta, psi = _checked(ctrl, _load(weights))
     f_nets, G_nets = ctrl.networks_with_weights(theta)
-    tunables = {key: ctrl.params[ctrl.param(key)] for key in _TUNABLES}
+    tunables = {key: ctrl.params[ctrl.param(key)]
+                for key in _TUNABLES + (("Lambda",) if ctrl.order == 2 else ())}
     new = NeuralSMCController(ctrl.plant, f_nets, G_nets, **ctrl._construction, **tunables,
                               psi0=psi, name=ctrl.name if name is None else name)
     # the rates and leakages too, as they are now in ctrl's params (the networks carry

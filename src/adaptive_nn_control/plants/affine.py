@@ -184,9 +184,11 @@ class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
             _, name, constants = self._compile
             cp = comp.CompiledPlant(getattr(comp, name), constants, n, f"{name} (cached)")
         else:
-            _, f, G, dynamics = self._compile
+            _, f, G, dynamics, *transform = self._compile     # (T,) after input_transform
             try:
-                cp = comp.compile_user_plant(f, G, n, dynamics)
+                cp = comp.compile_user_plant(f, G, self.ninputs, dynamics,
+                                             order=getattr(self, "order", 1),
+                                             T=transform[0] if transform else None)
             except comp.NotCompilable as exc:
                 raise comp.NotCompilable(f"plant {self.name!r}: {exc}") from None
         rng = np.random.default_rng(1)
@@ -198,11 +200,10 @@ class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
     def _check_compiled(self, cp, rng):
         """The compiled right-hand side against ``f(x) + G(x) u`` at seeded points."""
         from . import compiled as comp
-        n = self.nstates
         for _ in range(3):
-            x, u = rng.normal(0.0, 1.0, n), rng.normal(0.0, 1.0, n)
+            x, u = rng.normal(0.0, 1.0, self.nstates), rng.normal(0.0, 1.0, self.ninputs)
             try:
-                want = self.f(0.0, x, self.params) + self.G(0.0, x, self.params) @ u
+                want = self.model_rhs(x, u)
             except Exception as exc:     # a Python f that raises cannot be matched
                 raise comp.NotCompilable(
                     f"plant {self.name!r}: f(x) + G(x) u raised {type(exc).__name__} at the "
@@ -213,6 +214,10 @@ class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
                     f"plant {self.name!r}: the compiled right-hand side gives {got.tolist()} "
                     f"where f(x) + G(x) u is {want.tolist()} at x = {x.tolist()}, "
                     f"u = {u.tolist()}")
+
+    def model_rhs(self, x, u):
+        """The right-hand side from the model, ``f(x) + G(x) u`` (t = 0, the plant's params)."""
+        return self.f(0.0, x, self.params) + self.G(0.0, x, self.params) @ u
 
     # pickles and deep copies leave the compiled code out; compiled() makes it again
     _transient = {"_compiled": None}

@@ -24,7 +24,7 @@ import numpy as np
 from numba import carray, cfunc, njit, types
 
 __all__ = ["PLANT_SIGNATURE", "NotCompilable", "CompiledPlant", "paper_rhs",
-           "short_period_rhs", "rigid_body_rhs", "compile_user_plant"]
+           "short_period_rhs", "rigid_body_rhs", "two_link_arm_rhs", "compile_user_plant"]
 
 _ptr = types.CPointer(types.float64)
 
@@ -108,6 +108,35 @@ def rigid_body_rhs(t, xp, up, pp, dxp):
         dx[i] = p[9 + 3 * i] * m0 + p[10 + 3 * i] * m1 + p[11 + 3 * i] * m2
 
 
+# -- the two-link arm ------------------------------------------------------------------
+
+@cfunc(PLANT_SIGNATURE, cache=True)
+def two_link_arm_rhs(t, xp, up, pp, dxp):
+    """M(q) qddot + C qdot + g(q) + F_v qdot = tau, tau = M_hat(q) v if p[10] else v.
+
+    p = (a, b, c, d1, d2, g, friction, a_hat, b_hat, c_hat, transformed); see
+    :func:`~adaptive_nn_control.two_link_arm`.
+    """
+    x, u, p, dx = carray(xp, 4), carray(up, 2), carray(pp, 11), carray(dxp, 4)
+    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
+    c2, s2 = np.cos(q2), np.sin(q2)
+    if p[10] != 0.0:                                             # tau = M_hat(q) v
+        m11h, m12h, m22h = p[7] + 2.0 * p[8] * c2, p[9] + p[8] * c2, p[9]
+        tau1, tau2 = m11h * u[0] + m12h * u[1], m12h * u[0] + m22h * u[1]
+    else:
+        tau1, tau2 = u[0], u[1]
+    h = p[1] * s2
+    g12 = p[5] * p[4] * np.cos(q1 + q2)
+    r1 = tau1 + h * (2.0 * w1 * w2 + w2 * w2) - p[5] * p[3] * np.cos(q1) - g12 - p[6] * w1
+    r2 = tau2 - h * w1 * w1 - g12 - p[6] * w2
+    m11, m12, m22 = p[0] + 2.0 * p[1] * c2, p[2] + p[1] * c2, p[2]
+    det = m11 * m22 - m12 * m12
+    dx[0] = w1
+    dx[1] = w2
+    dx[2] = (m22 * r1 - m12 * r2) / det
+    dx[3] = (m11 * r2 - m12 * r1) / det
+
+
 # -- a user's plant ----------------------------------------------------------------------
 
 def _first_line(exc):
@@ -115,12 +144,20 @@ def _first_line(exc):
     return next((ln for ln in text if ln.strip()), type(exc).__name__)[:200]
 
 
-def compile_user_plant(f, G, n, dynamics=None):
+def compile_user_plant(f, G, n, dynamics=None, order=1, T=None):
     """A :class:`CompiledPlant` from ``f(x)``, ``G(x)`` or ``dynamics(x, u)``.
 
+    ``n``: the number of inputs (and of states for ``order=1``). With
+    ``order=2`` the plant is mechanical, ``x = (q, qdot)``: ``q' = qdot``,
+    ``qdot' = f(x) + G(x) u``. ``T(x)``, if given, is an input transform in
+    front of the plant: the block's input is v and the plant's u = T(x) v.
     Raises :class:`NotCompilable` when numba cannot compile them.
     """
     import numba
+    if dynamics is not None and (T is not None or order != 1):
+        raise NotCompilable("dynamics(x, u) compiles for a first-order plant without an input "
+                            "transform; give f(x) and G(x)")
+    nx = order * n                      # the states: x, or (q, qdot)
     try:
         if dynamics is not None:
             dyn = numba.njit(dynamics)
@@ -134,19 +171,32 @@ def compile_user_plant(f, G, n, dynamics=None):
             source = "dynamics(x, u), compiled by numba"
         else:
             fj, Gj = numba.njit(f), numba.njit(G)
+            Tj = numba.njit(T if T is not None else _no_transform)
+            transformed = T is not None
 
             @cfunc(PLANT_SIGNATURE)
             def rhs(t, xp, up, pp, dxp):
-                x, u, dx = carray(xp, n), carray(up, n), carray(dxp, n)
+                x, v, dx = carray(xp, nx), carray(up, n), carray(dxp, nx)
                 fx = fj(x)
-                Gx = Gj(x)
+                Gx = np.asarray(Gj(x))
+                if transformed:
+                    Gx = Gx @ np.asarray(Tj(x))                   # G' = G T: u = T v
+                off = nx - n                                      # 0, or n: qdot' rows
+                for i in range(off):
+                    dx[i] = x[n + i]                              # q' = qdot
                 for i in range(n):
                     acc = fx[i]
                     for k in range(n):
-                        acc += Gx[i, k] * u[k]                  # (4)
-                    dx[i] = acc
-            source = "f(x) and G(x), compiled by numba"
+                        acc += Gx[i, k] * v[k]                    # (4)
+                    dx[off + i] = acc
+            source = ("f(x) and G(x)" + (" of a mechanical plant" if order == 2 else "")
+                      + (", an input transform T(x)" if transformed else "")
+                      + ", compiled by numba")
     except Exception as exc:        # numba's typing errors are long: keep the first line
         raise NotCompilable(f"numba could not compile the plant's functions: "
                             f"{_first_line(exc)}") from None
-    return CompiledPlant(rhs, np.zeros(0), n, source)
+    return CompiledPlant(rhs, np.zeros(0), nx, source)
+
+
+def _no_transform(x):
+    return np.zeros((0, 0))

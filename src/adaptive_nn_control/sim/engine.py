@@ -90,15 +90,17 @@ def plan(sys):
         plant, ctrl = sys.plant, sys.ctrl
         _check_law(ctrl)
         compiled = _compiled_plant(plant)
-        n, ny_c, n_ext = plant.nstates, ctrl.noutputs, ctrl.ninputs - plant.nstates
-        nY, nV = n + ny_c, n + ctrl.ninputs     # Y = [x_p, y_c], V = [u_p, (x, xd, xd_dot[, adapt])]
+        # n plant states (2 m for a mechanical plant), m plant inputs
+        n, m, ny_c = plant.nstates, plant.ninputs, ctrl.noutputs
+        n_ext = ctrl.ninputs - n
+        nY, nV = n + ny_c, m + ctrl.ninputs     # Y = [x_p, y_c], V = [u_p, (x, refs[, adapt])]
         connect = np.zeros((nV, nY))
-        connect[:n, n:2 * n] = np.eye(n)        # plant inputs <- u*
-        connect[n:2 * n, :n] = np.eye(n)        # controller's x <- plant states
+        connect[:m, n:n + m] = np.eye(m)        # plant inputs <- u*
+        connect[m:m + n, :n] = np.eye(n)        # controller's x <- plant states
         feed = np.zeros((nV, n_ext))
-        feed[2 * n:, :] = np.eye(n_ext)         # xd, xd_dot (, adapt) <- external inputs
+        feed[m + n:, :] = np.eye(n_ext)         # the references (, adapt) <- external inputs
         output = np.hstack([np.eye(nY), np.zeros((nY, nV))])
-        offsets = dict(plant_x=0, ctrl_x=n, plant_y=0, ctrl_y=n, plant_v=0, ctrl_v=n)
+        offsets = dict(plant_x=0, ctrl_x=n, plant_y=0, ctrl_y=n, plant_v=0, ctrl_v=m)
         return EnginePlan(sys, plant, ctrl, compiled, offsets, connect, feed, output,
                           f"fused loop of {plant.name!r} and {ctrl.name!r}, plant "
                           f"{compiled.source}")

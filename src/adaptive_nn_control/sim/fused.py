@@ -83,7 +83,7 @@ class FusedClosedLoop(ct.NonlinearIOSystem):
         xp, xc = x[:n], x[n:]
         dxc, y = self.ctrl.law.step(xc, xp, u, params)              # the law, once
         out = np.empty(x.shape[0])
-        out[:n] = self.plant.updfcn(t, xp, y[:n], params)
+        out[:n] = self.plant.updfcn(t, xp, y[:self.plant.ninputs], params)   # u* first
         out[n:] = dxc
         return out
 

@@ -37,7 +37,7 @@ class Loop(NamedTuple):
     n_ctrl_y: int                  # controller outputs
     plant_v: int                   # first plant input in V
     ctrl_v: int                    # first controller input in V (x, xd, xd_dot[, adapt])
-    n_ctrl_v: int                  # controller inputs: 3 n, or 3 n + 1 with adapt
+    n_ctrl_v: int                  # controller inputs: 3 n (5 n mechanical), + 1 with adapt
     n_y: int                       # len Y: all block outputs
     n_v: int                       # len V: all block inputs
     output: np.ndarray             # (outputs, len Y + len V)
@@ -119,12 +119,15 @@ def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
         Z[L.plant_y + i] = xp[i]
     for i in range(u.shape[0]):
         Z[nY + i] = u[i]
-    # the controller's inputs (x, xd, xd_dot[, adapt]): plant outputs and references
-    c = L.ctrl_v
+    # the controller's inputs: the plant's outputs x (nx = n, or 2 n for a mechanical
+    # plant), then the references r = (xd, xd_dot) or (q_d, qdot_d, qddot_d) [, adapt];
+    # the desired state is r[:nx] and its derivative r[n:n + nx] (as in packed.step)
+    c, nx = L.ctrl_v, L.n_plant
     _links(L.ctrl_links, L.ctrl_gains, Z, V, c, c + L.n_ctrl_v)
-    adapt = V[c + 3 * n] if S.adapt_input else 1.0
-    law(F, S, P, X[L.ctrl_x:L.ctrl_x + L.n_ctrl], V[c:c + n], V[c + n:c + 2 * n],
-        V[c + 2 * n:c + 3 * n], adapt, L.f_zero, L.G_zero, L.xi_none, W.law,
+    r = c + nx
+    adapt = V[r + n + nx] if S.adapt_input else 1.0
+    law(F, S, P, X[L.ctrl_x:L.ctrl_x + L.n_ctrl], V[c:c + nx], V[r:r + nx],
+        V[r + n:r + n + nx], adapt, L.f_zero, L.G_zero, L.xi_none, W.law,
         dX[L.ctrl_x:L.ctrl_x + L.n_ctrl], Z[L.ctrl_y:L.ctrl_y + L.n_ctrl_y], L.xi_none)
     # the plant's inputs: the controller's outputs (and anything else wired in)
     _links(L.plant_links, L.plant_gains, Z, V, L.plant_v, L.plant_v + n)

@@ -20,6 +20,10 @@ from ..plants._portable import Portable
 class Feedforward(Portable):
     """``u_d = G(x_d)^-1 (xdot_d - f(x_d))`` of a model, from ``[x_d, xdot_d]``.
 
+    For a mechanical model (``order=2``) the reference is ``[q_d, qdot_d,
+    qddot_d]`` and ``u_d = G(x_d)^-1 (qddot_d - f(x_d))``, ``x_d = (q_d,
+    qdot_d)``.
+
     It keeps its last evaluation: python-control's interconnections ask each
     block's output n + 1 times per right-hand side (n blocks), with the same
     reference every time, so the model's f, G and the solve run once.
@@ -28,8 +32,8 @@ class Feedforward(Portable):
     # pickles and deep copies leave out the last evaluation
     _transient = {"_last": None}
 
-    def __init__(self, model, n):
-        self.model, self.n = model, n
+    def __init__(self, model, n, order=1):
+        self.model, self.n, self.order = model, n, order
         self._last = None
 
     def __call__(self, t, x, u, params):
@@ -42,9 +46,10 @@ class Feedforward(Portable):
         if last is not None and last[0] is params and last[1] == key:
             return last[2]
         n, model = self.n, self.model
-        xd = ref[:n]
+        nx = self.order * n                           # x_d = ref[:nx], its target after
+        xd = ref[:nx]
         try:
-            ud = np.linalg.solve(model.G(t, xd, params), ref[n:] - model.f(t, xd, params))
+            ud = np.linalg.solve(model.G(t, xd, params), ref[nx:nx + n] - model.f(t, xd, params))
         except np.linalg.LinAlgError:
             raise ValueError(f"feedforward: the model {model.name!r} has a singular G(x_d) at "
                              f"t = {t:g}, x_d = {xd.tolist()}, so no input follows the "
@@ -55,13 +60,17 @@ class Feedforward(Portable):
 
 
 class TrackingError:
-    """``eta' = x - x_d`` from the inputs ``[x, x_d, ...]``: the LQR integrators."""
+    """``eta' = x - x_d`` from the inputs ``[x, x_d, ...]``: the LQR integrators.
 
-    def __init__(self, n):
-        self.n = n
+    For a mechanical model (``nx = 2 n`` states) the integrators are the
+    positions' errors, ``eta' = q - q_d``.
+    """
+
+    def __init__(self, n, nx=None):
+        self.n, self.nx = n, n if nx is None else nx
 
     def __call__(self, t, eta, u, params):
-        return u[:self.n] - u[self.n:2 * self.n]
+        return u[:self.n] - u[self.nx:self.nx + self.n]
 
 
 class IntegralLQR:
@@ -72,11 +81,11 @@ class IntegralLQR:
     """
 
     def __init__(self, feedforward, gain, n):
-        self.feedforward, self.gain, self.n = feedforward, gain, n
+        self.feedforward, self.gain, self.n = feedforward, gain, n     # n: the model's states
 
     def __call__(self, t, eta, u, params):
         n = self.n
-        x, xd = u[:n], u[n:2 * n]
+        x, xd = u[:n], u[n:2 * n]                  # mechanical: x_d = (q_d, qdot_d)
         return (self.feedforward.ud(t, u[n:], params)
                 - self.gain(x) @ np.concatenate((x - xd, eta)))
 

@@ -41,6 +41,13 @@ def _check_model(model, name="model"):
     return model.nstates
 
 
+def _first_order(model):
+    if getattr(model, "order", 1) != 1:
+        raise ValueError(f"model: expected a first-order model xdot = f(x) + G(x) u; received "
+                         f"the mechanical model {model.name!r} (lqr_baseline and "
+                         f"computed_torque_baseline take mechanical models)")
+
+
 def _check_name(name, argname="name"):
     if not isinstance(name, str) or not name:
         raise TypeError(f"{argname}: expected a non-empty string; received {name!r}")
@@ -99,6 +106,7 @@ def model_feedforward(model, name="ffwd", ref="xd"):
         ``ValueError`` naming the time, the model and ``x_d``.
     """
     n = _check_model(model)
+    _first_order(model)
     _check_name(name)
     _check_name(ref, "ref")
     refs = [f"{ref}[{i}]" for i in range(n)]
@@ -138,31 +146,43 @@ def _weight(W, n, nm):
     return W
 
 
-def _lqr_weights(n, Q, R, Qi):
-    Qa = np.zeros((2 * n, 2 * n))
+def _lqr_weights(n, Q, R, Qi, m=None):
+    """``blkdiag(Q, Qi)`` and R: n states, m integrators and inputs (m = n but mechanical)."""
+    m = n if m is None else m
+    Qa = np.zeros((n + m, n + m))
     Qa[:n, :n] = _weight(Q, n, "Q")
-    Qa[n:, n:] = _weight(Qi, n, "Qi")
-    return Qa, _weight(R, n, "R")
+    Qa[n:, n:] = _weight(Qi, m, "Qi")
+    return Qa, _weight(R, m, "R")
 
 
 def _lqr_gain(model, x_op, Qa, R, argname):
-    """``[K_p, K_i]``: ``ct.lqr`` with integral action on the model linearized at rest at x_op."""
-    n = model.nstates
+    """``[K_p, K_i]``: ``ct.lqr`` with integral action on the model linearized at rest at x_op.
+
+    The integrators act on the states, or on the positions of a mechanical model.
+    """
+    n, m = model.nstates, model.ninputs
     lin = ct.linearize(model, x_op, equilibrium_input(model, x_op, argname=argname))
-    K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(n))
+    K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(m, n))
     return K
 
 
 def _integral_lqr_block(model, gain, name, states):
     """The one block of an LQR baseline: ``eta' = x - x_d``, ``u = u_d - gain(x) [x - x_d; eta]``.
 
-    Inputs: the model's outputs, ``xd[i]``, ``xd_dot[i]``; outputs the
-    model's input labels; states ``eta`` labelled ``states`` (start at zero).
+    Inputs: the model's outputs, ``xd[i]``, ``xd_dot[i]`` (a mechanical model:
+    ``qd[i]``, ``qd_dot[i]``, ``qd_ddot[i]``, and ``eta' = q - q_d``); outputs
+    the model's input labels; states ``eta`` labelled ``states`` (start at zero).
     """
-    n = model.nstates
-    ins = (list(model.output_labels) + [f"xd[{i}]" for i in range(n)]
-           + [f"xd_dot[{i}]" for i in range(n)])
-    return ct.nlsys(TrackingError(n), IntegralLQR(Feedforward(model, n), gain, n),
+    n, m = model.nstates, model.ninputs
+    if getattr(model, "order", 1) == 2:
+        ins = (list(model.output_labels) + [f"qd[{i}]" for i in range(m)]
+               + [f"qd_dot[{i}]" for i in range(m)] + [f"qd_ddot[{i}]" for i in range(m)])
+        ffwd = Feedforward(model, m, order=2)
+    else:
+        ins = (list(model.output_labels) + [f"xd[{i}]" for i in range(n)]
+               + [f"xd_dot[{i}]" for i in range(n)])
+        ffwd = Feedforward(model, n)
+    return ct.nlsys(TrackingError(m, n), IntegralLQR(ffwd, gain, n),
                     inputs=ins, outputs=list(model.input_labels), states=states, name=name,
                     dt=0, params=dict(model.params))
 
@@ -180,11 +200,15 @@ def lqr_baseline(model, Q=None, R=None, Qi=None, x_op=None, name="lqr"):
 
     Parameters
     ----------
-    model : ControlAffinePlant
+    model : ControlAffinePlant or MechanicalPlant
         The designer's model (may differ from the truth). Its signal labels
-        must match the plant's.
+        must match the plant's. For a mechanical model (2 n states) the
+        integrators act on the positions' errors, ``eta' = q - q_d``, the
+        reference is ``qd[i]``, ``qd_dot[i]``, ``qd_ddot[i]`` and ``u_d =
+        G(x_d)^-1 (qddot_d - f(x_d))``.
     Q, R, Qi : array_like, optional
-        State, input and integral weights (default identity).
+        State, input and integral weights (default identity; Qi and R have
+        one entry per input).
     x_op : array_like, optional
         Operating point (default zeros).
     name : str
@@ -198,12 +222,13 @@ def lqr_baseline(model, Q=None, R=None, Qi=None, x_op=None, name="lqr"):
         gain is in ``ctrl.K``.
     """
     n = _check_model(model)
+    m = model.ninputs                              # n, or the positions of a mechanical model
     _check_name(name)
     x_op = np.zeros(n) if x_op is None else _state_vector(x_op, n, "x_op")
-    Qa, R = _lqr_weights(n, Q, R, Qi)
+    Qa, R = _lqr_weights(n, Q, R, Qi, m)
     K = _lqr_gain(model, x_op, Qa, R, "x_op")
     ctrl = _integral_lqr_block(model, FixedGain(K), name,
-                               [f"{name}_fb_x[{i}]" for i in range(n)])
+                               [f"{name}_fb_x[{i}]" for i in range(m)])
     ctrl.K = K
     return ctrl
 
@@ -310,6 +335,7 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
     checks that this block gives the same closed-loop response.
     """
     n = _check_model(model)
+    _first_order(model)
     _check_name(name)
     labels = list(model.state_labels)
     idx = _sched_indices(sched_states, labels)

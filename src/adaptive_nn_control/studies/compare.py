@@ -238,6 +238,12 @@ def with_effectiveness_loss(plant, t_loss, factor, name=None):
     if not factor > 0:
         raise ValueError(f"factor: expected a finite value > 0; received {factor!r}")
 
+    if getattr(plant, "order", 1) == 2:
+        from ..plants.mechanical import mechanical_plant
+        return mechanical_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor), plant.ninputs,
+                                states=plant.state_labels, inputs=plant.input_labels,
+                                name=name or plant.name, params=dict(plant.params),
+                                truth=plant.truth)
     return control_affine_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor), plant.nstates,
                                 states=plant.state_labels, inputs=plant.input_labels,
                                 name=name or plant.name, params=dict(plant.params),
@@ -360,6 +366,17 @@ def _json_default(v):
     return str(v)
 
 
+def signal_layout(plant):
+    """``(m, nx, rows)``: the tracked channels (the plant's inputs), its states, the reference's rows.
+
+    A first-order plant tracks its n states with the reference ``[xd;
+    xd_dot]`` (2 n rows); a mechanical plant its m positions, 2 m states,
+    with ``[qd; qd_dot; qd_ddot]`` (3 m rows).
+    """
+    m = plant.ninputs
+    return m, plant.nstates, (getattr(plant, "order", 1) + 1) * m
+
+
 def _block_initial_state(block):
     if isinstance(block, NeuralSMCController):
         return block.initial_state()
@@ -375,7 +392,7 @@ def run_one(sc, spec, timepts, inputs, x0, max_evaluations, level=1.0):
     the controller, the level and the scenario, and the traceback under
     ``_traceback``.
     """
-    n = sc.plant.nstates
+    m, nx, _ = signal_layout(sc.plant)
     rec = {"scenario": sc.name, "controller": spec.label, "level": level, "success": False,
            "message": "", "solver": dict(spec.solver)}
     t0 = time.perf_counter()
@@ -389,8 +406,8 @@ def run_one(sc, spec, timepts, inputs, x0, max_evaluations, level=1.0):
         with np.errstate(over="ignore", invalid="ignore"):   # a divergence is the record
             resp, info = simulate(cl, timepts, inputs, X0, solver=spec.solver,
                                   max_evaluations=max_evaluations)
-        e = np.asarray(resp.outputs[:n]) - inputs[:n]
-        u = np.asarray(resp.outputs[n:2 * n])
+        e = np.asarray(resp.outputs[:m]) - inputs[:m]      # the states', or the positions'
+        u = np.asarray(resp.outputs[nx:nx + m])            # the controller's first outputs
         m = tracking_metrics(timepts, e, u)
         rec.update(m.as_dict())
         rec.update(success=True, rhs_evaluations=info["rhs_evaluations"],
@@ -454,10 +471,11 @@ def run_comparison(scenarios, controllers, timepts, inputs, x0, progress=None,
     inputs = _real_array(inputs, "inputs", "an array [xd; xd_dot] of shape (2n, T)")
     x0 = _real_array(x0, "x0", "the initial plant state (numbers)")
     for sc in scenarios:
-        n = sc.plant.nstates
-        if inputs.shape != (2 * n, timepts.size):
-            raise ValueError(f"inputs: expected shape ({2 * n}, {timepts.size}) ([xd; xd_dot] "
-                             f"of scenario {sc.name!r}, one column per time point); received "
+        _, n, rows = signal_layout(sc.plant)
+        if inputs.shape != (rows, timepts.size):
+            what = "[xd; xd_dot]" if rows == 2 * n else "[qd; qd_dot; qd_ddot]"
+            raise ValueError(f"inputs: expected shape ({rows}, {timepts.size}) ({what} of "
+                             f"scenario {sc.name!r}, one column per time point); received "
                              f"shape {inputs.shape}")
         if x0.shape != (n,):
             raise ValueError(f"x0: expected shape ({n},) for scenario {sc.name!r}; received "

@@ -137,26 +137,32 @@ class Study:
         return np.linspace(0.0, self.T, int(round(self.T / self.dt)) + 1)
 
     def setting(self, scenario):
-        """``(timepts, inputs, x0)`` of a scenario: its reference ``[xd; xd_dot]`` and start."""
+        """``(timepts, inputs, x0)`` of a scenario: its reference ``[xd; xd_dot]`` and start.
+
+        For a mechanical plant the reference gives ``(qd, qd_dot, qd_ddot)``
+        and ``inputs`` is ``[qd; qd_dot; qd_ddot]``.
+        """
         t = self.timepts
         ref = self.reference if scenario.reference is None else scenario.reference
-        n = scenario.plant.nstates
-        what = (f"a pair (xd, xd_dot) of finite arrays of shape ({n}, {t.size}) each for "
+        n = scenario.plant.ninputs
+        k = getattr(scenario.plant, "order", 1) + 1     # arrays the reference returns
+        names = "a pair (xd, xd_dot)" if k == 2 else "a triple (qd, qd_dot, qd_ddot)"
+        what = (f"{names} of finite arrays of shape ({n}, {t.size}) each for "
                 f"scenario {scenario.name!r}")
         try:
             out = ref(t)
         except Exception as exc:
             raise ValueError(f"reference: expected {what}; calling it on the grid raised "
                              f"{type(exc).__name__}: {exc}") from exc
-        if not isinstance(out, (tuple, list)) or len(out) != 2:
+        if not isinstance(out, (tuple, list)) or len(out) != k:
             raise ValueError(f"reference: expected {what}; received "
                              f"{type(out).__name__}" + (f" of length {len(out)}" if
                                                         isinstance(out, (tuple, list)) else ""))
-        xd, xd_dot = (real_array(v, "reference", what) for v in out)
-        if xd.size != n * t.size or xd_dot.size != n * t.size:
-            raise ValueError(f"reference: expected {what}; received shapes {xd.shape} and "
-                             f"{xd_dot.shape}")
-        inputs = np.vstack([xd.reshape(n, -1), xd_dot.reshape(n, -1)])
+        parts = [real_array(v, "reference", what) for v in out]
+        if any(v.size != n * t.size for v in parts):
+            raise ValueError(f"reference: expected {what}; received shapes "
+                             + " and ".join(str(v.shape) for v in parts))
+        inputs = np.vstack([v.reshape(n, -1) for v in parts])
         if not np.all(np.isfinite(inputs)):
             bad = np.flatnonzero(~np.all(np.isfinite(inputs), axis=0))[0]
             raise ValueError(f"reference: expected {what}; received a non-finite value at "

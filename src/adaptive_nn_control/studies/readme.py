@@ -44,7 +44,8 @@ def _load(root, name):
 
 # -- the comparison ----------------------------------------------------------------
 
-_RIVALS = ("lqr", "gainsched-lqr", "fixed-smc", "neural-smooth", "neural-no-sliding")
+_RIVALS = ("lqr", "gainsched-lqr", "computed-torque", "fixed-smc", "neural-smooth",
+           "neural-no-sliding")
 _EFFORTS = {"control_energy": "energy", "peak_control": "peak \\|u\\|",
             "chattering_index": "chattering"}
 

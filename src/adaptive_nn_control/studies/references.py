@@ -113,8 +113,8 @@ def _run_param(params, key, n):
 
 # -- command filter ------------------------------------------------------------
 
-def command_filter(n=1, omega=1.0, zeta=1.0, name="cmdfilt", ref="xd", cmd="r"):
-    r"""Second-order command filters: commands ``r[i]`` -> smooth ``xd[i]``, ``xd_dot[i]``.
+def command_filter(n=1, omega=1.0, zeta=1.0, name="cmdfilt", ref=None, cmd="r", order=2):
+    r"""Command filters: commands ``r[i]`` -> smooth ``xd[i]``, ``xd_dot[i]`` (and ``_ddot``).
 
     n decoupled filters
 
@@ -125,6 +125,16 @@ def command_filter(n=1, omega=1.0, zeta=1.0, name="cmdfilt", ref="xd", cmd="r"):
     i.e. ``Xd(s) / R(s) = omega^2 / (s^2 + 2 zeta omega s + omega^2)`` per
     channel: unit DC gain, no overshoot to a step for ``zeta >= 1``, and
     ``xd_dot`` is exactly the derivative of ``xd`` (it is the second state).
+
+    With ``order=3`` (for a mechanical plant, which needs the reference's
+    acceleration) each channel is ``(s + omega) (s^2 + 2 zeta omega s +
+    omega^2)``, with states and outputs ``qd``, ``qd_dot``, ``qd_ddot``,
+    each exactly the derivative of the one before:
+
+    .. math::
+        \dddot q_{d,i} = \omega_i^3 (r_i - q_{d,i})
+            - (2 \zeta_i + 1) \omega_i^2 \dot q_{d,i}
+            - (2 \zeta_i + 1) \omega_i \ddot q_{d,i} .
 
     Parameters
     ----------
@@ -139,11 +149,15 @@ def command_filter(n=1, omega=1.0, zeta=1.0, name="cmdfilt", ref="xd", cmd="r"):
         System name. The parameters are stored as ``params[name + '_omega']``
         and ``params[name + '_zeta']``, so they do not collide with other
         blocks' parameters when :func:`control.interconnect` merges them.
-    ref : str
-        Base name of the outputs: ``ref[i]`` and ``ref_dot[i]`` (default
-        ``xd[i]``, ``xd_dot[i]``, the controller's reference inputs).
+    ref : str, optional
+        Base name of the outputs: ``ref[i]`` and ``ref_dot[i]`` (and
+        ``ref_ddot[i]`` for order 3). Default ``xd`` (order 2) or ``qd``
+        (order 3), the neural controller's reference inputs.
     cmd : str
         Base name of the inputs ``cmd[i]`` (default ``r[i]``).
+    order : {2, 3}
+        2 (default): outputs the reference and its derivative; 3: also its
+        second derivative, for :func:`~adaptive_nn_control.mechanical_plant`.
 
     Returns
     -------
@@ -188,6 +202,10 @@ def command_filter(n=1, omega=1.0, zeta=1.0, name="cmdfilt", ref="xd", cmd="r"):
     [-5.0, -5.0, -2.0, -2.0]
     """
     n = _check_n(n, "n")
+    if isinstance(order, bool) or order not in (2, 3):
+        raise ValueError(f"order: expected 2 (xd, xd_dot) or 3 (qd, qd_dot, qd_ddot); received "
+                         f"{order!r}")
+    ref = ("xd" if order == 2 else "qd") if ref is None else ref
     omega = _positive_channels(omega, n, "omega")
     zeta = _positive_channels(zeta, n, "zeta")
     name = _check_label(name, "name")
@@ -203,17 +221,21 @@ def command_filter(n=1, omega=1.0, zeta=1.0, name="cmdfilt", ref="xd", cmd="r"):
         z = _run_param(params, key_zeta, n)
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
-        xd, v = x[:n], x[n:]
-        return np.concatenate([v, w * w * (u - xd) - 2.0 * z * w * v])
+        xd, v = x[:n], x[n:2 * n]
+        if order == 2:
+            return np.concatenate([v, w * w * (u - xd) - 2.0 * z * w * v])
+        a, k = x[2 * n:], 2.0 * z + 1.0          # (s + w)(s^2 + 2 z w s + w^2)
+        return np.concatenate([v, a, w ** 3 * (u - xd) - k * w * w * v - k * w * a])
 
     def outfcn(t, x, u, params):
-        return np.array(x, dtype=float)          # [xd; xd_dot] = the states (a copy)
+        return np.array(x, dtype=float)          # [xd; xd_dot(; xd_ddot)] = the states (a copy)
 
+    stems = [ref, f"{ref}_dot"] + ([f"{ref}_ddot"] if order == 3 else [])
     return ct.nlsys(
         updfcn, outfcn,
         inputs=[f"{cmd}[{i}]" for i in range(n)],
-        outputs=[f"{ref}[{i}]" for i in range(n)] + [f"{ref}_dot[{i}]" for i in range(n)],
-        states=[f"{ref}_f[{i}]" for i in range(n)] + [f"{ref}_dot_f[{i}]" for i in range(n)],
+        outputs=[f"{stem}[{i}]" for stem in stems for i in range(n)],
+        states=[f"{stem}_f[{i}]" for stem in stems for i in range(n)],
         params={key_omega: omega, key_zeta: zeta},
         name=name, dt=0)
 
@@ -548,5 +570,13 @@ class Sinusoid:
         """``amplitude omega cos(omega t + phase)``."""
         return self._col(self.amplitude * self.omega, t) * np.cos(self._arg(t))
 
+    def second_derivative(self, t):
+        """``-amplitude omega^2 sin(omega t + phase)``."""
+        return -self._col(self.amplitude * self.omega ** 2, t) * np.sin(self._arg(t))
+
     def __call__(self, t):
         return self.value(t), self.derivative(t)
+
+    def mechanical(self, t):
+        """``(qd, qd_dot, qd_ddot)``: the reference of a mechanical plant, exact derivatives."""
+        return self.value(t), self.derivative(t), self.second_derivative(t)

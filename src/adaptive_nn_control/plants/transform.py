@@ -1,0 +1,99 @@
+"""A known input transform in front of a plant: ``u = T(x) v``, so the plant seen is ``G T``.
+
+The neural controller needs bounds on G that pass the M-matrix condition.
+A plant whose G is strongly coupled (a robot arm, ``G = M(q)^-1``) fails
+it, but a transform of the right structure, built from a nominal model
+(``T = M_hat(q)``), leaves ``G' = G T`` close to the identity: the
+controller then learns and bounds ``G'``, whose spread is set by the
+model's errors, not by the plant's coupling.
+:func:`~adaptive_nn_control.bounds_report` gives the bounds and the margin.
+"""
+
+import numpy as np
+
+from .._checks import checked_value
+from ._portable import Portable
+from .affine import ControlAffinePlant, _labels, _normalize_callable
+
+__all__ = ["input_transform"]
+
+
+class _TimesT(Portable):
+    """``G(t, x, params) @ T(x)``: the plant's input matrix seen through the transform."""
+
+    def __init__(self, G, T):
+        self.G, self.T = G, T
+
+    def __call__(self, t, x, params):
+        return self.G(t, x, params) @ self.T(t, x, params)
+
+
+def input_transform(plant, T, *, inputs=None, name=None):
+    """The plant ``plant`` driven through ``u = T(x) v``: a new block with inputs v.
+
+    Parameters
+    ----------
+    plant : ControlAffinePlant or MechanicalPlant
+        From :func:`control_affine_plant` or :func:`mechanical_plant` (its
+        ``G`` is known to the block). It is not changed.
+    T : callable
+        ``T(x)``, ``T(x, params)`` or ``T(t, x, params)`` -> (n, n): the
+        known transform (``x`` the plant's whole state). It must be
+        invertible where the plant runs, or v loses authority.
+    inputs : list of str, optional
+        Labels of v; default ``v[i]``.
+    name : str, optional
+        Default: the plant's name.
+
+    Returns
+    -------
+    ControlAffinePlant or MechanicalPlant
+        The same kind of block, with the same states, f unchanged and
+        ``G' = G T``. It compiles for the compiled engine when the plant
+        was built from plain ``f(x)``, ``G(x)`` and ``T`` is a plain
+        ``T(x)`` (numba compiles all three); otherwise it runs on
+        python-control.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from adaptive_nn_control import mechanical_plant
+    >>> plant = mechanical_plant(lambda x: -x[:1], lambda x: np.array([[0.5]]), 1)
+    >>> seen = input_transform(plant, lambda x: np.array([[2.0]]))
+    >>> seen.input_labels, seen.G(0.0, np.zeros(2), {}).tolist()
+    (['v[0]'], [[1.0]])
+    """
+    if not isinstance(plant, ControlAffinePlant):
+        raise TypeError(f"plant: expected a ControlAffinePlant or MechanicalPlant (from "
+                        f"control_affine_plant or mechanical_plant); received "
+                        f"{type(plant).__name__}")
+    Tw, arity = _normalize_callable(T, "T")
+    m = plant.ninputs
+    inputs = _labels(inputs, "inputs")
+    inputs = [f"v[{i}]" for i in range(m)] if inputs is None else inputs
+    if len(inputs) != m:
+        raise ValueError(f"inputs: expected {m} labels (one per plant input); received "
+                         f"{len(inputs)}")
+    if set(inputs) & set(plant.state_labels):
+        raise ValueError(f"inputs: expected labels distinct from the states; both contain "
+                         f"{sorted(set(inputs) & set(plant.state_labels))}")
+    name = plant.name if name is None else name
+    if not isinstance(name, str) or not name:
+        raise TypeError(f"name: expected a non-empty string; received {name!r}")
+    xp = np.zeros(plant.nstates)
+    checked_value(Tw, (0.0, xp, plant.params), xp, (m, m), "T", f" for {m} inputs")
+    G = _TimesT(plant.G, Tw)
+    how = plant._compile
+    if how[0] == "user" and how[3] is None and len(how) == 4 and arity == 1:
+        how = how + (T,)                         # compiled as G(x) @ T(x)
+    else:
+        how = ("no", "an input transform in front of a plant with a compiled callback of its "
+                     "own, or a T that takes params or t (a plain T(x) in front of f(x), G(x) "
+                     "compiles)")
+    if getattr(plant, "order", 1) == 2:
+        from .mechanical import MechanicalPlant
+        return MechanicalPlant(plant.f, G, m, list(plant.state_labels), inputs, name,
+                               dict(plant.params), plant.truth, _compile=how)
+    return ControlAffinePlant(plant.f, G, m, list(plant.state_labels), inputs, name,
+                              dict(plant.params), plant.truth, _compile=how)
+

@@ -1,0 +1,114 @@
+"""Computed-torque control: the textbook baseline for robot arms, on a designer's model.
+
+With the model ``qddot = f_m(x) + G_m(x) u`` (for an arm ``G_m = M_hat^-1``,
+``f_m = -M_hat^-1 (C_hat qdot + g_hat)``) the law
+
+    u = G_m(x)^-1 (qddot_d - K_d (qdot - qdot_d) - K_p (q - q_d) - f_m(x))
+
+is ``tau = M_hat (qddot_d - K_d edot - K_p e) + C_hat qdot + g_hat``: it
+cancels the model's dynamics at the measured state (not along the
+reference, as the LQR baselines' feedforward does) and leaves, when the
+model is exact, ``eddot + K_d edot + K_p e = 0``. With the model off, the
+cancellation leaves a residual that the PD part only attenuates: there is
+no learning (see Spong, Hutchinson and Vidyasagar, *Robot Modeling and
+Control*, 2006, section 8.3, "inverse dynamics").
+"""
+
+import control as ct
+import numpy as np
+
+from .._checks import real_array
+from ..plants._portable import Portable
+
+__all__ = ["computed_torque_baseline"]
+
+
+class _ComputedTorque(Portable):
+    """The law from the inputs ``[x (2n), q_d, qdot_d, qddot_d]`` (no states)."""
+
+    def __init__(self, model, Kp, Kd):
+        self.model, self.Kp, self.Kd = model, Kp, Kd
+        self.n = model.ninputs
+
+    def __call__(self, t, _, u, params):
+        n, model = self.n, self.model
+        x = u[:2 * n]
+        q, qdot = x[:n], x[n:]
+        qd, qd_dot, qd_ddot = u[2 * n:3 * n], u[3 * n:4 * n], u[4 * n:5 * n]
+        a = qd_ddot - self.Kd * (qdot - qd_dot) - self.Kp * (q - qd) - model.f(t, x, params)
+        try:
+            return np.linalg.solve(model.G(t, x, params), a)
+        except np.linalg.LinAlgError:
+            raise ValueError(f"computed torque: the model {model.name!r} has a singular G at "
+                             f"t = {t:g}, x = {x.tolist()}") from None
+
+
+def _gains(value, n, argname):
+    v = real_array(value, argname, f"a positive gain or {n} of them")
+    try:
+        v = np.broadcast_to(v, (n,)).astype(float)
+    except ValueError:
+        raise ValueError(f"{argname}: expected a scalar or {n} gains; received shape "
+                         f"{v.shape}") from None
+    if not np.all(np.isfinite(v)) or np.any(v <= 0):
+        raise ValueError(f"{argname}: expected finite gains > 0; received {v.tolist()}")
+    return v
+
+
+def computed_torque_baseline(model, Kp=None, Kd=None, *, omega=None, zeta=1.0, name="ct"):
+    """Computed-torque (inverse-dynamics) control of a mechanical plant on a designer's model.
+
+    Parameters
+    ----------
+    model : MechanicalPlant
+        The designer's model (:func:`mechanical_plant`, e.g.
+        :func:`two_link_arm` with the nominal parameters); its signal labels
+        must match the plant's.
+    Kp, Kd : float or array_like (n,), optional
+        The PD gains of the error dynamics ``eddot + K_d edot + K_p e = 0``
+        (> 0). Give both, or ``omega`` instead.
+    omega, zeta : float or array_like (n,), optional
+        ``K_p = omega^2``, ``K_d = 2 zeta omega``: the error dynamics' natural
+        frequency and damping (default zeta 1, critical damping).
+    name : str
+
+    Returns
+    -------
+    ctrl : control.NonlinearIOSystem
+        No states. Inputs: the model's outputs, ``qd[i]``, ``qd_dot[i]``,
+        ``qd_ddot[i]``; outputs the model's input labels, so it takes the
+        place of the neural controller in :func:`closed_loop`. The gains are
+        in ``ctrl.Kp`` and ``ctrl.Kd``.
+
+    Examples
+    --------
+    >>> from adaptive_nn_control import two_link_arm
+    >>> ctrl = computed_torque_baseline(two_link_arm(), omega=4.0)
+    >>> ctrl.input_labels[4:], ctrl.Kp.tolist(), ctrl.Kd.tolist()
+    (['qd[0]', 'qd[1]', 'qd_dot[0]', 'qd_dot[1]', 'qd_ddot[0]', 'qd_ddot[1]'], [16.0, 16.0], [8.0, 8.0])
+    """
+    if not (isinstance(model, ct.NonlinearIOSystem) and getattr(model, "order", 1) == 2
+            and hasattr(model, "f") and hasattr(model, "G")):
+        raise TypeError(f"model: expected a mechanical model (from mechanical_plant or "
+                        f"two_link_arm); received {type(model).__name__}"
+                        + ("" if not isinstance(model, ct.NonlinearIOSystem)
+                           else f" {model.name!r} of order {getattr(model, 'order', 1)}"))
+    if not isinstance(name, str) or not name:
+        raise TypeError(f"name: expected a non-empty string; received {name!r}")
+    n = model.ninputs
+    if omega is not None:
+        if Kp is not None or Kd is not None:
+            raise ValueError("omega: give either Kp and Kd, or omega (and zeta); received both")
+        w, z = _gains(omega, n, "omega"), _gains(zeta, n, "zeta")
+        Kp, Kd = w * w, 2.0 * z * w
+    elif Kp is None or Kd is None:
+        raise ValueError("Kp, Kd: expected both gains (or omega); received "
+                         f"Kp={Kp!r}, Kd={Kd!r}")
+    Kp, Kd = _gains(Kp, n, "Kp"), _gains(Kd, n, "Kd")
+    ins = (list(model.output_labels) + [f"qd[{i}]" for i in range(n)]
+           + [f"qd_dot[{i}]" for i in range(n)] + [f"qd_ddot[{i}]" for i in range(n)])
+    ctrl = ct.nlsys(None, _ComputedTorque(model, Kp.copy(), Kd.copy()), inputs=ins,
+                    outputs=list(model.input_labels), name=name, dt=0,
+                    params=dict(model.params))
+    ctrl.Kp, ctrl.Kd = Kp, Kd
+    return ctrl
