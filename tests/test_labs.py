@@ -27,7 +27,7 @@ from conftest import bad_input_tests, case
 
 EXAMPLES = pathlib.Path(__file__).parent.parent / "examples"
 LABS = ("lab_boundary_layer", "lab_sigma_modification", "lab_local_vs_global",
-        "lab_neural_vs_lqr", "lab_sample_rate", "lab_adaptation_switch")
+        "lab_neural_vs_lqr", "lab_sample_rate", "lab_adaptation_switch", "lab_two_link_arm")
 
 _loaded = {}
 
@@ -164,7 +164,30 @@ def check_neural_vs_lqr(nb):
         assert outcome[(sc, "chattering_index")] == "b dominates", outcome
 
 
+def check_two_link_arm(nb):
+    """The two-link arm lab's claim, from its numbers."""
+    # no inertia model: the bounds on M^-1 fail the condition; with one, it holds
+    assert nb["rho_without_model"] > 2.0 and nb["rho_model_10pct"] < 1.0, nb
+    assert 0.3 <= nb["tolerated_plus"] <= 0.6, nb["tolerated_plus"]
+    assert 0.05 <= nb["tolerated_minus"] <= 0.25, nb["tolerated_minus"]
+    # the model 20% off: more than five times better than computed torque
+    assert nb["tracking_neural"] * 5.0 < nb["tracking_computed_torque"], nb
+    for key in ("plus", "minus"):
+        s, rho, refused = (nb[f"sweep_{key}_{k}"] for k in ("s", "rho", "refused"))
+        neural, ct = nb[f"sweep_{key}_neural"], nb[f"sweep_{key}_computed_torque"]
+        tol = nb[f"tolerated_{key}"]
+        assert s[0] == 0.0 and any(v > tol for v in s) and any(0 < v <= tol for v in s), s
+        # the builder refuses exactly the bounds past the tolerated error, whose radius is >= 1
+        assert refused == [v > tol for v in s], (s, refused, tol)
+        assert all((r >= 1.0) == ref for r, ref in zip(rho, refused)), (rho, refused)
+        # below computed torque from an error of 10% on
+        assert all(n < c for v, n, c in zip(s, neural, ct) if v >= 0.1), (s, neural, ct)
+        # beyond the tolerated error, within twice the error with the exact model
+        assert all(n <= 2.0 * neural[0] for n, ref in zip(neural, refused) if ref), neural
+
+
 CHECKS = {"lab_boundary_layer": check_boundary_layer,
+          "lab_two_link_arm": check_two_link_arm,
           "lab_sigma_modification": check_sigma_modification,
           "lab_sample_rate": check_sample_rate,
           "lab_adaptation_switch": check_adaptation_switch,
@@ -261,7 +284,19 @@ def _contrary_adaptation_switch(nb):
             dict(nb, rms_end=list(nb["rms_after_fault"]))]
 
 
+def _contrary_two_link_arm(nb):
+    plus_ct = nb["sweep_plus_computed_torque"]
+    return [dict(nb, rho_without_model=0.9),
+            dict(nb, tolerated_minus=nb["tolerated_plus"]),
+            dict(nb, tracking_computed_torque=2.0 * nb["tracking_neural"]),
+            dict(nb, sweep_plus_neural=[2.0 * c + 1.0 for c in plus_ct]),
+            dict(nb, sweep_minus_refused=[False] * len(nb["sweep_minus_s"])),
+            dict(nb, sweep_plus_neural=[v * (10.0 if r else 1.0) for v, r in
+                                        zip(nb["sweep_plus_neural"], nb["sweep_plus_refused"])])]
+
+
 CONTRARY = {"lab_boundary_layer": _contrary_boundary_layer,
+            "lab_two_link_arm": _contrary_two_link_arm,
             "lab_adaptation_switch": _contrary_adaptation_switch,
             "lab_sample_rate": _contrary_sample_rate,
             "lab_sigma_modification": _contrary_sigma_modification,

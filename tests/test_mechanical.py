@@ -139,6 +139,31 @@ def test_engines_agree_on_a_mechanical_loop():
     np.testing.assert_array_equal(d.states, b.states)
 
 
+def test_a_sampled_mechanical_loop_runs_on_both_engines_and_keeps_its_weights():
+    plant, (ctrl, cl) = learning_loop()
+    Ts = 0.01
+    sp = anc.sampled_plant(plant, Ts)
+    assert sp.order == 2
+    L, U = BOUNDS
+    sampled = anc.NeuralSMCController(sp, *ctrl.networks_with_weights(ctrl.initial_state()),
+                                      L, U, dt=Ts, Lambda=[1.5, 2.0], eps=0.1, sigma=0.05,
+                                      gamma_psi=0.5, psi0=0.01, k=2.0)
+    loop = anc.closed_loop(sp, sampled)
+    t = np.arange(0, 3 + Ts / 2, Ts)
+    ref = np.vstack(anc.Sinusoid((0.5, 0.4), (0.5, 0.7), [0.0, 0.4]).mechanical(t))
+    X0 = anc.closed_loop_initial_state(loop, [0.3, -0.2, 0.0, 0.1])
+    a, _ = anc.simulate(loop, t, ref, X0, engine="python-control")
+    b, ib = anc.simulate(loop, t, ref, X0, engine="compiled")
+    assert ib["engine"] == "compiled"
+    np.testing.assert_allclose(b.states, a.states, rtol=1e-9, atol=1e-9)
+    c, _ = anc.simulate(cl, t, ref, anc.closed_loop_initial_state(cl, [0.3, -0.2, 0.0, 0.1]))
+    assert np.abs(c.outputs[:2] - b.outputs[:2]).max() < 0.02       # near the continuous loop
+    again = sampled.with_weights(sampled.export_weights(b))
+    assert again.order == 2 and again.dt == Ts
+    np.testing.assert_array_equal(again.params["nsmc_Lambda"], [1.5, 2.0])
+    assert again.input_labels == sampled.input_labels
+
+
 def test_mechanical_plant_is_the_second_order_system_it_says():
     plant = anc.mechanical_plant(f2, G2, 2)
     x, u = np.array([0.3, -0.2, 0.5, 0.1]), np.array([0.7, -0.4])

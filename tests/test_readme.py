@@ -140,3 +140,36 @@ def test_headline_follows_the_numbers_not_a_script():
     default["trend"] = "falls" if default["trend"] != "falls" else "grows"
     assert ("**not reproduced**" in headline_markdown(bench, compare, share)) != (
         "**not reproduced**" in headline_markdown(bench, compare, share2))
+
+
+def _run_block(path, needle, replace):
+    text = (pathlib.Path(__file__).parent.parent / path).read_text()
+    code = [c for c in re.findall(r"```python\n(.*?)```", text, re.S) if needle in c]
+    assert len(code) == 1, path
+    code = code[0]
+    for old, new in replace:
+        assert old in code, (path, old)
+        code = code.replace(old, new)
+    scope = {"np": __import__("numpy"), "anc": __import__("adaptive_nn_control")}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        exec(compile(code, path, "exec"), scope)
+    return scope
+
+
+def test_readme_arm_example_runs_and_tracks():
+    import numpy as np
+    sc = _run_block("README.md", "two_link_arm", [])
+    resp, t, ref = sc["resp"], sc["t"], sc["ref"]
+    assert sc["info"]["engine"] == "compiled" and resp.success
+    e = np.abs(resp.outputs[:2] - ref.value(t))
+    assert e[:, t > 15].max() < 0.1 * e[:, 0].max() + 0.02     # the joints follow
+
+
+def test_usage_page_mechanical_example_runs_and_tracks():
+    import numpy as np
+    sc = _run_block("docs/usage.md", "mechanical_plant", [])
+    resp, t, ref = sc["resp"], sc["t"], sc["ref"]
+    assert sc["info"]["engine"] == "compiled" and resp.success
+    e = np.linalg.norm(resp.outputs[:2] - ref.value(t), axis=0)
+    assert np.sqrt(np.mean(e[t > 20] ** 2)) < 0.5 * np.sqrt(np.mean(e[t < 5] ** 2))

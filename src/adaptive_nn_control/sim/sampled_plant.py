@@ -131,6 +131,11 @@ class SampledPlant(Portable, ct.NonlinearIOSystem):
         return f"sampled plant {self.name!r}"
 
     @property
+    def order(self):
+        """The continuous plant's order: 2 for a mechanical plant, else 1."""
+        return getattr(self.plant, "order", 1)
+
+    @property
     def truth(self):
         """The continuous plant's truth functions (a copy), if it has them."""
         return dict(getattr(self.plant, "truth", None) or {})
