@@ -173,3 +173,24 @@ def test_usage_page_mechanical_example_runs_and_tracks():
     assert sc["info"]["engine"] == "compiled" and resp.success
     e = np.linalg.norm(resp.outputs[:2] - ref.value(t), axis=0)
     assert np.sqrt(np.mean(e[t > 20] ** 2)) < 0.5 * np.sqrt(np.mean(e[t < 5] ** 2))
+
+
+def test_single_tuning_table_tells_a_missing_controller_from_a_failed_run():
+    import copy
+
+    from adaptive_nn_control.studies.readme import single_tuning_markdown
+    res = _committed("compare.json")
+    text = single_tuning_markdown(res)
+    ctrls = text.splitlines()[0].strip("| ").split(" | ")[2:]
+    for line in text.splitlines()[2:]:
+        study, scenario, *cells = line.strip("| ").split(" | ")
+        st = res["studies"][study]
+        for c, cell in zip(ctrls, cells):
+            ran = st["scenarios"][scenario]["single_tuning"].get(c)
+            want = "-" if c not in st["controllers"] else "failed" if ran is None else None
+            assert (cell == want) if want else float(cell) > 0, (study, scenario, c, cell)
+    broken = copy.deepcopy(res)
+    name, st = next(iter(broken["studies"].items()))
+    sc = next(iter(st["scenarios"]))
+    st["scenarios"][sc]["single_tuning"]["neural"] = None
+    assert f"| {name} | {sc} | failed |" in single_tuning_markdown(broken)

@@ -118,16 +118,20 @@ def comparison_verdict_markdown(result):
 
 
 def single_tuning_markdown(result):
-    """Every controller at its nominal tuning (level 1): RMS |e| over the last third."""
+    """Every controller at its nominal tuning (level 1): RMS |e| over the last third.
+
+    A cell is ``-`` where the study has no such controller, ``failed`` where its run failed.
+    """
     ctrls = []
     for st in result["studies"].values():
         ctrls += [c for c in st["controllers"] if c not in ctrls]
     out = ["| study | scenario | " + " | ".join(ctrls) + " |", "|---|---|" + "---|" * len(ctrls)]
     for name, st in result["studies"].items():
         for sc, srec in st["scenarios"].items():
-            vals = [srec["single_tuning"].get(c) for c in ctrls]
-            out.append(f"| {name} | {sc} | " + " | ".join(
-                "failed" if v is None else f"{v:.2g}" for v in vals) + " |")
+            cells = ["-" if c not in st["controllers"]          # not in this study
+                     else "failed" if srec["single_tuning"].get(c) is None
+                     else f"{srec['single_tuning'][c]:.2g}" for c in ctrls]
+            out.append(f"| {name} | {sc} | " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
 
