@@ -67,6 +67,9 @@ def test_exact_knowledge_gives_s_dot_minus_k_s_and_e_follows_the_filter():
     eta = np.asarray(resp.states)[4:6]
     r = s - c * eta                                    # s = r + C eta (15) in r
     np.testing.assert_allclose(r, edot + lam[:, None] * e, atol=1e-7)
+    # so r'' + (C + K) r' + C K r = 0 with r'(0) = -(C + K) r(0): r is the closed form
+    np.testing.assert_allclose(
+        r, r0[:, None] * (c * np.exp(-c * t) - k * np.exp(-k * t)) / (c - k), atol=1e-6)
     # e follows the stable filter edot = -Lambda e + r: the bound a bounded r gives
     sup_r = np.maximum.accumulate(np.abs(r), axis=1)
     decay = np.exp(-lam[:, None] * t)
