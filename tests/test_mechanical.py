@@ -416,7 +416,44 @@ CASES = [
          r"^order: expected 2 .* or 3", "order"),
     case("feedforward-mechanical", lambda: anc.model_feedforward(MECH), VE,
          r"^model: expected a first-order model", "model"),
+    # found by review: checked before anything is allocated or silently dropped
+    case("report-grid-huge-not-allocated", lambda: anc.bounds_report(G2, [0.0], [1.0],
+                                                                     points=10**12), VE,
+         r"^points: the grid would have 1000000000000 points", "points"),
+    case("report-errors-scalar", lambda: anc.bounds_report(arm_G, [0.0] * 4, [0.0] * 4,
+                                                           errors=0.1), TE,
+         r"^errors: expected a list of parameter errors", "errors"),
+    case("report-errors-string", lambda: anc.bounds_report(arm_G, [0.0] * 4, [0.0] * 4,
+                                                           errors="ab"), TE,
+         r"^errors: expected a list of parameter errors", "errors"),
+    case("report-G-complex", lambda: anc.bounds_report(lambda x: np.eye(2) * (1 + 1j), [0.0],
+                                                       [1.0]), TE,
+         r"^G: expected real numbers; received complex numbers at x = \[0.0\]", "G"),
+    case("report-G-string", lambda: anc.bounds_report(lambda x: "ab", [0.0], [1.0]), TE,
+         r"^G: expected real numbers", "G"),
+    case("report-G-empty", lambda: anc.bounds_report(lambda x: np.zeros((0, 0)), [0.0], [1.0]),
+         VE, r"^G: expected a finite square matrix", "G"),
+    case("report-G-shape-varies", lambda: anc.bounds_report(
+        lambda x: np.eye(2) if x[0] < 0.5 else np.eye(3), [0.0], [1.0]), VE,
+         r"^G: expected the same shape \(2, 2\) at every point; received shape \(3, 3\)", "G"),
+    case("report-G-too-large-for-the-pairing-search", lambda: anc.bounds_report(
+        lambda x: np.eye(9), [0.0], [0.0]), VE,
+         r"^G: the pairing search tries all n! pairings only for n <= 8", "G"),
 ]
 
 test_bad_input_gets_a_specific_message, test_bad_input_never_escapes_from_numpy_or_scipy = \
     bad_input_tests(CASES, __file__)
+
+
+def test_largest_tolerated_error_stops_at_the_resolution_of_floats():
+    """A tol below the spacing of floats near the answer ends the bisection there (it once
+    looped for ever)."""
+    calls = []
+
+    def G(x, e):
+        calls.append(1)
+        return np.array([[1.0, e[0]], [0.5, 1.0]])
+
+    s = anc.largest_tolerated_error(G, [1.0], [0.0], [0.0], margin=0.0, scale_max=4.0,
+                                    tol=1e-300)
+    assert abs(s - 2.0) < 1e-9 and len(calls) < 200

@@ -23,9 +23,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .._checks import real_array, real_scalar
+from .._checks import real_array, real_scalar, real_values
 from ..plants.demo import widen_bounds
-from .gains import _comparison_matrix, _m_matrix_margin, check_bounds
+from .gains import MAX_AUTO_PAIRING_N, _comparison_matrix, _m_matrix_margin, check_bounds
 
 __all__ = ["BoundsReport", "bounds_report", "largest_tolerated_error", "MAX_GRID_POINTS"]
 
@@ -79,13 +79,15 @@ def _grid(lower, upper, points):
     if (pts.shape != lo.shape or pts.dtype.kind not in "iu" or np.any(pts < 2)):
         raise ValueError(f"points: expected an integer >= 2, or one per dimension; received "
                          f"{np.asarray(points).tolist()}")
-    axes = [np.array([a]) if a == b else np.linspace(a, b, int(k))
-            for a, b, k in zip(lo, hi, pts)]
-    total = int(np.prod([ax.size for ax in axes]))
+    total = 1                              # Python ints: no overflow, nothing allocated yet
+    for a, b, k in zip(lo, hi, pts):
+        total *= 1 if a == b else int(k)
     if total > MAX_GRID_POINTS:
         raise ValueError(f"points: the grid would have {total} points, over the limit of "
                          f"{MAX_GRID_POINTS}; give fewer points, or lower == upper on the "
                          "dimensions G does not depend on")
+    axes = [np.array([a]) if a == b else np.linspace(a, b, int(k))
+            for a, b, k in zip(lo, hi, pts)]
     return itertools.product(*axes)
 
 
@@ -126,18 +128,32 @@ def bounds_report(G, lower, upper, errors=None, *, points=11, margin=0.05):
     margin = real_scalar(margin, "margin", finite=True)
     if not 0.0 <= margin < 1.0:
         raise ValueError(f"margin: expected 0 <= margin < 1; received {margin!r}")
-    cases = [None] if errors is None else list(errors)
+    if errors is None:
+        cases = [None]
+    elif isinstance(errors, (str, bytes)) or np.ndim(errors) == 0:
+        raise TypeError(f"errors: expected a list of parameter errors (each one passed to "
+                        f"G(x, error)); received {errors!r}")
+    else:
+        cases = list(errors)
     if not cases:
         raise ValueError("errors: expected at least one parameter error; received none")
     values = []
     for x in _grid(lower, upper, points):
         x = np.array(x)
         for err in cases:
-            g = np.asarray(G(x) if err is None else G(x, err), dtype=float)
-            if g.ndim != 2 or g.shape[0] != g.shape[1] or not np.all(np.isfinite(g)):
+            at = f" at x = {x.tolist()}" + ("" if err is None else f", error = {err!r}")
+            g = real_values(G(x) if err is None else G(x, err), "G", at)
+            if (g.ndim != 2 or g.shape[0] != g.shape[1] or g.size == 0
+                    or not np.all(np.isfinite(g))):
                 raise ValueError(f"G: expected a finite square matrix; received "
-                                 f"{g.tolist()} at x = {x.tolist()}"
-                                 + ("" if err is None else f", error = {np.asarray(err).tolist()}"))
+                                 f"{g.tolist()}{at}")
+            if values and g.shape != values[0].shape:
+                raise ValueError(f"G: expected the same shape {values[0].shape} at every "
+                                 f"point; received shape {g.shape}{at}")
+            if g.shape[0] > MAX_AUTO_PAIRING_N:
+                raise ValueError(f"G: the pairing search tries all n! pairings only for n <= "
+                                 f"{MAX_AUTO_PAIRING_N}; received a {g.shape[0]} x "
+                                 f"{g.shape[1]} matrix{at}")
             values.append(g)
     values = np.array(values)
     L, U = widen_bounds(values.min(axis=0), values.max(axis=0), margin)
@@ -195,5 +211,7 @@ def largest_tolerated_error(G, direction, lower, upper, *, points=11, margin=0.0
         return float(scale_max)
     while b - a > tol:
         mid = 0.5 * (a + b)
+        if not a < mid < b:                # a and b adjacent floats: tol below their spacing
+            break
         a, b = (mid, b) if holds(mid) else (a, mid)
     return float(a)
