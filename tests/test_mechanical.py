@@ -439,6 +439,22 @@ CASES = [
     case("report-G-too-large-for-the-pairing-search", lambda: anc.bounds_report(
         lambda x: np.eye(9), [0.0], [0.0]), VE,
          r"^G: the pairing search tries all n! pairings only for n <= 8", "G"),
+    case("arm-bounds-margin-nan", lambda: anc.two_link_arm_bounds(margin=float("nan")), VE,
+         r"^margin: expected a relative widening 0 <= margin < 1", "margin"),
+    case("arm-bounds-margin-one", lambda: anc.two_link_arm_bounds(margin=1.0), VE,
+         r"^margin: expected a relative widening 0 <= margin < 1", "margin"),
+    case("arm-bounds-domain-infinite", lambda: anc.two_link_arm_bounds(
+        domain=([-1.0, -np.inf, 0.0, 0.0], [1.0, np.inf, 0.0, 0.0])), VE,
+         r"^domain: expected .* with finite q2", "domain"),
+    case("arm-bounds-domain-scalar", lambda: anc.two_link_arm_bounds(domain=1.0), VE,
+         r"^domain: expected .*two corners", "domain"),
+    case("arm-bounds-domain-three-corners", lambda: anc.two_link_arm_bounds(
+        domain=([0.0] * 4, [1.0] * 4, [2.0] * 4)), VE, r"^domain: expected .*two corners",
+         "domain"),
+    case("arm-bounds-effectiveness-empty", lambda: anc.two_link_arm_bounds(effectiveness=[]),
+         VE, r"^effectiveness: expected finite factors > 0", "effectiveness"),
+    case("arm-bounds-points-huge", lambda: anc.two_link_arm_bounds(points=10**12), VE,
+         r"^points: expected an integer >= 2 \(at most 1000000\)", "points"),
 ]
 
 test_bad_input_gets_a_specific_message, test_bad_input_never_escapes_from_numpy_or_scipy = \
@@ -457,3 +473,10 @@ def test_largest_tolerated_error_stops_at_the_resolution_of_floats():
     s = anc.largest_tolerated_error(G, [1.0], [0.0], [0.0], margin=0.0, scale_max=4.0,
                                     tol=1e-300)
     assert abs(s - 2.0) < 1e-9 and len(calls) < 200
+
+
+
+def test_the_arm_defaults_are_read_only():
+    with pytest.raises(TypeError):
+        anc.TWO_LINK_ARM["a"] = 100.0
+    assert anc.two_link_arm().arm_params["a"] == 5.0 / 3.0

@@ -33,6 +33,8 @@ plant the controller sees is ``G' = M^-1 M_hat``, close to the identity
 (:func:`two_link_arm` with ``model_error``; :func:`two_link_arm_bounds`).
 """
 
+from types import MappingProxyType
+
 import numpy as np
 
 from .._checks import real_array, real_scalar
@@ -45,8 +47,8 @@ __all__ = ["TWO_LINK_ARM", "TWO_LINK_ARM_DOMAIN", "arm_inertia", "two_link_arm",
 
 #: The default parameters of :func:`two_link_arm`: two uniform rods of 1 kg
 #: and 1 m in a vertical plane, no friction.
-TWO_LINK_ARM = {"a": 5.0 / 3.0, "b": 0.5, "c": 1.0 / 3.0, "d1": 1.5, "d2": 0.5, "g": 9.81,
-                "friction": 0.0}
+TWO_LINK_ARM = MappingProxyType({"a": 5.0 / 3.0, "b": 0.5, "c": 1.0 / 3.0, "d1": 1.5,
+                                 "d2": 0.5, "g": 9.81, "friction": 0.0})      # read-only
 
 #: The box of :func:`two_link_arm_bounds` by default, ``(lower, upper)`` for
 #: ``(q1, q2, qdot1, qdot2)``: the shoulder anywhere in [-pi, pi], the elbow
@@ -56,6 +58,9 @@ TWO_LINK_ARM = {"a": 5.0 / 3.0, "b": 0.5, "c": 1.0 / 3.0, "d1": 1.5, "d2": 0.5, 
 TWO_LINK_ARM_DOMAIN = (np.array([-np.pi, 0.3, -3.0, -3.0]), np.array([np.pi, 2.8, 3.0, 3.0]))
 for _a in TWO_LINK_ARM_DOMAIN:
     _a.flags.writeable = False
+
+#: The largest grid over q2 :func:`two_link_arm_bounds` takes (as ``bounds_report``'s).
+_MAX_POINTS = 1_000_000
 
 
 def _params(kwargs, name="two_link_arm"):
@@ -228,15 +233,29 @@ def two_link_arm_bounds(model_error=(0.0, 0.0, 0.0), margin=0.05, domain=None, p
         raise ValueError(f"model_error: expected (e_a, e_b, e_c) or a list of them; received "
                          f"shape {np.shape(model_error)}")
     errs = np.array([_errors(e) for e in errs])
-    lo, hi = TWO_LINK_ARM_DOMAIN if domain is None else domain
-    lo, hi = (real_array(v, "domain", "(lower, upper) of (q1, q2, qdot1, qdot2)") for v in (lo, hi))
-    if lo.shape != (4,) or hi.shape != (4,) or not lo[1] <= hi[1]:
+    margin = real_scalar(margin, "margin", "a relative widening 0 <= margin < 1", low=0.0)
+    if not margin < 1.0:
+        raise ValueError(f"margin: expected a relative widening 0 <= margin < 1; received "
+                         f"{margin!r}")
+    if domain is None:
+        lo, hi = TWO_LINK_ARM_DOMAIN
+    else:
+        what = "(lower, upper) of (q1, q2, qdot1, qdot2)"
+        if (isinstance(domain, (str, bytes)) or not hasattr(domain, "__len__")
+                or np.ndim(domain) == 0 or len(domain) != 2):
+            raise ValueError(f"domain: expected {what}, two corners; received {domain!r}")
+        lo, hi = (real_array(v, "domain", what) for v in domain)
+    if (lo.shape != (4,) or hi.shape != (4,) or not np.all(np.isfinite(lo[1:2]))
+            or not np.all(np.isfinite(hi[1:2])) or not lo[1] <= hi[1]):
         raise ValueError(f"domain: expected (lower, upper) of (q1, q2, qdot1, qdot2) with "
-                         f"lower <= upper; received {lo.tolist()}, {hi.tolist()}")
-    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
-        raise ValueError(f"points: expected an integer >= 2; received {points!r}")
+                         f"finite q2 and lower <= upper; received {lo.tolist()}, {hi.tolist()}")
+    if (isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2
+            or points > _MAX_POINTS):
+        raise ValueError(f"points: expected an integer >= 2 (at most {_MAX_POINTS}); "
+                         f"received {points!r}")
     eff = np.atleast_1d(real_array(effectiveness, "effectiveness", "factors > 0 (numbers)"))
-    if eff.ndim != 1 or not np.all(np.isfinite(eff)) or np.any(eff <= 0):
+    if (eff.ndim != 1 or eff.size == 0 or not np.all(np.isfinite(eff))
+            or np.any(eff <= 0)):
         raise ValueError(f"effectiveness: expected finite factors > 0; received "
                          f"{np.asarray(effectiveness).tolist()}")
     q2 = np.linspace(lo[1], hi[1], int(points))
