@@ -455,6 +455,8 @@ CASES = [
          VE, r"^effectiveness: expected finite factors > 0", "effectiveness"),
     case("arm-bounds-points-huge", lambda: anc.two_link_arm_bounds(points=10**12), VE,
          r"^points: expected an integer >= 2 \(at most 1000000\)", "points"),
+    case("transform-T-singular", lambda: anc.input_transform(MECH, lambda x: np.zeros((2, 2))),
+         VE, r"^T: expected an invertible matrix", "T"),
 ]
 
 test_bad_input_gets_a_specific_message, test_bad_input_never_escapes_from_numpy_or_scipy = \

@@ -81,7 +81,10 @@ def input_transform(plant, T, *, inputs=None, name=None):
     if not isinstance(name, str) or not name:
         raise TypeError(f"name: expected a non-empty string; received {name!r}")
     xp = np.zeros(plant.nstates)
-    checked_value(Tw, (0.0, xp, plant.params), xp, (m, m), "T", f" for {m} inputs")
+    T0 = checked_value(Tw, (0.0, xp, plant.params), xp, (m, m), "T", f" for {m} inputs")
+    if np.linalg.matrix_rank(T0) < m:
+        raise ValueError(f"T: expected an invertible matrix (u = T(x) v must reach every "
+                         f"input); received the singular {T0.tolist()} at x = {xp.tolist()}")
     G = _TimesT(plant.G, Tw)
     how = plant._compile
     if how[0] == "user" and how[3] is None and len(how) == 4 and arity == 1:
