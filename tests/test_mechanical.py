@@ -457,6 +457,10 @@ CASES = [
          r"^points: expected an integer >= 2 \(at most 1000000\)", "points"),
     case("transform-T-singular", lambda: anc.input_transform(MECH, lambda x: np.zeros((2, 2))),
          VE, r"^T: expected an invertible matrix", "T"),
+    case("controller-order-float", lambda: _ctrl(MECH, order=2.0), VE,
+         r"^order: expected 1 .* received 2.0", "order"),
+    case("controller-order-array", lambda: _ctrl(MECH, order=np.array([1, 2])), VE,
+         r"^order: expected 1 .* received array", "order"),
 ]
 
 test_bad_input_gets_a_specific_message, test_bad_input_never_escapes_from_numpy_or_scipy = \

@@ -21,6 +21,8 @@ documentation (``docs/theory.md``, "Bounded estimates keep G_hat
 invertible").
 """
 
+import numbers
+
 import numpy as np
 
 from .._checks import checked_value, real_array
@@ -285,7 +287,8 @@ def state_layout(n, networks):
 
 def check_order(order, Lambda):
     """The plant's order, 1 (``xdot = f + G u``) or 2 (mechanical: ``qddot = f + G u``)."""
-    if isinstance(order, (bool, np.bool_)) or order not in (1, 2):
+    if (isinstance(order, (bool, np.bool_)) or not isinstance(order, numbers.Integral)
+            or order not in (1, 2)):
         raise ValueError(f"order: expected 1 (xdot = f(x) + G(x) u) or 2 (a mechanical "
                          f"plant, qddot = f(q, qdot) + G(q) u); received {order!r}")
     if order == 1 and Lambda is not None:
