@@ -461,6 +461,14 @@ CASES = [
          r"^order: expected 1 .* received 2.0", "order"),
     case("controller-order-array", lambda: _ctrl(MECH, order=np.array([1, 2])), VE,
          r"^order: expected 1 .* received array", "order"),
+    case("closed-loop-baseline-on-other-labels", lambda: anc.closed_loop(
+        anc.two_link_arm(model_error=(0.0, 0.0, 0.0)),
+        anc.computed_torque_baseline(anc.two_link_arm(), omega=2.0)), VE,
+         r"^ctrl: expected a block whose outputs drive plant 'arm''s inputs "
+         r"\['v\[0\]', 'v\[1\]'\].*'ct' has no output \['v\[0\]', 'v\[1\]'\]", "ctrl"),
+    case("closed-loop-first-order-baseline-on-mechanical", lambda: anc.closed_loop(
+        MECH, anc.lqr_baseline(FIRST)), VE,
+         r"^ctrl: expected .*'lqr' has inputs \['x\[0\]', 'x\[1\]', 'xd\[0\]'", "ctrl"),
 ]
 
 test_bad_input_gets_a_specific_message, test_bad_input_never_escapes_from_numpy_or_scipy = \
@@ -479,7 +487,6 @@ def test_largest_tolerated_error_stops_at_the_resolution_of_floats():
     s = anc.largest_tolerated_error(G, [1.0], [0.0], [0.0], margin=0.0, scale_max=4.0,
                                     tol=1e-300)
     assert abs(s - 2.0) < 1e-9 and len(calls) < 200
-
 
 
 def test_the_arm_defaults_are_read_only():

@@ -652,6 +652,20 @@ def closed_loop(plant, ctrl, name=None):
             refs = [f"xd[{i}]" for i in range(n)] + [f"xd_dot[{i}]" for i in range(n)]
         check_plant_outputs_are_states(plant)
         check_signal_clashes(plant, ctrl.name, ctrl.output_labels, refs)
+        # python-control connects by name and only warns of what is left unconnected: a
+        # block built on a model with other labels would leave the plant undriven (u = 0)
+        undriven = [lab for lab in plant.input_labels if lab not in ctrl.output_labels]
+        stray = [lab for lab in ctrl.input_labels
+                 if lab not in plant.output_labels and lab not in refs]
+        if undriven or stray:
+            raise ValueError(
+                f"ctrl: expected a block whose outputs drive plant {plant.name!r}'s inputs "
+                f"{list(plant.input_labels)} and whose inputs are its outputs and the "
+                f"references {refs}; {ctrl.name!r} "
+                + (f"has no output {undriven}" if undriven else "")
+                + (" and " if undriven and stray else "")
+                + (f"has inputs {stray} that nothing drives" if stray else "")
+                + " (build it on a model with the plant's signal labels)")
     check_timebase(plant, ctrl.dt, "ctrl", block=ctrl.name)
     outs = list(plant.output_labels) + list(ctrl.output_labels)
     return ct.interconnect([plant, ctrl], inplist=refs, inputs=refs,
