@@ -8,7 +8,7 @@ import numpy as np
 from .._checks import checked_value
 from ._portable import Portable
 
-__all__ = ["ControlAffinePlant", "control_affine_plant"]
+__all__ = ["ControlAffinePlant", "control_affine_plant", "compile_recipe"]
 
 
 # -- the right-hand side's pieces: small classes, so that plants pickle ----------------
@@ -322,11 +322,20 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
         direct = _checked_dynamics(dynamics, fw, Gw, n, xp, params)
     elif f_arity == 1 and G_arity == 1:   # f(x), G(x): skip the wrappers in the hot path
         direct = _DirectRHS(f, G)
-    if _compiled_rhs is not None:          # a plant of this package: its own callback
-        how = ("callback",) + tuple(_compiled_rhs)
-    elif f_arity == 1 and G_arity == 1:
-        how = ("user", f, G, dynamics)
-    else:
-        how = None
     return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth, _updfcn=direct,
-                              _compile=how)
+                              _compile=compile_recipe(_compiled_rhs, f, G, f_arity, G_arity,
+                                                      dynamics))
+
+
+def compile_recipe(compiled_rhs, f, G, f_arity, G_arity, dynamics=None):
+    """How :meth:`ControlAffinePlant.compiled` makes the plant's compiled right-hand side.
+
+    ``("callback", name, constants)`` for a plant of this package (its own
+    callback), ``("user", f, G, dynamics)`` for plain ``f(x)``, ``G(x)``,
+    else None (the plant runs on python-control).
+    """
+    if compiled_rhs is not None:
+        return ("callback",) + tuple(compiled_rhs)
+    if f_arity == 1 and G_arity == 1:
+        return ("user", f, G, dynamics)
+    return None

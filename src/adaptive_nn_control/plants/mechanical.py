@@ -12,7 +12,7 @@ import numpy as np
 
 from .._checks import checked_value
 from ._portable import Portable
-from .affine import ControlAffinePlant, _labels, _normalize_callable
+from .affine import ControlAffinePlant, _labels, _normalize_callable, compile_recipe
 
 __all__ = ["MechanicalPlant", "mechanical_plant"]
 
@@ -123,10 +123,5 @@ def mechanical_plant(f, G, n, *, states=None, inputs=None, name="plant", params=
                          f"{xp.tolist()}")
     for fun, nm, shape in ((fw, "f", (n,)), (Gw, "G", (n, n))):
         checked_value(fun, (0.0, xp, params), xp, shape, nm, f" for n = {n} positions")
-    if _compiled_rhs is not None:          # a plant of this package: its own callback
-        how = ("callback",) + tuple(_compiled_rhs)
-    elif f_arity == 1 and G_arity == 1:
-        how = ("user", f, G, None)
-    else:
-        how = None
-    return MechanicalPlant(fw, Gw, n, states, inputs, name, params, truth, _compile=how)
+    return MechanicalPlant(fw, Gw, n, states, inputs, name, params, truth,
+                           _compile=compile_recipe(_compiled_rhs, f, G, f_arity, G_arity))
