@@ -28,7 +28,8 @@ import numpy as np  # noqa: E402
 import adaptive_nn_control as anc  # noqa: E402
 from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
                                               plain_numbers, run_lab)
-from adaptive_nn_control.studies.setups.arm import (ARM_MISMATCH, ARM_REFERENCE,  # noqa: E402
+from adaptive_nn_control.studies.setups.arm import (ARM_CT_OMEGA, ARM_LQR,  # noqa: E402
+                                                    ARM_MISMATCH, ARM_REFERENCE,
                                                     arm_controller, arm_model)
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).
@@ -76,10 +77,7 @@ X0 = np.array([0.1, 1.4, 0.0, 0.0])
 # %%
 def arm_G(x, e):
     """G' = M^-1 M_hat of the arm for the model error e (it depends on the elbow only)."""
-    p = anc.TWO_LINK_ARM
-    return np.linalg.solve(anc.arm_inertia(x[1], p["a"], p["b"], p["c"]),
-                           anc.arm_inertia(x[1], p["a"] * (1 + e[0]), p["b"] * (1 + e[1]),
-                                           p["c"] * (1 + e[2])))
+    return anc.two_link_arm_G(x[1], e)
 
 
 BOX = ([0.0, LO[1], 0.0, 0.0], [0.0, HI[1], 0.0, 0.0])          # the elbow's range
@@ -136,10 +134,9 @@ def run_neural(err, T, bounds=None):
 def run_baseline(err, T, which):
     plant, model = anc.two_link_arm(model_error=err), arm_model(err)
     if which == "ct":
-        ctrl, x0 = anc.computed_torque_baseline(model, omega=5.0), X0
+        ctrl, x0 = anc.computed_torque_baseline(model, omega=ARM_CT_OMEGA), X0
     else:
-        ctrl = anc.lqr_baseline(model, Q=[400, 400, 4, 4], Qi=[400, 400], R=[0.01, 0.01],
-                                x_op=(0.0, 1.5, 0.0, 0.0))
+        ctrl = anc.lqr_baseline(model, **ARM_LQR)            # the comparison's weights
         x0 = np.concatenate([X0, np.zeros(2)])
     t, U = reference(T)
     resp, _ = anc.simulate(anc.closed_loop(plant, ctrl), t, U, x0,

@@ -26,7 +26,7 @@ from .plants import ControlAffinePlant, control_affine_plant, paper_plant
 from .plants.mechanical import MechanicalPlant, mechanical_plant
 from .plants.transform import input_transform
 from .plants.arm import (TWO_LINK_ARM, TWO_LINK_ARM_DOMAIN, arm_inertia, two_link_arm,
-                         two_link_arm_bounds)
+                         two_link_arm_G, two_link_arm_bounds)
 from .sim.sampled_plant import PERIOD_EVALUATIONS, SAMPLED_SOLVER, SampledPlant, sampled_plant
 
 # -- gains and the M-matrix condition ------------------------------------
@@ -153,7 +153,7 @@ __all__ = [
     # demo plants
     "RIGID_BODY_DOMAIN", "SHORT_PERIOD_DOMAIN", "rigid_body_bounds", "rigid_body_plant",
     "short_period_bounds", "short_period_plant", "TWO_LINK_ARM", "TWO_LINK_ARM_DOMAIN",
-    "arm_inertia", "two_link_arm", "two_link_arm_bounds",
+    "arm_inertia", "two_link_arm", "two_link_arm_G", "two_link_arm_bounds",
     # references
     "Sinusoid", "command_filter", "command_filter_initial_state", "sample_reference",
     "sinusoid",

@@ -43,7 +43,7 @@ from .demo import widen_bounds
 from .mechanical import mechanical_plant
 
 __all__ = ["TWO_LINK_ARM", "TWO_LINK_ARM_DOMAIN", "arm_inertia", "two_link_arm",
-           "two_link_arm_bounds"]
+           "two_link_arm_G", "two_link_arm_bounds"]
 
 #: The default parameters of :func:`two_link_arm`: two uniform rods of 1 kg
 #: and 1 m in a vertical plane, no friction.
@@ -98,6 +98,26 @@ def arm_inertia(q2, a, b, c):
     """The inertia matrix ``M(q)`` (it depends on the elbow angle q2 only), shape (2, 2)."""
     c2 = np.cos(q2)
     return np.array([[a + 2.0 * b * c2, c + b * c2], [c + b * c2, c]])
+
+
+def two_link_arm_G(q2, model_error=(0.0, 0.0, 0.0), **params):
+    """``G' = M(q2)^-1 M_hat(q2)``: the arm's input matrix seen through an inertia model.
+
+    ``M_hat`` has the parameters ``(a (1 + e_a), b (1 + e_b), c (1 + e_c))``;
+    ``params`` are the arm's, as for :func:`two_link_arm` (default
+    :data:`TWO_LINK_ARM`). The identity when the model is exact.
+
+    >>> bool(np.allclose(two_link_arm_G(1.0), np.eye(2)))
+    True
+    """
+    return _seen_G(q2, _errors(model_error), _params(params, "two_link_arm_G"))
+
+
+def _seen_G(q2, e, p):
+    """:func:`two_link_arm_G` on checked errors and parameters."""
+    return np.linalg.solve(arm_inertia(q2, p["a"], p["b"], p["c"]),
+                           arm_inertia(q2, p["a"] * (1 + e[0]), p["b"] * (1 + e[1]),
+                                       p["c"] * (1 + e[2])))
 
 
 class _ArmDrift(Portable):
@@ -261,8 +281,6 @@ def two_link_arm_bounds(model_error=(0.0, 0.0, 0.0), margin=0.05, domain=None, p
     q2 = np.linspace(lo[1], hi[1], int(points))
     Gs = []
     for e in errs:
-        ah, bh, ch = p["a"] * (1 + e[0]), p["b"] * (1 + e[1]), p["c"] * (1 + e[2])
-        Gs += [k * np.linalg.solve(arm_inertia(q, p["a"], p["b"], p["c"]),
-                                   arm_inertia(q, ah, bh, ch)) for q in q2 for k in eff]
+        Gs += [k * _seen_G(q, e, p) for q in q2 for k in eff]
     Gs = np.array(Gs)
     return widen_bounds(Gs.min(axis=0), Gs.max(axis=0), margin)

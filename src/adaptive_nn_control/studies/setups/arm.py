@@ -28,7 +28,7 @@ from ..computed_torque import computed_torque_baseline
 from ..effort import Study
 from ..references import Sinusoid
 from .common import LEVELS, LQR_SOLVER, QUICK_LEVELS, KNOB_LQR, KNOB_NEURAL, LQRBuild, \
-    effectiveness_loss, scaled_gains
+    NeuralBuild, effectiveness_loss
 
 __all__ = ["ARM_MISMATCH", "ARM_REFERENCE", "ARM_NEURAL", "arm_controller", "arm_model",
            "two_link_arm_scenarios", "two_link_arm_controller_specs", "two_link_arm_study"]
@@ -128,17 +128,6 @@ def arm_controller(plant=None, *, bounds=None, errors=((0.0, 0.0, 0.0), ARM_MISM
     return NeuralSMCController(plant, f_nets, G_nets, L, U, name=name, **tun)
 
 
-class ArmNeuralBuild:
-    """``build(scenario, level)`` of the arm's neural controller: k and c times the level."""
-
-    def __init__(self, name, sliding="exact"):
-        self.name, self.sliding = name, sliding
-
-    def __call__(self, sc, level):
-        kw = scaled_gains({"c": ARM_NEURAL["c"], "k": ARM_NEURAL["k"]}, level)
-        return arm_controller(sc.plant, name=self.name, sliding=self.sliding, **kw)
-
-
 class CTBuild:
     """``build(scenario, level)`` of computed torque on the designer's model: omega times level."""
 
@@ -169,10 +158,12 @@ def two_link_arm_scenarios(model_error=ARM_MISMATCH, t_loss=10.0, loss_factor=0.
 def two_link_arm_controller_specs(levels=LEVELS):
     """The arm's four controllers: neural (exact, smooth), computed torque and LQR."""
     ct_solver = {"method": "RK45", "rtol": 1e-6, "atol": 1e-8}
+    gains = {"c": ARM_NEURAL["c"], "k": ARM_NEURAL["k"]}      # the level scales both
     return [
-        ControllerSpec("neural", ArmNeuralBuild("neural"), levels=levels, knob=KNOB_NEURAL,
-                       uses_model=False),
-        ControllerSpec("neural-smooth", ArmNeuralBuild("neural_smooth", "smooth"),
+        ControllerSpec("neural", NeuralBuild(arm_controller, "neural", gains), levels=levels,
+                       knob=KNOB_NEURAL, uses_model=False),
+        ControllerSpec("neural-smooth", NeuralBuild(arm_controller, "neural_smooth", gains,
+                                                    "smooth"),
                        levels=levels, knob=KNOB_NEURAL, uses_model=False),
         ControllerSpec("computed-torque", CTBuild(), ct_solver, levels=levels,
                        knob="omega times the level"),
