@@ -34,6 +34,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import adaptive_nn_control as anc
+from adaptive_nn_control._numba import as_struct
 from adaptive_nn_control.plants.compiled import NotCompilable
 from adaptive_nn_control.sim import engine, loop, rk
 from adaptive_nn_control.studies.reproduce import summarize
@@ -284,16 +285,17 @@ def test_the_ported_integrator_takes_scipys_steps(method):
     L = engine.make_loop(p, ex.timepts, ex.inputs)
     W = loop.loop_work(L, F, S)
     cb = p.compiled.callback
+    L, F, S, P = (as_struct(r) for r in (L, F, S, P))         # as the engine passes them
 
     def fun(t, y):
         dy = np.empty(y.size)
-        loop.rhs(L, F, S, P, cb, W, t, np.ascontiguousarray(y), dy)
+        loop.rhs_from_python(L, F, S, P, cb, W, t, np.ascontiguousarray(y), dy)
         return dy
 
     ref = solve_ivp(fun, (0.0, 3.0), ex.X0, method=method, rtol=1e-4, atol=1e-7)
     code = rk.RK23 if method == "RK23" else rk.RK45
     status, Y, _, _, n_eval, nfev, steps = rk.solve(
-        code, L, F, S, P, cb, W, rk.work(code, ex.X0.size), 0.0, 3.0, ex.X0.copy(),
+        code, L, F, S, P, cb, W, as_struct(rk.work(code, ex.X0.size)), 0.0, 3.0, ex.X0.copy(),
         np.array([0.0, 3.0]), 1e-4, np.full(ex.X0.size, 1e-7), np.inf, 0.0, 0)
     assert status == 0
     assert nfev == ref.nfev and steps.size == ref.t.size - 1

@@ -201,25 +201,26 @@ def test_nominal_model_without_networks(rng):
     assert law.derivatives(ev, P).shape == (law.nstates,)
 
 
-def test_packed_records_unpack_to_the_same_records(rng):
-    """law/packed.py: every field survives the trip through the three buffers."""
+def _reader(fields):
+    """A compiled function returning every field of a struct, in the NamedTuple's order."""
     from numba import njit
+    src = f"def read(st):\n    return ({', '.join('st.' + f for f in fields)},)\n"
+    scope = {}
+    exec(src, scope)
+    return njit(scope["read"])
 
-    from adaptive_nn_control.law import packed
 
-    @njit
-    def round_trip(LI, LX, LH, PI, PX, PH):
-        F, S = packed.unpack_law(LI, LX, LH)
-        return F, S, packed.unpack_tunables(PI, PX, PH)
+def test_structs_hold_every_field_of_their_records(rng):
+    """_numba.as_struct: compiled code reads each field of the struct as the record has it."""
+    from adaptive_nn_control._numba import as_struct
 
     for kind in ("mixed", "product"):
         ctrl = _controller(3, kind, rng)
         law = ctrl.law
         P = law.parse_params(ctrl.params)
-        F, S, T = round_trip(*law.packed, *P["packed"])
-        for want, got in ((law.feature_map, F), (law.spec, S), (P["kernel"], T)):
-            assert type(got) is type(want)
-            for name in want._fields:
-                a, b = getattr(want, name), getattr(got, name)
+        for record in (law.feature_map, law.spec, P["kernel"]):
+            got = _reader(record._fields)(as_struct(record))
+            assert len(got) == len(record._fields)
+            for name, a, b in zip(record._fields, record, got):
                 assert np.shape(a) == np.shape(b), name
                 np.testing.assert_array_equal(np.asarray(a), np.asarray(b), err_msg=name)

@@ -26,9 +26,10 @@ import numbers
 import numpy as np
 
 from .._checks import checked_value, real_array
+from .._numba import as_struct
 from ..bases.base import kernel_factors
 from ..plants._portable import Portable
-from . import kernel, packed
+from . import kernel
 from .gains import check_bounds, find_pairing
 from .networks import Network
 
@@ -308,7 +309,7 @@ class NeuralSMCLaw(Portable):
     """
 
     # pickles and deep copies leave out the cache of the last params parsed
-    _transient = {"_cache": (None, None)}
+    _transient = {"_cache": (None, None), "_structs": None}
 
     def _pickle_name(self):
         return f"controller {self.prefix[:-1]!r}"
@@ -397,7 +398,7 @@ class NeuralSMCLaw(Portable):
             domain_lower=_floats(self.domain_lower), domain_upper=_floats(self.domain_upper),
             modification=_MODIFICATION[modification], adapt_input=self.adapt_input,
             order=order)
-        self.packed = packed.pack(self.feature_map, self.spec)   # for cheap calls
+        self._structs = None                                      # see structs
         self.n_outputs = kernel.n_outputs(n, diagnostics, u_max is not None)
         self._zeros_f = np.zeros(n)
         self._zeros_G = np.zeros((n, n))
@@ -520,7 +521,7 @@ class NeuralSMCLaw(Portable):
             c=out["c"], k=out["k"], eps=out["eps"], sigma=out["sigma"], delta=out["delta"],
             gamma_psi=out["gamma_psi"], psi0=out["psi0"], rate=out["rate_theta"],
             sigma_theta=out["sigma_theta"], lam=out["Lambda"])
-        out["packed"] = packed.pack(out["kernel"])
+        out["struct"] = as_struct(out["kernel"])
         self._cache = (params, out)
         return out
 
@@ -544,16 +545,23 @@ class NeuralSMCLaw(Portable):
             xi_ext = self._zeros_f[:0]
         return f0x, G0x, xi_ext
 
+    @property
+    def structs(self):
+        """``(feature_map, spec)`` as structs for compiled code (made on first use)."""
+        if self._structs is None:
+            self._structs = (as_struct(self.feature_map), as_struct(self.spec))
+        return self._structs
+
     def step(self, xc, x, r, params):
         """``(dxc, y)``: the controller state's derivative and the block's outputs.
 
         ``x``: the plant state; ``r``: ``(x_d, xdot_d)``, or ``(q_d, qdot_d,
         qddot_d)`` for a mechanical plant (order 2). One call of the
-        compiled law (:func:`adaptive_nn_control.law.packed.step`).
+        compiled law (:func:`adaptive_nn_control.law.kernel.step`).
         """
-        P = self.parse_params(params)["packed"]
+        P = self.parse_params(params)["struct"]
         parts = self._no_python_parts or self.python_parts(x)
-        return packed.step(*self.packed, *P, xc, x, r, *parts, self.n_outputs)
+        return kernel.step(*self.structs, P, xc, x, r, *parts, self.n_outputs)
 
     def sampled_step(self, xc, x, r, params, Ts):
         """``(xc(k+1), y(k))``: one sample period of the sampled-data law (forward Euler).
@@ -562,9 +570,9 @@ class NeuralSMCLaw(Portable):
         (:func:`adaptive_nn_control.law.kernel.sampled_update`), in one
         compiled call.
         """
-        P = self.parse_params(params)["packed"]
+        P = self.parse_params(params)["struct"]
         parts = self._no_python_parts or self.python_parts(x)
-        return packed.sampled_step(*self.packed, *P, xc, x, r, *parts, self.n_outputs, Ts)
+        return kernel.sampled_step(*self.structs, P, xc, x, r, *parts, self.n_outputs, Ts)
 
     def evaluate(self, xc, x, xd, xd_dot, P, adapt=1.0):
         """Everything the law computes at one instant, as a dict of arrays (for tests).
@@ -586,8 +594,8 @@ class NeuralSMCLaw(Portable):
         y = np.empty(kernel.n_outputs(n, True, self.u_max is not None))
         trace = np.empty(2 * n * (n + 1))
         args = [np.ascontiguousarray(a, dtype=float) for a in (xc, x, xd, xd_dot)]
-        kernel.law_fresh(self.feature_map, spec, P["kernel"], *args, float(adapt), f0x, G0x,
-                         xi_ext, dxc, y, trace)
+        kernel.law_fresh(self.structs[0], as_struct(spec), P["struct"], *args, float(adapt), f0x,
+                         G0x, xi_ext, dxc, y, trace)
         u, u_s = y[2 * n:3 * n], y[3 * n:4 * n]
         return {"e": trace[n + 2 * n * n:], "s": y[n:2 * n], "u": u, "u_s": u_s,
                 "ustar": u + u_s, "u_out": y[:n], "f_hat": trace[:n],
@@ -602,7 +610,7 @@ class NeuralSMCLaw(Portable):
     def features(self, x):
         """All feature values ``xi`` at plant state ``x``, group after group."""
         x = np.ascontiguousarray(x, dtype=float)
-        return kernel.features(self.feature_map, x, self.python_parts(x)[2])
+        return kernel.features(self.structs[0], x, self.python_parts(x)[2])
 
     def estimates(self, x, theta):
         """``(f_hat, G_hat_raw)``: nominal model plus networks, before clipping (7)."""

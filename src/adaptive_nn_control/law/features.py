@@ -13,6 +13,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._numba import internal
+
 __all__ = ["FeatureMap", "GAUSSIAN", "NORMALIZED_GAUSSIAN", "HAT", "features", "features_into"]
 
 # kinds of basis factor
@@ -53,7 +55,7 @@ class FeatureMap(NamedTuple):
 # The factor functions take the few arrays they read, not the whole FeatureMap:
 # a record of many arrays costs a reference count per array at every call.
 
-@njit(cache=True, error_model="numpy")
+@internal
 def _exponents(x, state, centre, inv_width, i0, d, par, m, phi):
     """-1/2 sum_d ((z_d - c_id) / w_id)^2 of the m Gaussians of a factor, into phi."""
     for i in range(m):
@@ -64,7 +66,7 @@ def _exponents(x, state, centre, inv_width, i0, d, par, m, phi):
         phi[i] = -0.5 * a
 
 
-@njit(cache=True, error_model="numpy")
+@internal
 def _gaussian(x, state, centre, inv_width, i0, d, par, m, phi):
     """xi_i(z) = exp(-1/2 sum_d ((z_d - c_id) / w_id)^2)."""
     if d == 1:                                       # one input, the common case
@@ -81,7 +83,7 @@ def _gaussian(x, state, centre, inv_width, i0, d, par, m, phi):
         phi[i] = exp(-0.5 * a)
 
 
-@njit(cache=True, error_model="numpy")
+@internal
 def _normalize(phi, m):
     """xi_i = phi_i / sum_l phi_l from the exponents, relative to the largest (never 0 / 0)."""
     top = phi[0]
@@ -95,7 +97,7 @@ def _normalize(phi, m):
         phi[i] /= total
 
 
-@njit(cache=True, error_model="numpy")
+@internal
 def _hat(z, lower, upper, knots, inv_h, par, m, phi):
     """xi_i(z) = max(0, 1 - |z - c_i| / h), z clamped into the domain."""
     z = min(max(z, lower), upper)
@@ -103,7 +105,7 @@ def _hat(z, lower, upper, knots, inv_h, par, m, phi):
         phi[i] = max(0.0, 1.0 - abs(z - knots[par + i]) * inv_h[par + i])
 
 
-@njit(cache=True, error_model="numpy")
+@internal
 def _factor(F, f, x, phi):
     """Features of factor ``f`` at plant state ``x``, into ``phi``."""
     m = F.factor_size[f] - F.factor_bias[f]         # functions besides the bias
@@ -131,7 +133,7 @@ def features(F, x, xi_external):
     return xi
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@internal
 def features_into(F, x, xi_external, xi, phi):
     """:func:`features` into ``xi`` (``phi``: scratch for one factor)."""
     for g in range(F.group_start.shape[0]):

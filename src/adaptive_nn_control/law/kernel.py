@@ -33,13 +33,16 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numba.extending import register_jitable
+
+from .._numba import internal, struct_from
 
 from .features import (GAUSSIAN, HAT, NORMALIZED_GAUSSIAN, FeatureMap, features,
                        features_into)
 
 __all__ = ["FeatureMap", "LawSpec", "Tunables", "Work", "GAUSSIAN", "NORMALIZED_GAUSSIAN",
            "HAT", "EXACT", "SMOOTH", "OFF", "SIGMA_MOD", "E_MOD", "NO_LEAKAGE", "features",
-           "law", "law_fresh", "sampled_update", "work", "n_outputs"]
+           "law", "law_fresh", "step", "sampled_step", "sampled_update", "work", "n_outputs"]
 
 # kinds of sliding term
 EXACT, SMOOTH, OFF = 0, 1, 2
@@ -113,9 +116,12 @@ class Work(NamedTuple):
     leak: np.ndarray               # per row: the modification's factor on sigma
 
 
-@njit(cache=True, error_model="numpy")
+@register_jitable
 def work(F, S):
-    """Fresh scratch arrays for :func:`law` (one set per caller: the law stays pure)."""
+    """Fresh scratch arrays for :func:`law` (one set per caller: the law stays pure).
+
+    Plain numpy from Python, compiled into its caller from compiled code.
+    """
     n = S.n
     return Work(np.empty(F.n_features), np.empty(F.factor_size.max() if F.factor_size.size else 0),
                 np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n),
@@ -130,7 +136,7 @@ def n_outputs(n, diagnostics, limited):
 
 # -- the law --------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy", inline="always")
+@internal
 def _solve(M, v, u):
     """``u = M^-1 v`` by Gaussian elimination with partial pivoting; M and v are overwritten."""
     n = v.shape[0]
@@ -155,29 +161,16 @@ def _solve(M, v, u):
         u[r] = acc / M[r, r]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"reassoc"})
+@internal
 def _dot(a, b):
-    """sum_v a_v b_v, summed in whatever order the compiler vectorizes best."""
+    """sum_v a_v b_v, summed in order: the same sum on every CPU (no reassociation)."""
     out = 0.0
     for v in range(a.shape[0]):
         out += a[v] * b[v]
     return out
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _of(S, i, weights):
-    """Network i's slice of a per-weight array (theta, its rates, ...): a zero-based view,
-    so that the compiler vectorizes the network's loops."""
-    return weights[S.net_weights[i]:S.net_weights[i] + S.net_size[i]]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _features_of(S, i, xi):
-    """Network i's features: its group's slice of xi."""
-    return xi[S.net_features[i]:S.net_features[i] + S.net_size[i]]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
+@internal
 def law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, W, dxc, y,
         trace):
     """One instant of the law: the controller state's derivative ``dxc`` and the outputs ``y``.
@@ -207,7 +200,8 @@ def law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, W,
         for k in range(n):
             G_raw[j, k] = G_nominal[j, k]
     for i in range(S.net_row.shape[0]):
-        out = _dot(_of(S, i, theta), _features_of(S, i, xi))
+        w0, w1, f0 = S.net_weights[i], S.net_weights[i] + S.net_size[i], S.net_features[i]
+        out = _dot(theta[w0:w1], xi[f0:f0 + w1 - w0])   # network i's weights, its features
         if S.net_channel[i] == 0:
             f_hat[S.net_row[i]] += out
         else:
@@ -299,14 +293,14 @@ def law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, W,
     # (27): theta' = Gamma (xi s_j q_m - sigma (theta - theta_0)), sigma per network
     dtheta = dxc[n:n + nw]
     for i in range(S.net_row.shape[0]):
-        theta_i, xi_i = _of(S, i, theta), _features_of(S, i, xi)
-        dtheta_i, theta0_i, rate_i = _of(S, i, dtheta), _of(S, i, S.theta0), _of(S, i, P.rate)
-        sigma_i = _of(S, i, P.sigma_theta)
+        w0, w1, f0 = S.net_weights[i], S.net_weights[i] + S.net_size[i], S.net_features[i]
+        theta_i, xi_i, dtheta_i = theta[w0:w1], xi[f0:f0 + w1 - w0], dtheta[w0:w1]
+        theta0_i, rate_i, sigma_i = S.theta0[w0:w1], P.rate[w0:w1], P.sigma_theta[w0:w1]
         j = S.net_row[i]
-        sq = s[j] * q[S.net_channel[i]]
+        sq, leak = s[j] * q[S.net_channel[i]], W.leak[j]
         for v in range(theta_i.shape[0]):
             dtheta_i[v] = learn * rate_i[v] * (
-                xi_i[v] * sq - W.leak[j] * sigma_i[v] * (theta_i[v] - theta0_i[v]))
+                xi_i[v] * sq - leak * sigma_i[v] * (theta_i[v] - theta0_i[v]))
     # smooth box projection (Lavretsky-Wise) of the projected weights: the
     # outward part of the update fades from 1 to 0 across a layer inside the box
     for wi in S.projected:
@@ -330,23 +324,60 @@ def law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, W,
         if S.u_max.shape[0]:
             y[4 * n + 2] = 1.0 - hold if S.freeze else 0.0
     if trace.shape[0]:
-        trace[:n] = f_hat
-        trace[n:n + n * n] = G_raw.ravel()
-        trace[n + n * n:n + 2 * n * n] = G_hat.ravel()
-        trace[n + 2 * n * n:] = e
+        for j in range(n):
+            trace[j] = f_hat[j]
+            trace[n + 2 * n * n + j] = e[j]
+            for k in range(n):
+                trace[n + j * n + k] = G_raw[j, k]
+                trace[n + n * n + j * n + k] = G_hat[j, k]
 
+
+# -- the entry points from Python ------------------------------------------------------
+#
+# F, S, P (and the engine's other records) arrive as structs
+# (:func:`~adaptive_nn_control._numba.as_struct`): one pointer each.
 
 @njit(cache=True, error_model="numpy")
 def law_fresh(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, dxc, y,
               trace):
-    """:func:`law` with its own scratch (the python-control blocks call this)."""
-    law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, work(F, S), dxc,
-        y, trace)
+    """:func:`law` with its own scratch, for one evaluation from Python (tests, analysis)."""
+    law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external,
+        struct_from(work(F, S)), dxc, y, trace)
+
+
+@njit(cache=True, error_model="numpy")
+def step(F, S, P, xc, x, r, f_nominal, G_nominal, xi_external, n_outputs):
+    """The law at one instant: ``(dxc, y)``. This is what the python-control blocks call.
+
+    ``r`` = ``(x_d, xdot_d)``, then ``adapt`` if the law reads it; for a
+    mechanical plant (order 2, ``x = (q, qdot)``) ``r = (q_d, qdot_d,
+    qddot_d)``, so that the desired state is ``r[:2n]`` and its derivative
+    ``r[n:3n]``.
+    """
+    n, nx = S.n, x.shape[0]                          # nx = order * n plant states
+    dxc = np.empty(xc.shape[0])
+    y = np.empty(n_outputs)
+    adapt = r[n + nx] if S.adapt_input else 1.0
+    law(F, S, P, xc, x, r[:nx], r[n:n + nx], adapt, f_nominal, G_nominal, xi_external,
+        struct_from(work(F, S)), dxc, y, xi_external[:0])
+    return dxc, y
+
+
+@njit(cache=True, error_model="numpy")
+def sampled_step(F, S, P, xc, x, r, f_nominal, G_nominal, xi_external, n_outputs, Ts):
+    """One sample of the sampled-data law: ``(xc(k+1), y(k))``.
+
+    :func:`step`, then :func:`sampled_update` over the period ``Ts``.
+    """
+    dxc, y = step(F, S, P, xc, x, r, f_nominal, G_nominal, xi_external, n_outputs)
+    xc_next = np.empty(xc.shape[0])
+    sampled_update(S, Ts, xc, dxc, xc_next)
+    return xc_next, y
 
 
 # -- the discrete form ------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy", inline="always")
+@internal
 def sampled_update(S, Ts, xc, dxc, xc_next):
     """One sample period of the sampled-data controller: ``xc_next`` from ``xc`` and :func:`law`'s ``dxc``.
 

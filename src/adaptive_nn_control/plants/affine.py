@@ -182,7 +182,7 @@ class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
         n = self.nstates
         if kind == "callback":
             _, name, constants = self._compile
-            cp = comp.CompiledPlant(getattr(comp, name), constants, n, f"{name} (cached)")
+            cp = comp.CompiledPlant(comp.callback(name), constants, n, f"{name} (cached)")
         else:
             _, f, G, dynamics, *transform = self._compile     # (T,) after input_transform
             try:

@@ -6,7 +6,8 @@ float64 arrays; ``p`` holds the plant's constants) with the signature
 plant through a function pointer.
 
 - The paper's plant and the demo plants have hand-written callbacks here,
-  compiled once and cached on disk; their constants travel in ``p``.
+  compiled when a run first needs one (:func:`callback`) and cached on disk;
+  their constants travel in ``p``.
 - A plant from :func:`~adaptive_nn_control.control_affine_plant` whose
   ``f(x)`` and ``G(x)`` (or ``dynamics(x, u)``) numba can compile gets a
   callback made for it when the engine first needs it (about a second;
@@ -23,7 +24,7 @@ from math import exp
 import numpy as np
 from numba import carray, cfunc, njit, types
 
-__all__ = ["PLANT_SIGNATURE", "NotCompilable", "CompiledPlant", "paper_rhs",
+__all__ = ["PLANT_SIGNATURE", "NotCompilable", "CompiledPlant", "callback", "paper_rhs",
            "short_period_rhs", "rigid_body_rhs", "two_link_arm_rhs", "compile_user_plant"]
 
 _ptr = types.CPointer(types.float64)
@@ -60,7 +61,6 @@ def _call(fn, t, x, u, p, dx):
 
 # -- the paper's plant (47) -----------------------------------------------------------
 
-@cfunc(PLANT_SIGNATURE, cache=True)
 def paper_rhs(t, xp, up, pp, dxp):
     """(47): p = (A00, A01, A10, A11, w2, a3, b3, a5, b5, w6), w3 = a3 + b3 x^2, w5 = a5 + b5 x^2."""
     x, u, p, dx = carray(xp, 2), carray(up, 2), carray(pp, 10), carray(dxp, 2)
@@ -71,7 +71,6 @@ def paper_rhs(t, xp, up, pp, dxp):
 
 # -- the short-period aircraft model ----------------------------------------------------
 
-@cfunc(PLANT_SIGNATURE, cache=True)
 def short_period_rhs(t, xp, up, pp, dxp):
     """alpha' = q + Z(alpha) + g00 u0 + g01 u1, q' = M(alpha) + Mq q + g10 u0 + g11 u1.
 
@@ -94,7 +93,6 @@ def short_period_rhs(t, xp, up, pp, dxp):
 
 # -- the rigid body --------------------------------------------------------------------
 
-@cfunc(PLANT_SIGNATURE, cache=True)
 def rigid_body_rhs(t, xp, up, pp, dxp):
     """omega' = J^-1 (-omega x J omega + tau); p = (J (row-major 3 x 3), J^-1 (same))."""
     w, u, p, dx = carray(xp, 3), carray(up, 3), carray(pp, 18), carray(dxp, 3)
@@ -110,7 +108,6 @@ def rigid_body_rhs(t, xp, up, pp, dxp):
 
 # -- the two-link arm ------------------------------------------------------------------
 
-@cfunc(PLANT_SIGNATURE, cache=True)
 def two_link_arm_rhs(t, xp, up, pp, dxp):
     """M(q) qddot + C qdot + g(q) + F_v qdot = tau, tau = M_hat(q) v if p[10] else v.
 
@@ -135,6 +132,20 @@ def two_link_arm_rhs(t, xp, up, pp, dxp):
     dx[1] = w2
     dx[2] = (m22 * r1 - m12 * r2) / det
     dx[3] = (m11 * r2 - m12 * r1) / det
+
+
+_CALLBACKS = {}
+
+
+def callback(name):
+    """The compiled callback of the hand-written plant ``name`` (e.g. ``"paper_rhs"``).
+
+    Compiled on first use, not at import, so that a run compiles only the
+    plant it simulates; numba caches it on disk.
+    """
+    if name not in _CALLBACKS:
+        _CALLBACKS[name] = cfunc(PLANT_SIGNATURE, cache=True)(globals()[name])
+    return _CALLBACKS[name]
 
 
 # -- a user's plant ----------------------------------------------------------------------

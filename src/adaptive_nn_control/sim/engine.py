@@ -36,6 +36,7 @@ import warnings
 import control as ct
 import numpy as np
 
+from .._numba import as_struct
 from ..law.controller import NeuralSMCController
 from ..plants.compiled import NotCompilable
 from .sampled_plant import SampledPlant, period_budget_spent
@@ -245,9 +246,9 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     y0 = np.ascontiguousarray(X0, dtype=float)
     R = rk.work(method, y0.size)
     status, X, Y, Uo, n_eval, nfev, steps = rk.solve(
-        method, L, F, S, P, p.compiled.callback, loop_kernel.loop_work(L, F, S), R,
-        float(T[0]), float(T[-1]), y0, t_eval, rtol, atol, max_step, first_step,
-        int(max_evaluations or 0), token)
+        method, *map(as_struct, (L, F, S, P)), p.compiled.callback,
+        loop_kernel.loop_work(L, F, S), as_struct(R), float(T[0]), float(T[-1]), y0, t_eval,
+        rtol, atol, max_step, first_step, int(max_evaluations or 0), token)
     t_out = t_eval[:n_eval]
     X, Y, Uo = X[:, :n_eval], Y[:, :n_eval], Uo[:, :n_eval]
     message = None if status == 0 else rk.STATUS_MESSAGES[status]
@@ -285,8 +286,8 @@ def _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token):
     F, S = law.feature_map, law.spec
     R = rk.work(method, n_plant)
     status, X, Y, Uo, n_eval, periods, t_fault, X_fault = sampled_kernel.solve(
-        method, L, held, F, S, P, p.compiled.callback, loop_kernel.loop_work(L, F, S), R,
-        t_eval, np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol, max_step,
+        method, *map(as_struct, (L, held, F, S, P)), p.compiled.callback,
+        loop_kernel.loop_work(L, F, S), as_struct(R), t_eval, np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol, max_step,
         first_step, int(max_evaluations or 0), int(p.plant.max_period_evaluations), token)
     t_out = t_eval[:n_eval]
     message = (None if status == 0 else

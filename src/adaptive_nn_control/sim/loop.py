@@ -20,9 +20,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._numba import as_struct, internal
+
 from ..law.kernel import law, work
 
-__all__ = ["Loop", "LoopWork", "links", "loop_work", "inputs_at", "rhs", "outputs_into"]
+__all__ = ["Loop", "LoopWork", "links", "loop_work", "inputs_at", "rhs", "rhs_from_python",
+           "outputs_into"]
 
 
 class Loop(NamedTuple):
@@ -75,12 +78,12 @@ class LoopWork(NamedTuple):
 
 
 def loop_work(L, F, S):
-    """Fresh scratch for :func:`rhs` (made in Python: nothing to compile)."""
-    return LoopWork(np.zeros(L.U.shape[0]), np.zeros(L.n_y + L.U.shape[0]), np.empty(L.n_v),
-                    work(F, S))
+    """Fresh scratch for :func:`rhs`, as a struct (:func:`~adaptive_nn_control._numba.as_struct`)."""
+    return as_struct(LoopWork(np.zeros(L.U.shape[0]), np.zeros(L.n_y + L.U.shape[0]),
+                              np.empty(L.n_v), as_struct(work(F, S))))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@internal
 def inputs_at(L, t, u):
     """u(t) into ``u``: linear interpolation between the time points, as python-control's ``ufun``."""
     N = L.T.shape[0]
@@ -90,7 +93,7 @@ def inputs_at(L, t, u):
         u[i] = L.U[i, idx - 1] * (1.0 - dt) + L.U[i, idx] * dt
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@internal
 def _links(links, gains, Z, V, lo, hi):
     """V[lo:hi] = the sum of gain * Z[src] over the links into those entries."""
     for i in range(lo, hi):
@@ -99,9 +102,9 @@ def _links(links, gains, Z, V, lo, hi):
         V[links[k, 0]] += gains[k] * Z[links[k, 1]]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
-    """One pass through the loop at (t, X), filling ``W.Z`` (Y, u), ``W.V`` and ``dX``.
+@internal
+def rhs(L, F, S, P, plant_fn, W, t, X, dX):
+    """dX/dt of the closed loop at (t, X), into ``dX``: one pass, filling ``W.Z`` (Y, u) and ``W.V``.
 
     With ``L.held`` (a sampled-data loop between two samples), ``X`` is the
     plant's state alone and its inputs are the ones in ``W.V``, held.
@@ -121,7 +124,7 @@ def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
         Z[nY + i] = u[i]
     # the controller's inputs: the plant's outputs x (nx = n, or 2 n for a mechanical
     # plant), then the references r = (xd, xd_dot) or (q_d, qdot_d, qddot_d) [, adapt];
-    # the desired state is r[:nx] and its derivative r[n:n + nx] (as in packed.step)
+    # the desired state is r[:nx] and its derivative r[n:n + nx] (as in kernel.step)
     c, nx = L.ctrl_v, L.n_plant
     _links(L.ctrl_links, L.ctrl_gains, Z, V, c, c + L.n_ctrl_v)
     r = c + nx
@@ -135,13 +138,13 @@ def _evaluate(L, F, S, P, plant_fn, W, t, X, dX):
              dX[L.plant_x:L.plant_x + L.n_plant].ctypes)
 
 
-@njit(cache=True, error_model="numpy")
-def rhs(L, F, S, P, plant_fn, W, t, X, dX):
-    """dX/dt of the closed loop, into ``dX``."""
-    _evaluate(L, F, S, P, plant_fn, W, t, X, dX)
+@njit(cache=True)
+def rhs_from_python(L, F, S, P, plant_fn, W, t, X, dX):
+    """:func:`rhs` called from Python (tests, checks); the integrators call :func:`rhs` itself."""
+    rhs(L, F, S, P, plant_fn, W, t, X, dX)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@internal
 def outputs_into(L, W, y):
     """The loop's outputs ``y = output @ [Y, V]`` after a pass (:func:`rhs`), as python-control's."""
     nY = L.n_y

@@ -16,17 +16,19 @@ callback compiled anew for every controller, and its results do not give
 the right-hand-side count that ``simulate`` reports. The port is small, is
 compiled once for every loop, and matches scipy's choices exactly.
 
-The right-hand side is :func:`adaptive_nn_control.sim.loop.rhs`, inlined in the
-stage loop.
+The right-hand side is :func:`adaptive_nn_control.sim.loop.rhs`, called at
+every evaluation (the records arrive as structs, one pointer each:
+:func:`~adaptive_nn_control._numba.as_struct`).
 """
 
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit, objmode
+from numba.extending import register_jitable
 
-from .._numba import borrowed
-from .loop import _evaluate, outputs_into, rhs
+from .._numba import internal
+from .loop import outputs_into, rhs
 from .progress import report
 
 __all__ = ["RK23", "RK45", "RKWork", "work", "solve", "STATUS_MESSAGES"]
@@ -74,7 +76,7 @@ STATUS_MESSAGES = {0: "The solver successfully reached the end of the integratio
 REPORT_EVERY = 64
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@internal
 def _combine(K, w, m, out):
     """``out = sum_j w[j] K[j]`` over the first m stages: K^T w, as scipy's np.dot sums it."""
     out[:] = 0.0
@@ -84,21 +86,37 @@ def _combine(K, w, m, out):
             out[i] += K[j, i] * wj
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _initial_step(L, F, S, P, plant_fn, W, t0, y0, t_bound, max_step, f0, order, rtol, atol):
-    """scipy's ``select_initial_step`` (Hairer, Norsett and Wanner, II.4); one evaluation."""
-    interval = abs(t_bound - t0)
-    if interval == 0.0:
-        return 0.0
-    n = y0.shape[0]
-    scale = atol + np.abs(y0) * rtol
-    d0 = np.sqrt(np.sum((y0 / scale) ** 2) / n)              # RMS norms, as scipy's
-    d1 = np.sqrt(np.sum((f0 / scale) ** 2) / n)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h0 = min(h0, interval)
-    f1 = np.empty(n)
-    rhs(L, F, S, P, plant_fn, W, t0 + h0, y0 + h0 * f0, f1)
-    d2 = np.sqrt(np.sum(((f1 - f0) / scale) ** 2) / n) / h0
+@internal
+def _copy(src, dst):
+    """dst = src, element by element (a slice assignment would compile a shape check)."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@internal
+def _rms(v, scale):
+    """sqrt(mean((v / scale)^2)): scipy's RMS norm."""
+    total = 0.0
+    for i in range(v.shape[0]):
+        total += (v[i] / scale[i]) ** 2
+    return np.sqrt(total / v.shape[0])
+
+
+@internal
+def _initial_guess(y0, f0, scale):
+    """h0 of scipy's ``select_initial_step`` (Hairer, Norsett and Wanner, II.4)."""
+    d0, d1 = _rms(y0, scale), _rms(f0, scale)
+    return 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+
+
+@internal
+def _initial_step(h0, f0, f1, scale, interval, max_step, order):
+    """scipy's first step from h0 and ``f1 = f(t0 + h0, y0 + h0 f0)``."""
+    d1 = _rms(f0, scale)
+    total = 0.0
+    for i in range(f0.shape[0]):
+        total += ((f1[i] - f0[i]) / scale[i]) ** 2
+    d2 = np.sqrt(total / f0.shape[0]) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
@@ -106,21 +124,22 @@ def _initial_step(L, F, S, P, plant_fn, W, t0, y0, t_bound, max_step, f0, order,
     return min(100 * h0, h1, interval, max_step)
 
 
-@njit(cache=True, error_model="numpy")
+@internal
 def _locate_fault(K, A, C, y, y_new, t, h, n_stages, R):
     """The first stage whose derivative is not finite: its time into R.fault, its state R.y_stage."""
     for s in range(n_stages + 1):
         if np.all(np.isfinite(K[s])):
             continue
         if s == 0:
-            R.y_stage[:] = y
+            _copy(y, R.y_stage)
             R.fault[0] = t
         elif s == n_stages:
-            R.y_stage[:] = y_new
+            _copy(y_new, R.y_stage)
             R.fault[0] = t + h
         else:
             _combine(K, A[s], s, R.dy)
-            R.y_stage[:] = y + h * R.dy
+            for i in range(y.shape[0]):
+                R.y_stage[i] = y[i] + h * R.dy[i]
             R.fault[0] = t + C[s] * h
         return
 
@@ -140,9 +159,9 @@ class RKWork(NamedTuple):
                                    # stage, whose state is then in y_stage
 
 
-@njit(cache=True)
+@register_jitable
 def work(method, n):
-    """Fresh :class:`RKWork` for ``n`` states."""
+    """Fresh :class:`RKWork` for ``n`` states (plain numpy from Python)."""
     n_stages = 3 if method == RK23 else 6
     return RKWork(np.empty((n_stages + 1, n)), np.empty(n), np.empty(n), np.empty(n),
                   np.empty(n), np.empty(n_stages + 1), np.empty(n), np.empty(n),
@@ -174,9 +193,6 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
         A, B, C, E, Pd, order = A23, B23, C23, E23, P23, 2
     else:
         A, B, C, E, Pd, order = A45, B45, C45, E45, P45, 4
-    # the records live as long as this call: pass them on without reference counts
-    L, F, S, P, W, R = borrowed(L), borrowed(F), borrowed(S), borrowed(P), borrowed(W), \
-        borrowed(R)
     n_stages = B.shape[0]
     n = y0.shape[0]
     exponent = -1.0 / (order + 1)
@@ -186,15 +202,23 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
     steps = np.empty(1024)
     n_steps = 0
     K, y, y_new, y_stage, dy, bx, x_out = R.K, R.y, R.y_new, R.y_stage, R.dy, R.bx, R.x_out
-    y[:] = y0
+    _copy(y0, y)
     t = t0
     rhs(L, F, S, P, plant_fn, W, t, y, K[0])     # f = fun(t0, y0)
     nfev = 1
     if first_step > 0.0:
         h_abs = first_step
-    else:
-        h_abs = _initial_step(L, F, S, P, plant_fn, W, t, y, t_bound, max_step, K[0].copy(),
-                              order, rtol, atol)
+    elif t_bound == t0:
+        h_abs = 0.0
+    else:                                        # scipy's select_initial_step: one evaluation
+        interval = abs(t_bound - t0)
+        for i in range(n):
+            dy[i] = atol[i] + abs(y[i]) * rtol   # the scale
+        h0 = min(_initial_guess(y, K[0], dy), interval)
+        for i in range(n):
+            y_stage[i] = y[i] + h0 * K[0][i]
+        rhs(L, F, S, P, plant_fn, W, t0 + h0, y_stage, K[1])
+        h_abs = _initial_step(h0, K[0], K[1], dy, interval, max_step, order)
         nfev += 1
     i_eval = 0
     status = 1
@@ -229,7 +253,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
                         y_new[i] = y[i] + h * dy[i]
                         y_stage[i] = y_new[i]
                     t_stage = t + h
-                _evaluate(L, F, S, P, plant_fn, W, t_stage, y_stage, K[s])
+                rhs(L, F, S, P, plant_fn, W, t_stage, y_stage, K[s])
             nfev += n_stages
             # error estimate h E^T K, RMS over atol + rtol max(|y|, |y_new|)
             _combine(K, E, n_stages + 1, dy)
@@ -272,11 +296,12 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
                 X[i, i_eval] = x_out[i]
             rhs(L, F, S, P, plant_fn, W, t_eval[i_eval], x_out, R.dx_out)
             outputs_into(L, W, Y[:, i_eval])
-            U[:, i_eval] = W.u
+            for i in range(W.u.shape[0]):
+                U[i, i_eval] = W.u[i]
             i_eval += 1
         if n_steps == steps.shape[0]:
             grown = np.empty(2 * n_steps)
-            grown[:n_steps] = steps
+            _copy(steps, grown)
             steps = grown
         steps[n_steps] = t_new
         n_steps += 1
@@ -286,8 +311,8 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
             if spent:
                 status = -4
         t = t_new
-        y[:] = y_new
-        K[0] = K[n_stages]                       # f = f_new
+        _copy(y_new, y)
+        _copy(K[n_stages], K[0])                 # f = f_new
         if t - t_bound >= 0:
             status = 0
     return status, X, Y, U, i_eval, nfev, steps[:n_steps]

@@ -19,10 +19,10 @@ a :func:`~adaptive_nn_control.sampled_plant` and a controller built with
 import numpy as np
 from numba import njit, objmode
 
-from .._numba import borrowed
+from .rk import _copy
 from ..law.kernel import sampled_update
 from . import rk
-from .loop import _evaluate, outputs_into
+from .loop import outputs_into, rhs
 from .progress import report
 
 __all__ = ["solve", "PERIOD_SPENT"]
@@ -46,8 +46,6 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
     one of the plant's evaluations in each period (status
     :data:`PERIOD_SPENT` when a period needs more).
     """
-    L, held, F, S, P, W, R = borrowed(L), borrowed(held), borrowed(F), borrowed(S), \
-        borrowed(P), borrowed(W), borrowed(R)
     N = t_eval.shape[0]
     n_x = y0.shape[0]
     X = np.empty((n_x, N))
@@ -66,15 +64,17 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
     for k in range(N):
         t = t_eval[k]
         # 1. the signals at the sample, and the law once
-        _evaluate(L, F, S, P, plant_fn, W, t, x, dX)
-        X[:, k] = x
+        rhs(L, F, S, P, plant_fn, W, t, x, dX)
+        for i in range(n_x):
+            X[i, k] = x[i]
         outputs_into(L, W, Y[:, k])
-        U[:, k] = W.u
+        for i in range(W.u.shape[0]):
+            U[i, k] = W.u[i]
         n_eval = k + 1
         if not (np.all(np.isfinite(dX[ctrl]))
                 and np.all(np.isfinite(W.Z[L.ctrl_y:L.ctrl_y + L.n_ctrl_y]))):
             status, t_fault = -3, t
-            X_fault[:] = x
+            _copy(x, X_fault)
             break
         periods = k + 1                  # python-control updates at every sample, the last too
         if max_evaluations > 0 and periods > max_evaluations:
@@ -87,21 +87,21 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
         sampled_update(S, Ts, x[ctrl], dX[ctrl], xc_next)
         if not np.all(np.isfinite(xc_next)):
             status, t_fault = -3, t
-            X_fault[:] = x
+            _copy(x, X_fault)
             break
         # 3. the plant over the period, u* held in W.V
-        xp[:] = x[plant]
+        _copy(x[plant], xp)
         st = rk.solve(method, held, F, S, P, plant_fn, W, R, t, t + Ts, xp, none, rtol,
                       atol, max_step, first_step, period_budget, -1)[0]
         if st != 0:
             status = PERIOD_SPENT if st == -2 else st
             if st == -3:
                 t_fault = R.fault[0]
-                X_fault[:] = x
-                X_fault[plant] = R.y_stage
+                _copy(x, X_fault)
+                _copy(R.y_stage, X_fault[plant])
             break
-        x[plant] = R.y
-        x[ctrl] = xc_next
+        _copy(R.y, x[plant])
+        _copy(xc_next, x[ctrl])
         if token >= 0 and periods % rk.REPORT_EVERY == 0:
             with objmode(spent="boolean"):
                 spent = report(token, t + Ts, periods)

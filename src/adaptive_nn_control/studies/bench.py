@@ -46,7 +46,7 @@ import scipy
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from .._numba import borrowed
+from .._numba import as_struct
 from ..sim.loop import rhs as loop_rhs
 from . import readme as _readme
 from .output import atomic_write_text, check_output_file
@@ -177,14 +177,14 @@ def _compiled_rhs_us(sys, t, X, U, number, repeat):
     Pk = law.parse_params(p.ctrl.params)["kernel"]
     L = engine.make_loop(p, np.array([0.0, 1e9]), np.repeat(U[:, None], 2, axis=1))
     W = loop.loop_work(L, law.feature_map, law.spec)
-    return _timed_loop(_loop_calls, (L, law.feature_map, law.spec, Pk, p.compiled.callback, W,
-                                     t, X), number * 10, repeat)
+    records = [as_struct(r) for r in (L, law.feature_map, law.spec, Pk)]
+    return _timed_loop(_loop_calls, (*records, p.compiled.callback, W, t, X), number * 10,
+                       repeat)
 
 
 @njit
 def _loop_calls(L, F, S, P, fn, W, t, X, N):
-    """N evaluations of the loop, as the engine makes them (records borrowed)."""
-    L, F, S, P, W = borrowed(L), borrowed(F), borrowed(S), borrowed(P), borrowed(W)
+    """N evaluations of the loop, as the engine makes them."""
     dX = np.empty(X.shape[0])
     for i in range(N):
         loop_rhs(L, F, S, P, fn, W, t + 1e-9 * i, X, dX)
