@@ -21,8 +21,9 @@ $(VENV)/.installed-test: $(VENV)/.installed
 demo: $(VENV)/.installed
 	MPLBACKEND=Agg $(PY) -m adaptive_nn_control reproduce --out $(OUT)
 
+# on every core (pytest-xdist); the compiled code is built once before the workers start
 test: $(VENV)/.installed-test
-	MPLBACKEND=Agg $(PY) -m pytest -q
+	MPLBACKEND=Agg $(PY) -m pytest -q -n auto
 
 $(VENV)/.installed-docs: $(VENV)/.installed
 	$(PY) -m pip install --quiet -e '.[docs]'
@@ -33,7 +34,7 @@ docs: $(VENV)/.installed-docs
 	MPLBACKEND=Agg $(PY) -m sphinx -W --keep-going -q -b html docs $(OUT)/docs
 
 test-slow: $(VENV)/.installed-test
-	MPLBACKEND=Agg $(PY) -m pytest -q -m slow
+	MPLBACKEND=Agg $(PY) -m pytest -q -n auto -m slow
 
 bench: $(VENV)/.installed
 	MPLBACKEND=Agg $(PY) -m adaptive_nn_control bench --json docs/results/bench.json

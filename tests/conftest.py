@@ -11,6 +11,14 @@ matplotlib.use("Agg")
 import adaptive_nn_control as anc  # noqa: E402
 
 
+def pytest_configure(config):
+    """With xdist (make test: -n auto), compile the package's code once, here in the
+    controlling process before the workers start, instead of once in every worker."""
+    if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
+        from adaptive_nn_control.studies.warmup import warmup
+        warmup(echo=lambda line: None)
+
+
 def three_state_plant():
     """A 3 x 3 test plant: f and G nonlinear, G diagonally dominant."""
     def f(x):

@@ -1,4 +1,4 @@
-"""Command line: ``python -m adaptive_nn_control reproduce|compare|readme|bench``.
+"""Command line: ``python -m adaptive_nn_control reproduce|compare|readme|bench|warmup``.
 
 Exit status: 0 when the command is done; 2 for bad usage (an unknown command
 or option, or an argument the command refuses, such as ``--T 0`` or an
@@ -47,6 +47,8 @@ def _parser():
     sub.add_parser("readme", help="rewrite the generated blocks of the README and the docs "
                                   "pages from the result files in docs/results/ (run in the "
                                   "project's folder)")
+    sub.add_parser("warmup", help="compile the package's compiled code ahead of time (for an "
+                                  "image, or each Dask worker) and say where it is cached")
     sub.add_parser("bench", add_help=False,
                    help="benchmark: every path's cost, start-up, solvers, scaling, memory, "
                         "sweeps (options: bench --help)")
@@ -70,6 +72,12 @@ def _readme(args):
     from .studies.readme import update
     files = update(".")
     print(f"wrote the generated blocks of {', '.join(files)}")
+    return 0
+
+
+def _warmup(args):
+    from .studies.warmup import warmup
+    warmup()
     return 0
 
 
@@ -119,7 +127,8 @@ def main(argv=None):
         return _exit_status(exc)
     if args.command is None:                   # no command: reproduce, with its defaults
         args = _parser().parse_args(["reproduce"])
-    job = {"reproduce": _reproduce, "compare": _compare, "readme": _readme}[args.command]
+    job = {"reproduce": _reproduce, "compare": _compare, "readme": _readme,
+           "warmup": _warmup}[args.command]
     return _run(args.command, lambda: job(args))
 
 

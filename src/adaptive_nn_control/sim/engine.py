@@ -32,6 +32,7 @@ returns the :class:`control.TimeResponseData` that
 """
 
 import warnings
+from contextlib import contextmanager
 
 import control as ct
 import numpy as np
@@ -218,6 +219,66 @@ def make_loop(p, T, U):
         xi_none=np.zeros(0), held=False)
 
 
+def _outputs(sys, L, N):
+    """Fresh arrays for the states, outputs (zeros) and inputs at N output times."""
+    return (np.empty((sys.nstates, N)), np.zeros((L.output.shape[0], N)),
+            np.empty((L.U.shape[0], N)))
+
+
+def _response(sys, params, t, X, Y, U, success, message):
+    """The :class:`control.TimeResponseData` that :func:`control.input_output_response` makes
+    of states X, outputs Y and inputs U at times t."""
+    return ct.TimeResponseData(
+        t, Y, X, U, params=params, issiso=sys.issiso(), output_labels=sys.output_labels,
+        input_labels=sys.input_labels, state_labels=sys.state_labels, sysname=sys.name,
+        title="Input/output response for " + sys.name, transpose=False, return_x=False,
+        squeeze=None, success=success, message=message)
+
+
+def with_response(exc, part, reached, name):
+    """``exc`` with the finished part of a run attached as ``exc.response`` (and a note)."""
+    try:
+        exc.response = part
+    except AttributeError:              # an exception type that takes no attributes
+        return exc
+    if hasattr(exc, "add_note"):        # Python >= 3.11
+        exc.add_note(f"simulate: the compiled run of {name!r} was interrupted; its response "
+                     f"up to {reached} ({part.time.size} output times) is attached as "
+                     "exc.response")
+    return exc
+
+
+def _partial(sys, params, t_eval, X, Y, U, k, why):
+    """The response up to the k-th output time, and where that is."""
+    reached = f"t = {t_eval[k - 1]:.6g} s" if k else "its first output time"
+    return _response(sys, params, t_eval[:k], X[:, :k], Y[:, :k], U[:, :k], False,
+                     f"interrupted ({why}) after {reached}"), reached
+
+
+@contextmanager
+def _partial_on_interrupt(sys, params, t_eval, X, Y, U, filled):
+    """An exception raised during a run (a signal handler's) carries the finished part.
+
+    The compiled integrator hands control to Python at every progress
+    report, where pending signal handlers run; an exception one raises
+    (a user's SIGALRM handler, say) ends the run there. numba's object-mode
+    glue reports it as a ``SystemError`` caused by it: the original is raised
+    instead, with ``exc.response``, the response up to the last output time
+    filled (``success`` False), so that finished results are not lost.
+    (Ctrl-C is turned into a clean stop by
+    :func:`~adaptive_nn_control.sim.progress.watching`.)
+    """
+    try:
+        yield
+    except BaseException as exc:
+        original = exc
+        while isinstance(original, SystemError) and original.__cause__ is not None:
+            original = original.__cause__
+        part, reached = _partial(sys, params, t_eval, X, Y, U, int(filled[0]),
+                                 type(original).__name__)
+        raise with_response(original, part, reached, sys.name) from None
+
+
 def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-1):
     """Integrate the plan's loop; ``(resp, rhs_evaluations, status, message, t_last, fault)``.
 
@@ -245,19 +306,16 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     F, S = law.feature_map, law.spec
     y0 = np.ascontiguousarray(X0, dtype=float)
     R = rk.work(method, y0.size)
-    status, X, Y, Uo, n_eval, nfev, steps = rk.solve(
-        method, *map(as_struct, (L, F, S, P)), p.compiled.callback,
-        loop_kernel.loop_work(L, F, S), as_struct(R), float(T[0]), float(T[-1]), y0, t_eval,
-        rtol, atol, max_step, first_step, int(max_evaluations or 0), token)
-    t_out = t_eval[:n_eval]
-    X, Y, Uo = X[:, :n_eval], Y[:, :n_eval], Uo[:, :n_eval]
+    X, Y, Uo = _outputs(sys, L, t_eval.size)
+    with _partial_on_interrupt(sys, params, t_eval, X, Y, Uo, R.filled):
+        status, X, Y, Uo, n_eval, nfev, steps = rk.solve(
+            method, *map(as_struct, (L, F, S, P)), p.compiled.callback,
+            loop_kernel.loop_work(L, F, S), as_struct(R), float(T[0]), float(T[-1]), y0,
+            t_eval, X, Y, Uo, rtol, atol, max_step, first_step, int(max_evaluations or 0),
+            token)
     message = None if status == 0 else rk.STATUS_MESSAGES[status]
-    resp = ct.TimeResponseData(
-        t_out, Y, X, Uo, params=params, issiso=sys.issiso(),
-        output_labels=sys.output_labels, input_labels=sys.input_labels,
-        state_labels=sys.state_labels, sysname=sys.name,
-        title="Input/output response for " + sys.name, transpose=False, return_x=False,
-        squeeze=None, success=status == 0, message=message)
+    resp = _response(sys, params, t_eval[:n_eval], X[:, :n_eval], Y[:, :n_eval],
+                     Uo[:, :n_eval], status == 0, message)
     t_last = float(steps[-1]) if steps.size else float(T[0])
     fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
     return resp, int(nfev), status, message, t_last, fault
@@ -285,20 +343,19 @@ def _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token):
     held = L._replace(plant_x=0, held=True)
     F, S = law.feature_map, law.spec
     R = rk.work(method, n_plant)
-    status, X, Y, Uo, n_eval, periods, t_fault, X_fault = sampled_kernel.solve(
-        method, *map(as_struct, (L, held, F, S, P)), p.compiled.callback,
-        loop_kernel.loop_work(L, F, S), as_struct(R), t_eval, np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol, max_step,
-        first_step, int(max_evaluations or 0), int(p.plant.max_period_evaluations), token)
-    t_out = t_eval[:n_eval]
+    X, Y, Uo = _outputs(sys, L, t_eval.size)
+    filled = np.zeros(1, dtype=np.int64)
+    with _partial_on_interrupt(sys, params, t_eval, X, Y, Uo, filled):
+        status, X, Y, Uo, n_eval, periods, t_fault, X_fault = sampled_kernel.solve(
+            method, *map(as_struct, (L, held, F, S, P)), p.compiled.callback,
+            loop_kernel.loop_work(L, F, S), as_struct(R), t_eval, X, Y, Uo, filled,
+            np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol, max_step, first_step,
+            int(max_evaluations or 0), int(p.plant.max_period_evaluations), token)
     message = (None if status == 0 else
                period_budget_spent(p.plant.max_period_evaluations)
                if status == sampled_kernel.PERIOD_SPENT else rk.STATUS_MESSAGES[status])
-    resp = ct.TimeResponseData(
-        t_out, Y[:, :n_eval], X[:, :n_eval], Uo[:, :n_eval], params=params,
-        issiso=sys.issiso(), output_labels=sys.output_labels, input_labels=sys.input_labels,
-        state_labels=sys.state_labels, sysname=sys.name,
-        title="Input/output response for " + sys.name, transpose=False, return_x=False,
-        squeeze=None, success=status == 0, message=message)
+    resp = _response(sys, params, t_eval[:n_eval], X[:, :n_eval], Y[:, :n_eval],
+                     Uo[:, :n_eval], status == 0, message)
     t_last = float(t_eval[max(n_eval - 1, 0)])
     fault = None
     if status == -3:

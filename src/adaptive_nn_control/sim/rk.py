@@ -70,7 +70,8 @@ STATUS_MESSAGES = {0: "The solver successfully reached the end of the integratio
                    -1: "Required step size is less than spacing between numbers.",
                    -2: "The budget of right-hand-side evaluations (max_evaluations) is spent.",
                    -3: "The right-hand side became non-finite (NaN or inf).",
-                   -4: "The wall-time budget (max_wall_s) is spent."}
+                   -4: "The wall-time budget (max_wall_s) is spent.",
+                   -6: "Interrupted (Ctrl-C)."}
 
 #: Accepted steps between two reports to a progress watch (``token`` >= 0).
 REPORT_EVERY = 64
@@ -157,6 +158,7 @@ class RKWork(NamedTuple):
     dx_out: np.ndarray             # its derivative (unused)
     fault: np.ndarray              # (1,): after status -3, the time of the first non-finite
                                    # stage, whose state is then in y_stage
+    filled: np.ndarray             # (1,) int: the output columns filled so far
 
 
 @register_jitable
@@ -165,27 +167,32 @@ def work(method, n):
     n_stages = 3 if method == RK23 else 6
     return RKWork(np.empty((n_stages + 1, n)), np.empty(n), np.empty(n), np.empty(n),
                   np.empty(n), np.empty(n_stages + 1), np.empty(n), np.empty(n),
-                  np.full(1, np.nan))
+                  np.full(1, np.nan), np.zeros(1, dtype=np.int64))
 
 
 @njit(cache=True, error_model="numpy")
-def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, atol, max_step,
-          first_step, max_evaluations, token=-1):
+def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, rtol, atol,
+          max_step, first_step, max_evaluations, token=-1):
     """Integrate the loop from ``t0`` to ``t_bound``; states, outputs and inputs at every ``t_eval``.
 
     ``W``: the loop's scratch (:func:`~adaptive_nn_control.sim.loop.loop_work`),
-    ``R``: the integrator's (:func:`work`), both owned by the caller.
+    ``R``: the integrator's (:func:`work`), both owned by the caller. ``X``,
+    ``Y`` (zeros), ``U``: the caller's arrays for the states, the loop's
+    outputs and its external inputs, one column per time of ``t_eval``,
+    filled in place; ``R.filled[0]`` counts the columns filled, so that a
+    run interrupted by an exception (Ctrl-C at a report) leaves its finished
+    part readable.
     ``atol``: one per state. ``first_step`` <= 0: chosen as scipy does.
     ``max_evaluations`` <= 0: no budget. ``token`` >= 0: every
     :data:`REPORT_EVERY` accepted steps, the time is reported to
     :func:`~adaptive_nn_control.sim.progress.report` (in object mode), which
-    may end the run (status -4: its wall-time budget is spent). A stage with a non-finite value ends
+    may end the run (status -4: its wall-time budget is spent; -6: Ctrl-C). A stage with a
+    non-finite value ends
     the run (status -3), where scipy would shrink the step and try again
     (python-control, through its NaN check, stops at once). Returns ``(status, X, Y, U, n_eval,
-    nfev, step_times)``: status as :data:`STATUS_MESSAGES`; the states ``X``,
-    the loop's outputs ``Y`` (as :func:`~adaptive_nn_control.sim.loop.outputs_into`)
-    and its external inputs ``U``, one column per time of ``t_eval``, of
-    which the first ``n_eval`` are filled; the number of right-hand-side
+    nfev, step_times)``: status as :data:`STATUS_MESSAGES`; ``X``, ``Y`` (as
+    :func:`~adaptive_nn_control.sim.loop.outputs_into`) and ``U``, of
+    which the first ``n_eval`` columns are filled; the number of right-hand-side
     evaluations (the outputs' passes not counted, as python-control does not
     count them); and the end of every accepted step.
     """
@@ -196,9 +203,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
     n_stages = B.shape[0]
     n = y0.shape[0]
     exponent = -1.0 / (order + 1)
-    X = np.empty((n, t_eval.shape[0]))          # one column per output time
-    Y = np.zeros((L.output.shape[0], t_eval.shape[0]))
-    U = np.empty((L.U.shape[0], t_eval.shape[0]))
+    R.filled[0] = 0
     steps = np.empty(1024)
     n_steps = 0
     K, y, y_new, y_stage, dy, bx, x_out = R.K, R.y, R.y_new, R.y_stage, R.dy, R.bx, R.x_out
@@ -299,6 +304,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
             for i in range(W.u.shape[0]):
                 U[i, i_eval] = W.u[i]
             i_eval += 1
+            R.filled[0] = i_eval
         if n_steps == steps.shape[0]:
             grown = np.empty(2 * n_steps)
             _copy(steps, grown)
@@ -306,10 +312,10 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, rtol, ato
         steps[n_steps] = t_new
         n_steps += 1
         if token >= 0 and n_steps % REPORT_EVERY == 0:
-            with objmode(spent="boolean"):
-                spent = report(token, t_new, nfev)
-            if spent:
-                status = -4
+            with objmode(stop="int64"):
+                stop = report(token, t_new, nfev)
+            if stop:
+                status = stop                    # -4 (wall time) or -6 (Ctrl-C)
         t = t_new
         _copy(y_new, y)
         _copy(K[n_stages], K[0])                 # f = f_new

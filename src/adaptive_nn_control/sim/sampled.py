@@ -33,9 +33,13 @@ PERIOD_SPENT = -5
 
 
 @njit(cache=True, error_model="numpy")
-def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, max_step,
-          first_step, max_evaluations, period_budget, token=-1):
+def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, X, Y, U, filled, y0, Ts, rtol,
+          atol, max_step, first_step, max_evaluations, period_budget, token=-1):
     """The sampled-data loop at the samples ``t_eval``; ``held``: ``L`` for the plant alone.
+
+    ``X``, ``Y`` (zeros), ``U``: the caller's arrays for the states, outputs
+    and inputs at the samples, filled in place; ``filled[0]`` counts the
+    samples filled (a run interrupted by an exception leaves them readable).
 
     Returns ``(status, X, Y, U, n_eval, periods, t_fault, X_fault)``: status
     as :data:`~adaptive_nn_control.sim.rk.STATUS_MESSAGES`; the states,
@@ -48,14 +52,13 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
     """
     N = t_eval.shape[0]
     n_x = y0.shape[0]
-    X = np.empty((n_x, N))
-    Y = np.zeros((L.output.shape[0], N))
-    U = np.empty((L.U.shape[0], N))
+    filled[0] = 0
     x = y0.copy()
     dX = np.empty(n_x)
     xc_next = np.empty(L.n_ctrl)
     xp = np.empty(L.n_plant)
     none = np.empty(0)
+    nothing = np.empty((0, 0))                       # no output columns within a period
     X_fault = np.full(n_x, np.nan)
     t_fault = np.nan
     status, n_eval, periods = 0, 0, 0
@@ -71,6 +74,7 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
         for i in range(W.u.shape[0]):
             U[i, k] = W.u[i]
         n_eval = k + 1
+        filled[0] = n_eval
         if not (np.all(np.isfinite(dX[ctrl]))
                 and np.all(np.isfinite(W.Z[L.ctrl_y:L.ctrl_y + L.n_ctrl_y]))):
             status, t_fault = -3, t
@@ -91,8 +95,9 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
             break
         # 3. the plant over the period, u* held in W.V
         _copy(x[plant], xp)
-        st = rk.solve(method, held, F, S, P, plant_fn, W, R, t, t + Ts, xp, none, rtol,
-                      atol, max_step, first_step, period_budget, -1)[0]
+        st = rk.solve(method, held, F, S, P, plant_fn, W, R, t, t + Ts, xp, none, nothing,
+                      nothing, nothing, rtol, atol, max_step, first_step, period_budget,
+                      np.int64(-1))[0]           # (typed as the engine's token: one compile)
         if st != 0:
             status = PERIOD_SPENT if st == -2 else st
             if st == -3:
@@ -103,9 +108,9 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, y0, Ts, rtol, atol, 
         _copy(R.y, x[plant])
         _copy(xc_next, x[ctrl])
         if token >= 0 and periods % rk.REPORT_EVERY == 0:
-            with objmode(spent="boolean"):
-                spent = report(token, t + Ts, periods)
-            if spent:
-                status = -4
+            with objmode(stop="int64"):
+                stop = report(token, t + Ts, periods)
+            if stop:
+                status = stop                    # -4 (wall time) or -6 (Ctrl-C)
                 break
     return status, X, Y, U, n_eval, periods, t_fault, X_fault

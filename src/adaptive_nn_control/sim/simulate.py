@@ -19,7 +19,7 @@ from ..plants.compiled import NotCompilable
 from .checks import (SOLVE_IVP_METHODS, DomainWarning, SimulationError, check_domain,
                      check_response, check_signals, check_solver, check_t_eval)
 from .faults import diagnose, tree_copy
-from .progress import Watch, watching
+from .progress import INTERRUPTED, Watch, watching
 
 __all__ = ["DEFAULT_SOLVER", "SOLVE_IVP_METHODS", "SimulationError", "DomainWarning",
            "check_response", "check_domain", "simulate"]
@@ -214,14 +214,18 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
                 raise ValueError(f"engine: 'compiled' cannot run {sys.name!r}: {exc}") from None
             plan, reason = None, str(exc)
     method = solver.pop("method", "RK45")
-    watch = Watch(T[0], T[-1], max_wall_s, progress, desc=sys.name) \
-        if max_wall_s is not None or Watch.shows(progress) else None
+    # every run has a watch: the compiled engine reports to it every few hundred steps,
+    # which is also where Python runs pending signal handlers (Ctrl-C stops a run there)
+    watch = Watch(T[0], T[-1], max_wall_s, progress, desc=sys.name)
     t0 = time.perf_counter()
     if plan is not None:
-        with watching(watch) as token:
+        with watching(watch, sigint=True) as token:
             resp, count, status, message, t_last, fault = eng.run(
                 plan, T, U, X, params, {"method": method, **solver}, t_eval, max_evaluations,
                 token)
+        if status == INTERRUPTED:                 # Ctrl-C: the finished part goes with it
+            reached = f"t = {resp.time[-1]:.6g} s" if resp.time.size else "its start"
+            raise eng.with_response(KeyboardInterrupt(), resp, reached, sys.name)
         _compiled_failure(plan, status, message, t_last, fault, U, T, params,
                           max_evaluations)
     else:

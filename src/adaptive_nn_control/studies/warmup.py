@@ -1,0 +1,87 @@
+"""Compile ahead of time: ``python -m adaptive_nn_control warmup``.
+
+numba compiles the package's kernel the first time a process needs it and
+caches the machine code on disk, so only the first run on a machine (or
+after an upgrade, or with a new cache folder) pays for the compile. This
+command pays it at once for every path the package ships: the compiled
+engine's continuous and sampled-data loops, the python-control blocks'
+calls into the kernel (continuous and sampled), the law's evaluation from
+Python, and the hand-written plants. Run it when an image is built, or once
+per Dask worker whose cache is not shared.
+
+Where the cache lives is numba's rule: the folder ``NUMBA_CACHE_DIR`` names,
+if set; else a ``__pycache__`` folder beside each of the package's source
+files, when that is writable; else a per-user folder under
+``~/.cache/numba`` (or ``NUMBA_CACHE_DIR``'s default on the platform). Point
+every worker's ``NUMBA_CACHE_DIR`` at one shared folder to compile once for
+all; the cache is specific to the CPU kind (``NUMBA_CPU_NAME``) and to the
+versions of numba and Python.
+
+A user's own plant (``control_affine_plant`` or ``mechanical_plant`` from
+numpy functions) is compiled when a run first needs it, in every process:
+its functions are the user's, so there is nothing to compile ahead.
+"""
+
+import time
+
+import numpy as np
+
+__all__ = ["warmup", "cache_location"]
+
+
+def cache_location():
+    """Where numba keeps the package's compiled code, as a sentence."""
+    from numba.core import config
+    if config.CACHE_DIR:
+        return f"NUMBA_CACHE_DIR = {config.CACHE_DIR}"
+    from ..law import kernel
+    from numba.core.caching import FunctionCache
+    return FunctionCache(kernel.law_fresh.py_func)._cache_path
+
+
+def _steps():
+    """``(label, job)``: one small run per compiled path."""
+    import adaptive_nn_control as anc
+    from ..plants import compiled
+
+    def continuous():
+        ex = anc.paper_example(T=0.2)
+        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+
+    def sampled():
+        ex = anc.paper_example(T=0.2, Ts=0.01)
+        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+
+    def python_control():
+        for Ts in (None, 0.01):
+            ex = anc.paper_example(T=0.05, Ts=Ts)
+            anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="python-control")
+
+    def evaluation():
+        ex = anc.paper_example(T=0.05)
+        law = ex.ctrl.law
+        x, xc = ex.X0[:law.n], ex.X0[-law.nstates:]         # the plant's states come first
+        law.evaluate(xc, x, x, np.zeros(law.n), ex.ctrl.params)
+        law.features(x)
+
+    def plants():
+        for name in ("paper_rhs", "short_period_rhs", "rigid_body_rhs", "two_link_arm_rhs"):
+            compiled.callback(name)
+
+    return [("compiled engine, continuous loop", continuous),
+            ("compiled engine, sampled-data loop", sampled),
+            ("python-control blocks (continuous and sampled)", python_control),
+            ("the law evaluated from Python", evaluation),
+            ("the hand-written plants", plants)]
+
+
+def warmup(echo=print):
+    """Compile (or load from the cache) every compiled path; returns seconds per step."""
+    times = {}
+    for label, job in _steps():
+        t0 = time.perf_counter()
+        job()
+        times[label] = time.perf_counter() - t0
+        echo(f"{label}: {times[label]:.1f} s")
+    echo(f"compiled code cached in {cache_location()}")
+    return times
