@@ -264,16 +264,36 @@ def test_the_committed_full_run_holds_the_lab_claim(committed, lab_fast):
     assert all(checks.values()), checks
 
 
+#: The paper-exact law switches with sgn(s), and the solver's step decisions at rtol
+#: 1e-3 flip with the last bit of any number, so a run's shares move in the sixth
+#: digit when anything changes those bits: another CPU (the C library picks its exp
+#: and tanh by the CPU's vector units), another numpy or numba. The committed shares
+#: are held to a fresh run within SPREAD_MULTIPLE times the spread that perturbing X0
+#: by a few parts in 10^12 produces, measured here, in the same run of the test.
+#: Measured on one machine: those perturbations moved the shares by up to 5e-6;
+#: glibc's non-FMA exp and tanh (GLIBC_TUNABLES) by up to 7e-7, three CPUs (AVX2,
+#: AVX-512, generic) by up to 7e-7 (see docs/performance.md).
+SPREAD_MULTIPLE = 10
+PERTURBATIONS = (1e-12, -1e-12, 2e-12, -2e-12)
+
+
+def _shares(T, d=0.0):
+    ex, resp, info = _run(T=T, x0=(0.5 * (1 + d), -0.5 * (1 - d)))
+    share = summarize(ex, resp, info)["sliding_share"]
+    return np.array([w["share"] for w in share["windows"]] + [share["last_third"]["share"]]), \
+        share["trend"]
+
+
 def test_committed_result_is_what_the_code_computes_now(committed):
-    """The page's numbers stay in step: the default case run again gives the same shares."""
-    ex, resp, info = _run(T=committed["T"])
-    fresh = summarize(ex, resp, info)["sliding_share"]
+    """The page's numbers stay in step: the default case run again gives the same shares,
+    within a tolerance measured from the run's own sensitivity to its last bits."""
     default = next(c for c in committed["cases"] if c["key"] == "default")
-    for a, b in zip(fresh["windows"], default["windows"]):
-        assert a["share"] == pytest.approx(b["share"], rel=1e-6)
-    assert fresh["last_third"]["share"] == pytest.approx(default["last_third"]["share"],
-                                                         rel=1e-6)
-    assert fresh["trend"] == default["trend"]
+    want = np.array([w["share"] for w in default["windows"]] + [default["last_third"]["share"]])
+    fresh, trend = _shares(committed["T"])
+    spread = np.max([np.abs(_shares(committed["T"], d)[0] - fresh) for d in PERTURBATIONS], axis=0)
+    tol = SPREAD_MULTIPLE * spread + 1e-12 * np.abs(want)
+    assert np.all(np.abs(fresh - want) <= tol), (fresh - want, tol)
+    assert trend == default["trend"]
 
 
 def test_markdown_says_what_the_committed_numbers_show(committed):
