@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out
 
-.PHONY: demo test test-slow docs bench compare readme clean clean-cache
+.PHONY: demo test test-slow test-cpu docs bench compare readme clean clean-cache
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,14 @@ docs: $(VENV)/.installed-docs
 
 test-slow: $(VENV)/.installed-test
 	MPLBACKEND=Agg $(PY) -m pytest -q -n auto -m slow
+
+# results that must not depend on the CPU: the compiled engine's bits on the generic, Haswell
+# and host CPU kinds, then a fast part of the suite compiled for a generic CPU (own cache)
+test-cpu: $(VENV)/.installed-test
+	MPLBACKEND=Agg $(PY) -m pytest -q -m cpu
+	MPLBACKEND=Agg NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR=$(VENV)/numba-cache-generic \
+		$(PY) -m pytest -q -n auto tests/test_kernel.py tests/test_engine.py \
+		tests/test_sampled.py tests/test_sliding_share.py
 
 bench: $(VENV)/.installed
 	MPLBACKEND=Agg $(PY) -m adaptive_nn_control bench --json docs/results/bench.json

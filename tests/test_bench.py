@@ -42,6 +42,9 @@ def test_quick_benchmark_reports_every_figure(tmp_path, capsys):
     assert len(res["scaling"]["rows"]) == 4
     assert math.isfinite(res["scaling"]["exponent_compiled"])
     assert res["memory"]["tracemalloc_peak_MiB_compiled"] > 0
+    rp = res["reports"]
+    assert rp["with_reports_s"] > 0 and rp["without_reports_s"] > 0
+    assert rp["overhead"] == pytest.approx(rp["with_reports_s"] / rp["without_reports_s"] - 1)
     assert res["sweep"]["identical"] is True and res["sweep"]["failed"] == 0
     assert res["sweep"]["engines"] == ["compiled"]
     assert all(math.isfinite(v) for v in _numbers(res))
@@ -61,3 +64,5 @@ def test_benchmark_parts_can_be_skipped():
 def test_startup_is_measured_in_fresh_processes():
     st = _startup(echo=lambda *a: None)
     assert st["cold_compile_s"] > st["cached_first_result_s"] > 0
+    assert st["cold_with_import_s"] > st["cold_compile_s"]
+    assert st["user_mechanical_plant_compile_s"] > 0

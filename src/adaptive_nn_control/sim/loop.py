@@ -86,8 +86,15 @@ def loop_work(L, F, S):
 @internal
 def inputs_at(L, t, u):
     """u(t) into ``u``: linear interpolation between the time points, as python-control's ``ufun``."""
-    N = L.T.shape[0]
-    idx = min(max(np.searchsorted(L.T, t, side="left"), 1), N - 1)
+    T, N = L.T, L.T.shape[0]
+    lo, hi = 0, N                        # numpy's searchsorted(T, t, side="left"), written out
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if T[mid] < t:
+            lo = mid + 1
+        else:
+            hi = mid
+    idx = min(max(lo, 1), N - 1)
     dt = (t - L.T[idx - 1]) / (L.T[idx] - L.T[idx - 1])
     for i in range(u.shape[0]):
         u[i] = L.U[i, idx - 1] * (1.0 - dt) + L.U[i, idx] * dt

@@ -306,14 +306,37 @@ _STARTUP_SCRIPT = """
 import time
 t0 = time.perf_counter()
 import adaptive_nn_control as anc
-ex = anc.paper_example(T=1.0)
+t1 = time.perf_counter()
+ex = anc.paper_example(T=60.0)
 resp, info = anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+print(time.perf_counter() - t1, time.perf_counter() - t0)
+"""
+
+#: A user's own 2-DOF mechanical plant from numpy functions (compiled when first used).
+_USER_PLANT_SCRIPT = """
+import time
+import numpy as np
+import adaptive_nn_control as anc
+
+def f(x):
+    q, w = x[:2], x[2:]
+    return np.array([-np.sin(q[0]) - 0.1 * w[0] + 0.2 * w[1] ** 2,
+                     -0.5 * np.sin(q[0] + q[1]) - 0.1 * w[1]])
+
+def G(x):
+    c = np.cos(x[1])
+    return np.array([[1.0 / (2.0 + c), 0.0], [0.0, 1.0 / (1.5 + 0.5 * c)]])
+
+plant = anc.mechanical_plant(f, G, 2)
+t0 = time.perf_counter()
+plant.compiled()
 print(time.perf_counter() - t0)
 """
 
 
 def _startup(echo):
-    """Cold compile (empty cache) and a second process's first result (cache on disk)."""
+    """The first compiled 60 s paper run in a new process: with an empty cache (cold), and
+    with the cache on disk; then a user's plant compiled with the package's cache warm."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         out = []
@@ -321,15 +344,50 @@ def _startup(echo):
             t0 = time.perf_counter()
             res = subprocess.run([sys.executable, "-c", _STARTUP_SCRIPT], env=env,
                                  capture_output=True, text=True, check=True)
-            out.append({"process_s": time.perf_counter() - t0,
-                        "to_first_result_s": float(res.stdout.strip().splitlines()[-1])})
-    st = {"cold_compile_s": out[0]["to_first_result_s"],
-          "cached_first_result_s": out[1]["to_first_result_s"],
-          "cold_process_s": out[0]["process_s"], "cached_process_s": out[1]["process_s"]}
-    echo(f"\nstart-up: a new process with an empty cache reaches its first compiled result in "
-         f"{st['cold_compile_s']:.1f} s (cold compile); a second process, with the cache on "
-         f"disk, in {st['cached_first_result_s']:.2f} s")
+            first, with_import = map(float, res.stdout.strip().splitlines()[-1].split())
+            out.append({"process_s": time.perf_counter() - t0, "first_result_s": first,
+                        "with_import_s": with_import})
+        res = subprocess.run([sys.executable, "-c", _USER_PLANT_SCRIPT], env=env,
+                             capture_output=True, text=True, check=True)
+        user_plant = float(res.stdout.strip().splitlines()[-1])
+    st = {"cold_compile_s": out[0]["first_result_s"],
+          "cold_with_import_s": out[0]["with_import_s"],
+          "cached_first_result_s": out[1]["first_result_s"],
+          "cold_process_s": out[0]["process_s"], "cached_process_s": out[1]["process_s"],
+          "user_mechanical_plant_compile_s": user_plant}
+    echo(f"\nstart-up: a new process with an empty cache reaches its first compiled 60 s paper "
+         f"run in {st['cold_compile_s']:.1f} s after the import ({st['cold_with_import_s']:.1f} "
+         f"s with it); a second process, with the cache on disk, in "
+         f"{st['cached_first_result_s']:.2f} s; a user's 2-DOF mechanical plant compiles in "
+         f"{user_plant:.2f} s")
     return st
+
+
+def _report_cost(T, echo):
+    """What the compiled run's progress reports (its Ctrl-C checks) cost: the 60 s paper
+    run with them (as simulate runs it) and without (the engine called with no watch)."""
+    from ..sim import engine
+    from ..sim.progress import Watch, watching
+    from .paper import paper_example
+    ex = paper_example(T=T)
+    p = engine.plan(ex.clsys)
+    U = np.asarray(ex.inputs, dtype=float)
+
+    def once(watched):
+        t0 = time.perf_counter()
+        with watching(Watch(ex.timepts[0], ex.timepts[-1], progress=False)
+                      if watched else None, sigint=watched) as token:
+            engine.run(p, ex.timepts, U, ex.X0, None, dict(ex.solver), None, token=token)
+        return time.perf_counter() - t0
+
+    once(True)
+    best = {w: min(once(w) for _ in range(7)) for w in (False, True)}
+    out = {"T": T, "without_reports_s": best[False], "with_reports_s": best[True],
+           "overhead": best[True] / best[False] - 1.0}
+    echo(f"\nprogress reports (where Ctrl-C stops a compiled run): the {T:g} s paper run "
+         f"takes {best[True]:.4f} s with them, {best[False]:.4f} s without (best of 7): "
+         f"{100 * out['overhead']:+.1f}%")
+    return out
 
 
 def solver_candidates(quick=False):
@@ -540,6 +598,7 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True, startup=Tru
     res["rhs_us"] = _rhs_section(paper_example(T=T), number, repeat, echo)
     res["paper_run"] = _paper_runs(T, "exact", echo) + _paper_runs(T, "smooth", echo)
     res["sampled"] = _sampled_run(T, 0.01, echo)
+    res["reports"] = _report_cost(T, echo)
     if startup:
         res["startup"] = _startup(echo)
     if solvers:
@@ -620,8 +679,16 @@ def performance_table(now, before=None):
                    f"{sp['compiled_s']:.4f} |")
     st = now.get("startup")
     if st:
-        out.append(f"| engine start-up: cold compile / a second process's first result (s) | - | "
+        out.append(f"| first compiled 60 s paper run in a new process: empty cache / cache on "
+                   f"disk (s, after the import) | - | "
                    f"{st['cold_compile_s']:.1f} / {st['cached_first_result_s']:.2f} |")
+        if "user_mechanical_plant_compile_s" in st:
+            out.append(f"| a user's 2-DOF mechanical plant compiled, the package's cache warm "
+                       f"(s) | - | {st['user_mechanical_plant_compile_s']:.2f} |")
+    rp = now.get("reports")
+    if rp:
+        out.append(f"| 60 s paper run with its progress reports (Ctrl-C) / without (s) | - | "
+                   f"{rp['with_reports_s']:.4f} / {rp['without_reports_s']:.4f} |")
     sw = now.get("sweep")
     if sw:
         out.append(f"| Monte Carlo sweep, {sw['runs']} paper runs of {sw['T']:g} s: serial / "

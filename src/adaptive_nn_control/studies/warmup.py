@@ -41,24 +41,25 @@ def cache_location():
 
 def _steps():
     """``(label, job)``: one small run per compiled path."""
-    import adaptive_nn_control as anc
     from ..plants import compiled
+    from ..sim.simulate import simulate
+    from .paper import paper_example
 
     def continuous():
-        ex = anc.paper_example(T=0.2)
-        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+        ex = paper_example(T=0.2)
+        simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
 
     def sampled():
-        ex = anc.paper_example(T=0.2, Ts=0.01)
-        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+        ex = paper_example(T=0.2, Ts=0.01)
+        simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
 
     def python_control():
         for Ts in (None, 0.01):
-            ex = anc.paper_example(T=0.05, Ts=Ts)
-            anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="python-control")
+            ex = paper_example(T=0.05, Ts=Ts)
+            simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="python-control")
 
     def evaluation():
-        ex = anc.paper_example(T=0.05)
+        ex = paper_example(T=0.05)
         law = ex.ctrl.law
         x, xc = ex.X0[:law.n], ex.X0[-law.nstates:]         # the plant's states come first
         law.evaluate(xc, x, x, np.zeros(law.n), ex.ctrl.params)
