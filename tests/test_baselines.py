@@ -6,6 +6,7 @@ import sys
 
 import control as ct
 import numpy as np
+import pytest
 
 import adaptive_nn_control as anc
 from adaptive_nn_control.studies.baselines import (equilibrium_input, fixed_smc_baseline,
@@ -110,6 +111,7 @@ def test_runner_records_failures_with_their_reason():
     assert "broken / truth-known failed: ValueError: designed to fail" in md
 
 
+@pytest.mark.slow
 def test_compare_cli_writes_every_file(tmp_path):
     r = subprocess.run([sys.executable, "-m", "adaptive_nn_control", "compare", "--out",
                         str(tmp_path), "--T", "2", "--quick", "--studies", "paper"],

@@ -19,6 +19,7 @@ def _numbers(obj):
         yield obj
 
 
+@pytest.mark.slow
 def test_quick_benchmark_reports_every_figure(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["--quick", "--no-startup", "--json", str(out)]) == 0

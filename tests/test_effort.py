@@ -29,6 +29,7 @@ def own_study():
     return scope["study"], scope["table"]
 
 
+@pytest.mark.slow
 def test_page_example_runs_every_run(own_study):
     study, table = own_study
     levels = {s.label: s.sweep_levels for s in study.controllers}
@@ -68,6 +69,7 @@ def _check_at_unseen_tunings(study, table, scenario, effort, rival="lqr"):
         assert cmp_.outcome in ("tie", "cross"), cmp_.outcome
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("effort", ["control_energy", "peak_control", "chattering_index"])
 def test_the_verdict_holds_at_tunings_it_has_not_seen(own_study, effort):
     """On the comparisons page's plant outside the package."""
@@ -83,6 +85,7 @@ def paper_mismatch():
     return st, anc.effort_sweep(st, max_workers=2)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("effort", ["control_energy", "peak_control"])
 def test_the_papers_verdict_holds_at_tunings_it_has_not_seen(paper_mismatch, effort):
     """On the paper's plant under model mismatch, the verdict the comparisons page reports."""

@@ -294,13 +294,15 @@ def test_the_ported_integrator_takes_scipys_steps(method):
 
     ref = solve_ivp(fun, (0.0, 3.0), ex.X0, method=method, rtol=1e-4, atol=1e-7)
     code = rk.RK23 if method == "RK23" else rk.RK45
-    status, Y, _, _, n_eval, nfev, steps = rk.solve(
+    t_eval = np.array([0.0, 3.0])
+    X, Y, U = (np.zeros((m, 2)) for m in (ex.X0.size, ex.clsys.noutputs, ex.clsys.ninputs))
+    status, states, _, _, n_eval, nfev, steps = rk.solve(
         code, L, F, S, P, cb, W, as_struct(rk.work(code, ex.X0.size)), 0.0, 3.0, ex.X0.copy(),
-        np.array([0.0, 3.0]), 1e-4, np.full(ex.X0.size, 1e-7), np.inf, 0.0, 0)
+        t_eval, X, Y, U, 1e-4, np.full(ex.X0.size, 1e-7), np.inf, 0.0, 0)
     assert status == 0
     assert nfev == ref.nfev and steps.size == ref.t.size - 1
     np.testing.assert_allclose(steps, ref.t[1:], rtol=1e-9, atol=0)
-    np.testing.assert_allclose(Y[:, -1], ref.y[:, -1], rtol=1e-7, atol=1e-10)
+    np.testing.assert_allclose(states[:, -1], ref.y[:, -1], rtol=1e-7, atol=1e-10)
 
 
 def test_simulate_leaves_the_system_alone():

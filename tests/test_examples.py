@@ -19,6 +19,7 @@ SCRIPTS = [p for p in EXAMPLES if not p.name.startswith("lab_")]
 LABS = [p for p in EXAMPLES if p.name.startswith("lab_")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
 def test_example_runs_fast(script, tmp_path):
     r = subprocess.run([sys.executable, str(script), "--fast", "--out", str(tmp_path)],

@@ -29,6 +29,13 @@ EXAMPLES = pathlib.Path(__file__).parent.parent / "examples"
 LABS = ("lab_boundary_layer", "lab_sigma_modification", "lab_local_vs_global",
         "lab_neural_vs_lqr", "lab_sample_rate", "lab_adaptation_switch", "lab_two_link_arm")
 
+#: Labs whose fast mode is still a study of half a minute or more: make test-slow runs them.
+LONG_LABS = ("lab_sigma_modification", "lab_neural_vs_lqr", "lab_two_link_arm")
+
+
+def _labs():
+    return [pytest.param(n, marks=pytest.mark.slow) if n in LONG_LABS else n for n in LABS]
+
 _loaded = {}
 
 
@@ -197,7 +204,7 @@ CHECKS = {"lab_boundary_layer": check_boundary_layer,
 
 # -- the labs, fast and full ---------------------------------------------------------------
 
-@pytest.mark.parametrize("name", LABS)
+@pytest.mark.parametrize("name", _labs())
 def test_claim_holds_in_the_fast_mode(name, fast_runs):
     numbers, _ = fast_runs(name)
     CHECKS[name](numbers)
@@ -216,7 +223,7 @@ def test_the_claim_is_one_sentence_at_the_top_of_the_docstring(name):
     assert module.CLAIM == labs.claim_of(module.__doc__)
 
 
-@pytest.mark.parametrize("name", LABS)
+@pytest.mark.parametrize("name", _labs())
 def test_the_lab_returns_plain_numbers_and_writes_its_figure(name, fast_runs):
     numbers, out = fast_runs(name)
     assert json.loads(json.dumps(numbers, allow_nan=False)) == numbers
@@ -304,7 +311,7 @@ CONTRARY = {"lab_boundary_layer": _contrary_boundary_layer,
             "lab_neural_vs_lqr": _contrary_neural_vs_lqr}
 
 
-@pytest.mark.parametrize("name", LABS)
+@pytest.mark.parametrize("name", _labs())
 def test_each_check_fails_on_numbers_that_contradict_the_claim(name, fast_runs):
     numbers, _ = fast_runs(name)
     for contrary in CONTRARY[name](numbers):

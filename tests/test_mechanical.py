@@ -283,6 +283,7 @@ def test_computed_torque_with_the_true_model_gives_the_pd_error_dynamics():
     np.testing.assert_allclose(resp.outputs[:2] - q_d, exact, atol=1e-7)
 
 
+@pytest.mark.slow
 def test_lqr_on_a_mechanical_model_integrates_the_position_error():
     model = anc.two_link_arm((0.0, 0.0, 0.0))
     lqr = anc.lqr_baseline(model, Q=[100, 100, 1, 1], Qi=[10, 10], R=[0.1, 0.1],

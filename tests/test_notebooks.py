@@ -7,6 +7,9 @@ import jupytext
 import nbclient
 import pytest
 
+#: Each lab is run again as a notebook: the format's check, long, in make test-slow.
+pytestmark = pytest.mark.slow
+
 from adaptive_nn_control.studies.labs import FAST_ENV, OUT_ENV
 
 EXAMPLES = pathlib.Path(__file__).parent.parent / "examples"

@@ -4,6 +4,8 @@ pyproject as an SPDX expression (the table form is deprecated by setuptools)."""
 import pathlib
 import re
 
+import pytest
+
 ROOT = pathlib.Path(__file__).parent.parent
 
 
@@ -20,6 +22,7 @@ def test_license_is_an_spdx_expression_and_its_file_ships():
     assert need and int(need.group(1)) >= 77
 
 
+@pytest.mark.slow
 def test_an_editable_install_prints_no_setuptools_warning(tmp_path):
     """`make demo` installs the package editable: in a fresh environment that prints no
     deprecation warning (the SPDX license) and no BuildBackendWarning (the src layout: a

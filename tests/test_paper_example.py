@@ -46,6 +46,7 @@ def test_w3_is_learned_from_a_poor_start(full_run):
     assert s["w3_max_error_final"] <= 0.5 * s["w3_max_error_initial"]
 
 
+@pytest.mark.slow
 def test_cli_no_arguments_writes_into_out(tmp_path):
     r = subprocess.run([sys.executable, "-m", "adaptive_nn_control", "reproduce", "--T", "2"],
                        cwd=tmp_path, capture_output=True, text=True, timeout=300)

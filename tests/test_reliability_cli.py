@@ -286,6 +286,7 @@ def test_reproduce_records_its_run_and_every_file(tmp_path, capsys):
     assert stat.S_IMODE((out / "summary.json").stat().st_mode) == 0o666 & ~mask
 
 
+@pytest.mark.slow
 def test_compare_records_its_run(tmp_path, capsys):
     out = tmp_path / "cmp"
     assert cli.main(["compare", "--out", str(out), "--T", "0.5", "--quick", "--studies",
@@ -323,6 +324,7 @@ def test_ctrl_c_in_reproduce_leaves_the_old_files_whole(tmp_path, monkeypatch, c
     assert _snapshot(out) == before            # no new file, no temporary one
 
 
+@pytest.mark.slow
 def test_ctrl_c_in_compare_leaves_the_old_files_whole(tmp_path, monkeypatch, capsys):
     out = tmp_path / "cmp"
     before = _old_run(out)

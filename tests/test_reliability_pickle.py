@@ -205,6 +205,7 @@ def jobs():
     return closed_loop_jobs()
 
 
+@pytest.mark.slow
 def test_every_closed_loop_runs_bit_identically_after_a_trip_to_a_fresh_process(jobs, tmp_path):
     src, dst = tmp_path / "jobs.pkl", tmp_path / "results.pkl"
     src.write_bytes(pickle.dumps((T, BUDGET, jobs)))           # every object, in this process

@@ -450,6 +450,7 @@ def _digest(resp):
     return h.hexdigest()
 
 
+@pytest.mark.slow
 def test_same_inputs_give_bit_identical_outputs():
     ex = anc.paper_example(T=2.0)
     a, _ = ex.simulate()
@@ -601,6 +602,7 @@ def _G_inside(run):
     return np.all((G >= law.G_lower - 1e-15) & (G <= law.G_upper + 1e-15), axis=(1, 2))
 
 
+@pytest.mark.slow
 def test_effectiveness_loss_within_bounds_recovers(loss_runs):
     nominal, lossy = loss_runs[1.0], loss_runs[0.7]
     assert np.all(_G_inside(lossy))                      # the scenario respects the bounds

@@ -89,6 +89,7 @@ def test_study_pickles_and_comes_back_equal(plant_name):
     assert pickle.loads(pickle.dumps(ctrl)).network_names == ctrl.network_names
 
 
+@pytest.mark.slow
 def test_every_controller_builds_at_every_level_for_every_scenario(plant_name):
     study = PLANTS[plant_name][1](T=5.0)
     for sc in study.scenarios:
@@ -206,6 +207,7 @@ def quick_table(plant_name):
     return study, effort_sweep(study, executor="serial", max_evaluations=QUICK_BUDGET)
 
 
+@pytest.mark.slow
 def test_quick_sweep_succeeds_for_every_run(quick_table):
     study, table = quick_table
     n_runs = sum(len(spec.levels) for spec in study.controllers) * len(study.scenarios)

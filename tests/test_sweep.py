@@ -297,6 +297,7 @@ def test_dask_executor_gives_the_serial_table(dask_client):
     assert failed[1]["error"] == "ValueError: x = 2 is bad"
 
 
+@pytest.mark.slow
 def test_dask_runs_the_paper_scenario():
     # a cluster of worker processes, as on a real cluster
     sets = [{"T": 1.0, "nsmc_eps": 0.5}, {"T": 1.0, "seed": 2, "x0_spread": 0.2}]
