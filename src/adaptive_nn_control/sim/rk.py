@@ -74,7 +74,7 @@ STATUS_MESSAGES = {0: "The solver successfully reached the end of the integratio
                    -6: "Interrupted (Ctrl-C)."}
 
 #: Accepted steps between two reports to a progress watch (``token`` >= 0).
-REPORT_EVERY = 64
+REPORT_EVERY = 256
 
 
 @internal
@@ -186,11 +186,11 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
     ``max_evaluations`` <= 0: no budget. ``token`` >= 0: every
     :data:`REPORT_EVERY` accepted steps, the time is reported to
     :func:`~adaptive_nn_control.sim.progress.report` (in object mode), which
-    may end the run (status -4: its wall-time budget is spent; -6: Ctrl-C). A stage with a
-    non-finite value ends
-    the run (status -3), where scipy would shrink the step and try again
-    (python-control, through its NaN check, stops at once). Returns ``(status, X, Y, U, n_eval,
-    nfev, step_times)``: status as :data:`STATUS_MESSAGES`; ``X``, ``Y`` (as
+    may end the run (status -4: its wall-time budget is spent; -6: Ctrl-C). A
+    stage with a non-finite value ends the run (status -3), where scipy would
+    shrink the step and try again (python-control, through its NaN check,
+    stops at once). Returns ``(status, X, Y, U, n_eval, nfev, step_times)``:
+    status as :data:`STATUS_MESSAGES`; ``X``, ``Y`` (as
     :func:`~adaptive_nn_control.sim.loop.outputs_into`) and ``U``, of
     which the first ``n_eval`` columns are filled; the number of right-hand-side
     evaluations (the outputs' passes not counted, as python-control does not
