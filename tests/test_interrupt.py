@@ -52,9 +52,12 @@ CHILD = textwrap.dedent("""
 def test_a_signal_stops_a_long_compiled_run_within_two_seconds(mode, tmp_path):
     script = tmp_path / "child.py"
     script.write_text(CHILD)
+    # SIGINT as a terminal's Python has it (pytest-xdist's workers ignore it, and a child
+    # inherits that)
     child = subprocess.Popen([sys.executable, str(script), mode], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True,
-                             env={**os.environ, "MPLBACKEND": "Agg"})
+                             env={**os.environ, "MPLBACKEND": "Agg"},
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert child.stdout.readline().strip() == "running"
         time.sleep(1.0)                        # well into the long run
