@@ -8,7 +8,7 @@ run must stop: its wall-time budget is spent, or Ctrl-C was pressed.
 
 Compiled code cannot be interrupted by a signal: Python runs its signal
 handlers only between bytecodes. The compiled integrator therefore reports
-to its watch every few dozen steps, bar or no bar, and during a compiled
+to its watch every few hundred steps, bar or no bar, and during a compiled
 run :func:`watching` turns Ctrl-C (SIGINT, under Python's default handler)
 into a request that the next report sees; the run stops there and
 :func:`~adaptive_nn_control.simulate` raises ``KeyboardInterrupt`` with

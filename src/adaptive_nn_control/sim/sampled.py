@@ -19,10 +19,10 @@ a :func:`~adaptive_nn_control.sampled_plant` and a controller built with
 import numpy as np
 from numba import njit, objmode
 
-from .rk import _copy
 from ..law.kernel import sampled_update
 from . import rk
 from .loop import outputs_into, rhs
+from .rk import _copy
 from .progress import report
 
 __all__ = ["solve", "PERIOD_SPENT"]

@@ -169,6 +169,10 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
     progress : bool, optional
         A progress bar (tqdm) on stderr: True always, False never, None (the
         default) only when stderr is a terminal and the run lasts over 2 s.
+        Bar or no bar, Ctrl-C stops a compiled run within milliseconds:
+        ``KeyboardInterrupt`` is raised with the finished part of the
+        response as ``exc.response`` (an exception your own signal handler
+        raises carries it too).
 
     Returns
     -------
