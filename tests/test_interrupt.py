@@ -33,13 +33,16 @@ CHILD = textwrap.dedent("""
     U = np.repeat(ex.inputs[:, :1], 3, axis=1)
     t_eval = np.linspace(0.0, 1e6, 100001)   # an output every 10 s
     if mode == "alarm":
-        signal.setitimer(signal.ITIMER_REAL, 1.0)
+        signal.setitimer(signal.ITIMER_REAL, 3.0)
     print("running", flush=True)
     try:
         anc.simulate(ex.clsys, T, U, ex.X0, engine="compiled", t_eval=t_eval,
                      domain="ignore")
     except (KeyboardInterrupt, TimeoutError) as exc:
-        r = exc.response
+        r = getattr(exc, "response", None)
+        if r is None:                        # raised before the compiled run began
+            print("early", type(exc).__name__, flush=True)
+            sys.exit(4)
         print("interrupted", type(exc).__name__, r.time.size, r.time[-1], r.states.shape[1],
               r.success, flush=True)
         sys.exit(3)
@@ -60,10 +63,10 @@ def test_a_signal_stops_a_long_compiled_run_within_two_seconds(mode, tmp_path):
                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert child.stdout.readline().strip() == "running"
-        time.sleep(1.0)                        # well into the long run
+        time.sleep(3.0)                        # well into the long run
         if mode == "sigint":
             child.send_signal(signal.SIGINT)   # what Ctrl-C sends
-        t0 = time.perf_counter()               # (the alarm fires 1 s after 'running')
+        t0 = time.perf_counter()               # (the alarm fires 3 s after 'running')
         out, err = child.communicate(timeout=2.0 if mode == "sigint" else 3.0)
         waited = time.perf_counter() - t0
     finally:
@@ -78,3 +81,37 @@ def test_a_signal_stops_a_long_compiled_run_within_two_seconds(mode, tmp_path):
     assert int(size) >= 2 and int(columns) == int(size)
     assert 0.0 < float(last) < 1e6 and success == "False"
     assert waited < (2.0 if mode == "sigint" else 3.0)
+
+
+LATE = textwrap.dedent("""
+    import os, signal, sys
+    import adaptive_nn_control as anc
+    from adaptive_nn_control.sim import engine
+
+    ex = anc.paper_example(T=0.5)
+    make = engine._response
+
+    def late(*args, **kwargs):              # Ctrl-C after the integrator's last report
+        os.kill(os.getpid(), signal.SIGINT)
+        return make(*args, **kwargs)
+
+    engine._response = late
+    try:
+        anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+    except KeyboardInterrupt as exc:
+        print("interrupted", exc.response.time.size == ex.timepts.size, flush=True)
+        sys.exit(3)
+    print("finished", flush=True)
+""")
+
+
+@pytest.mark.timeout(300)
+def test_ctrl_c_after_the_last_report_is_not_lost(tmp_path):
+    """A Ctrl-C that arrives once the integrator has made its last report still raises."""
+    script = tmp_path / "late.py"
+    script.write_text(LATE)
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                       timeout=240, preexec_fn=lambda: signal.signal(signal.SIGINT,
+                                                                    signal.SIG_DFL))
+    assert r.returncode == 3, r.stdout + r.stderr
+    assert r.stdout.split() == ["interrupted", "True"]      # with the whole response

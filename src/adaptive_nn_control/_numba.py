@@ -14,6 +14,7 @@ structs when it starts a run; :func:`struct_from` does the same inside
 compiled code.
 """
 
+import numpy as np
 from numba import njit, types
 from numba.core import cgutils
 from numba.experimental import structref
@@ -111,9 +112,18 @@ def as_struct(record):
     Compiled code reads its fields by the same names (``S.net_row``). The
     struct borrows the record's arrays (no reference counts, so reading a
     field in a loop costs no atomic operation) and keeps the record alive
-    for as long as it lives itself. One conversion costs about ten
-    microseconds.
+    for as long as it lives itself; a read-only or non-contiguous array is
+    copied first. One conversion costs about ten microseconds.
     """
+    # one type for every record of a kind: numba types a read-only array (a law's frozen
+    # prior, a default parameter) apart from a writable one, and a copied or unpickled
+    # record has writable arrays, so such arrays are copied here (compiled code never
+    # writes them) instead of compiling the engine a second time
+    fixed = {name: np.array(value, order="C") for name, value in zip(record._fields, record)
+             if isinstance(value, np.ndarray)
+             and not (value.flags.writeable and value.flags.c_contiguous)}
+    if fixed:
+        record = record._replace(**fixed)
     st = _make_struct(record)
     st._record = record
     return st

@@ -112,7 +112,8 @@ def _run(command, job):
     except OSError as exc:                     # a file that cannot be read or written
         return _fail(command, exc, 1)
     except KeyboardInterrupt:
-        return _fail(command, INTERRUPTED if command != "bench" else "interrupted", 130)
+        return _fail(command, INTERRUPTED if command in ("reproduce", "compare")
+                     else "interrupted", 130)
     return 0 if status is None else status
 
 

@@ -239,7 +239,7 @@ def with_response(exc, part, reached, name):
     """``exc`` with the finished part of a run attached as ``exc.response`` (and a note)."""
     try:
         exc.response = part
-    except AttributeError:              # an exception type that takes no attributes
+    except Exception:                   # an exception type that takes no attributes
         return exc
     if hasattr(exc, "add_note"):        # Python >= 3.11
         exc.add_note(f"simulate: the compiled run of {name!r} was interrupted; its response "

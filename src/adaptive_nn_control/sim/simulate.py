@@ -227,7 +227,9 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
             resp, count, status, message, t_last, fault = eng.run(
                 plan, T, U, X, params, {"method": method, **solver}, t_eval, max_evaluations,
                 token)
-        if status == INTERRUPTED:                 # Ctrl-C: the finished part goes with it
+        if status == INTERRUPTED or watch.interrupted:
+            # Ctrl-C, seen at a report (the finished part goes with it) or after the last
+            # one (the whole response goes with it: the run had finished)
             reached = f"t = {resp.time[-1]:.6g} s" if resp.time.size else "its start"
             raise eng.with_response(KeyboardInterrupt(), resp, reached, sys.name)
         _compiled_failure(plan, status, message, t_last, fault, U, T, params,

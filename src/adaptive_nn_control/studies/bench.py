@@ -381,7 +381,11 @@ def _report_cost(T, echo):
         return time.perf_counter() - t0
 
     once(True)
-    best = {w: min(once(w) for _ in range(7)) for w in (False, True)}
+    walls = {False: [], True: []}
+    for _ in range(7):                   # alternated, so that a drift in load hits both
+        for watched in (False, True):
+            walls[watched].append(once(watched))
+    best = {w: min(v) for w, v in walls.items()}
     out = {"T": T, "without_reports_s": best[False], "with_reports_s": best[True],
            "overhead": best[True] / best[False] - 1.0}
     echo(f"\nprogress reports (where Ctrl-C stops a compiled run): the {T:g} s paper run "

@@ -30,12 +30,10 @@ __all__ = ["warmup", "cache_location"]
 
 
 def cache_location():
-    """Where numba keeps the package's compiled code, as a sentence."""
-    from numba.core import config
-    if config.CACHE_DIR:
-        return f"NUMBA_CACHE_DIR = {config.CACHE_DIR}"
-    from ..law import kernel
+    """The folder where numba keeps the package's compiled code (as numba's locator finds
+    it: ``NUMBA_CACHE_DIR`` when it can be used, else its fallbacks)."""
     from numba.core.caching import FunctionCache
+    from ..law import kernel
     return FunctionCache(kernel.law_fresh.py_func)._cache_path
 
 
