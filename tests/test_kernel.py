@@ -219,7 +219,8 @@ def test_structs_hold_every_field_of_their_records(rng):
         law = ctrl.law
         P = law.parse_params(ctrl.params)
         for record in (law.feature_map, law.spec, P["kernel"]):
-            got = _reader(record._fields)(as_struct(record))
+            st = as_struct(record)          # kept alive: what it returns are views of it
+            got = _reader(record._fields)(st)
             assert len(got) == len(record._fields)
             for name, a, b in zip(record._fields, record, got):
                 assert np.shape(a) == np.shape(b), name

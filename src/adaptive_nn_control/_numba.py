@@ -113,7 +113,10 @@ def as_struct(record):
     struct borrows the record's arrays (no reference counts, so reading a
     field in a loop costs no atomic operation) and keeps the record alive
     for as long as it lives itself; a read-only or non-contiguous array is
-    copied first. One conversion costs about ten microseconds.
+    copied first. One conversion costs about ten microseconds. An array that
+    a compiled function reads from the struct and returns to Python is a
+    view of the struct's memory, valid while the struct lives: the package's
+    compiled functions return only arrays of their own or their caller's.
     """
     # one type for every record of a kind: numba types a read-only array (a law's frozen
     # prior, a default parameter) apart from a writable one, and a copied or unpickled
