@@ -25,7 +25,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit, objmode
-from numba.extending import register_jitable
 
 from .._numba import internal
 from .loop import outputs_into, rhs
@@ -161,9 +160,8 @@ class RKWork(NamedTuple):
     filled: np.ndarray             # (1,) int: the output columns filled so far
 
 
-@register_jitable
 def work(method, n):
-    """Fresh :class:`RKWork` for ``n`` states (plain numpy from Python)."""
+    """Fresh :class:`RKWork` for ``n`` states (made in Python: nothing to compile)."""
     n_stages = 3 if method == RK23 else 6
     return RKWork(np.empty((n_stages + 1, n)), np.empty(n), np.empty(n), np.empty(n),
                   np.empty(n), np.empty(n_stages + 1), np.empty(n), np.empty(n),

@@ -19,7 +19,7 @@ from ..plants.compiled import NotCompilable
 from .checks import (SOLVE_IVP_METHODS, DomainWarning, SimulationError, check_domain,
                      check_response, check_signals, check_solver, check_t_eval)
 from .faults import diagnose, tree_copy
-from .progress import INTERRUPTED, Watch, watching
+from .progress import Watch, watching
 
 __all__ = ["DEFAULT_SOLVER", "SOLVE_IVP_METHODS", "SimulationError", "DomainWarning",
            "check_response", "check_domain", "simulate"]
@@ -227,9 +227,9 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
             resp, count, status, message, t_last, fault = eng.run(
                 plan, T, U, X, params, {"method": method, **solver}, t_eval, max_evaluations,
                 token)
-        if status == INTERRUPTED or watch.interrupted:
-            # Ctrl-C, seen at a report (the finished part goes with it) or after the last
-            # one (the whole response goes with it: the run had finished)
+        if watch.interrupted:
+            # Ctrl-C, seen at a report (status INTERRUPTED: the finished part goes with it)
+            # or after the last one (the whole response goes with it: the run had finished)
             reached = f"t = {resp.time[-1]:.6g} s" if resp.time.size else "its start"
             raise eng.with_response(KeyboardInterrupt(), resp, reached, sys.name)
         _compiled_failure(plan, status, message, t_last, fault, U, T, params,
