@@ -21,6 +21,7 @@ every evaluation (the records arrive as structs, one pointer each:
 :func:`~adaptive_nn_control._numba.as_struct`).
 """
 
+from math import isfinite
 from typing import NamedTuple
 
 import numpy as np
@@ -128,7 +129,12 @@ def _initial_step(h0, f0, f1, scale, interval, max_step, order):
 def _locate_fault(K, A, C, y, y_new, t, h, n_stages, R):
     """The first stage whose derivative is not finite: its time into R.fault, its state R.y_stage."""
     for s in range(n_stages + 1):
-        if np.all(np.isfinite(K[s])):
+        finite = True                    # np.all(np.isfinite(K[s])), written out: it
+        for i in range(K.shape[1]):      # compiles in a fraction of the time
+            if not isfinite(K[s, i]):
+                finite = False
+                break
+        if finite:
             continue
         if s == 0:
             _copy(y, R.y_stage)
