@@ -23,9 +23,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
-from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
+from adaptive_nn_control.commands.labs import (check_lab_args, format_table,  # noqa: E402
                                               plain_numbers, run_lab)
-from adaptive_nn_control.studies.metrics import tracking_metrics  # noqa: E402
+from adaptive_nn_control.evaluation.metrics.tracking import tracking_metrics  # noqa: E402
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).
 CLAIM = ("on the paper's example, raising the boundary layer eps from 0.05 to 5 lowers "

@@ -23,8 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
-from adaptive_nn_control.studies.effort import EFFORT_METRICS  # noqa: E402
-from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
+from adaptive_nn_control.evaluation.effort_matched import EFFORT_METRICS  # noqa: E402
+from adaptive_nn_control.commands.labs import (check_lab_args, format_table,  # noqa: E402
                                               plain_numbers, run_lab)
 from adaptive_nn_control.studies.setups.paper import paper_study  # noqa: E402
 

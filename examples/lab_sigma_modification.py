@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
-from adaptive_nn_control.studies.labs import (check_lab_args, format_table,  # noqa: E402
+from adaptive_nn_control.commands.labs import (check_lab_args, format_table,  # noqa: E402
                                               plain_numbers, run_lab)
 
 #: The docstring's claim, without its prefix (tests/test_labs.py holds the two equal).

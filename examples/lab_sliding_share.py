@@ -42,7 +42,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.studies.labs import run_lab  # noqa: E402
+from adaptive_nn_control.commands.labs import run_lab  # noqa: E402
 from adaptive_nn_control.studies.sliding_share import run_study  # noqa: E402
 
 #: The docstring's claim, as a constant: a lab opened as a notebook has no docstring.

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.studies.labs import run_lab  # noqa: E402
+from adaptive_nn_control.commands.labs import run_lab  # noqa: E402
 
 
 def main(fast=False, out="out/examples"):

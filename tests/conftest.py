@@ -15,7 +15,7 @@ def pytest_configure(config):
     """With xdist (make test: -n auto), compile the package's code once, here in the
     controlling process before the workers start, instead of once in every worker."""
     if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
-        from adaptive_nn_control.studies.warmup import warmup
+        from adaptive_nn_control.commands.warmup import warmup
         warmup(echo=lambda line: None)
 
 

@@ -21,7 +21,8 @@ import pytest
 from scipy import interpolate
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.studies import _lqr_law, compare
+from adaptive_nn_control.baselines import _lqr_law
+from adaptive_nn_control.evaluation import compare
 from adaptive_nn_control.studies.setups import paper as paper_setup
 
 from conftest import bad_input_tests, case

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from adaptive_nn_control.studies.bench import _startup, main, run_benchmark
+from adaptive_nn_control.commands.bench import _startup, main, run_benchmark
 
 
 def _numbers(obj):

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.studies.compare import run_one
-from adaptive_nn_control.studies.pareto import TIE
+from adaptive_nn_control.evaluation.compare import run_one
+from adaptive_nn_control.evaluation.pareto import TIE
 from adaptive_nn_control.studies.setups.paper import paper_study
 
 PAGE = pathlib.Path(__file__).parent.parent / "docs" / "comparisons.md"

@@ -37,7 +37,7 @@ import adaptive_nn_control as anc
 from adaptive_nn_control._numba import as_struct
 from adaptive_nn_control.plants.compiled import NotCompilable
 from adaptive_nn_control.sim import engine, loop, rk
-from adaptive_nn_control.studies.reproduce import summarize
+from adaptive_nn_control.commands.reproduce import summarize
 
 from conftest import rigid_body_controller, short_period_networks, three_state_plant
 

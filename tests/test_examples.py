@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from adaptive_nn_control.studies import labs
+from adaptive_nn_control.commands import labs
 
 EXAMPLES = sorted((pathlib.Path(__file__).parent.parent / "examples").glob("*.py"))
 SCRIPTS = [p for p in EXAMPLES if not p.name.startswith("lab_")]

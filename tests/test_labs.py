@@ -10,7 +10,7 @@ contradict the claim and sees it fail.
 
 At the end, a table of bad inputs (``case`` rows as in
 ``tests/test_validation.py``) for the helpers in
-``adaptive_nn_control.studies.labs`` and the labs' ``main``.
+``adaptive_nn_control.commands.labs`` and the labs' ``main``.
 """
 
 import importlib.util
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.studies import labs
+from adaptive_nn_control.commands import labs
 
 from conftest import bad_input_tests, case
 

@@ -10,7 +10,7 @@ import pytest
 #: Each lab is run again as a notebook: the format's check, long, in make test-slow.
 pytestmark = pytest.mark.slow
 
-from adaptive_nn_control.studies.labs import FAST_ENV, OUT_ENV
+from adaptive_nn_control.commands.labs import FAST_ENV, OUT_ENV
 
 EXAMPLES = pathlib.Path(__file__).parent.parent / "examples"
 LABS = sorted(EXAMPLES.glob("lab_*.py"))

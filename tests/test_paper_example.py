@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.studies.reproduce import reproduce
+from adaptive_nn_control.commands.reproduce import reproduce
 
 
 @pytest.fixture(scope="module")

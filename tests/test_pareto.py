@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from adaptive_nn_control.studies.pareto import TIE, Front, compare_fronts, pareto_front
+from adaptive_nn_control.evaluation.pareto import TIE, Front, compare_fronts, pareto_front
 
 HYP = settings(derandomize=True, max_examples=200, deadline=None)
 points = st.lists(st.tuples(st.floats(0.01, 100.0), st.floats(0.001, 10.0)),

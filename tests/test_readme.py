@@ -44,7 +44,7 @@ def test_performance_table_is_the_committed_results():
     """The table is generated from docs/results/ (`bench --table`), never typed by hand."""
     import json
 
-    from adaptive_nn_control.studies.bench import TABLE_END, TABLE_START, performance_table
+    from adaptive_nn_control.commands.bench import TABLE_END, TABLE_START, performance_table
     root = pathlib.Path(__file__).parent.parent
     text = (root / "docs" / "performance.md").read_text()
     now = json.loads((root / "docs/results/bench.json").read_text())
@@ -57,7 +57,7 @@ def test_performance_table_is_the_committed_results():
 def test_every_generated_block_is_the_committed_results():
     """Each block between its markers is rendered from docs/results/ by `readme`, never typed;
     no file of the project holds a block that `readme` does not write."""
-    from adaptive_nn_control.studies import readme
+    from adaptive_nn_control.commands import readme
     root = pathlib.Path(__file__).parent.parent
     for name, (rel, _) in readme.BLOCKS.items():
         text = (root / rel).read_text()
@@ -84,7 +84,7 @@ def test_the_comparison_result_file_is_a_full_run():
 
 def test_no_block_is_left_where_readme_does_not_write():
     """A page with markers of its own (a block moved, a file renamed) would go stale."""
-    from adaptive_nn_control.studies import readme
+    from adaptive_nn_control.commands import readme
     root = pathlib.Path(__file__).parent.parent
     written = {(rel, name) for name, (rel, _) in readme.BLOCKS.items()}
     found = set()
@@ -101,7 +101,7 @@ def _committed(name):
 
 
 def test_headline_says_what_the_committed_numbers_show():
-    from adaptive_nn_control.studies.readme import headline_markdown
+    from adaptive_nn_control.commands.readme import headline_markdown
     bench, compare, share = (_committed(n) for n in ("bench.json", "compare.json",
                                                      "sliding_share.json"))
     text = headline_markdown(bench, compare, share)
@@ -121,7 +121,7 @@ def test_headline_follows_the_numbers_not_a_script():
     import copy
     import json
 
-    from adaptive_nn_control.studies.readme import headline_markdown
+    from adaptive_nn_control.commands.readme import headline_markdown
     bench, compare, share = (_committed(n) for n in ("bench.json", "compare.json",
                                                      "sliding_share.json"))
     assert "on every plant" in headline_markdown(bench, compare, share)
@@ -178,7 +178,7 @@ def test_usage_page_mechanical_example_runs_and_tracks():
 def test_single_tuning_table_tells_a_missing_controller_from_a_failed_run():
     import copy
 
-    from adaptive_nn_control.studies.readme import single_tuning_markdown
+    from adaptive_nn_control.commands.readme import single_tuning_markdown
     res = _committed("compare.json")
     text = single_tuning_markdown(res)
     ctrls = text.splitlines()[0].strip("| ").split(" | ")[2:]

@@ -7,7 +7,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from adaptive_nn_control.studies.references import (
+from adaptive_nn_control.signals.filters import (
     NUMERIC_STEP,
     command_filter,
     command_filter_initial_state,

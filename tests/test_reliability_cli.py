@@ -27,11 +27,11 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control import cli
+from adaptive_nn_control.commands import cli
 from adaptive_nn_control.sim.simulate import SimulationError
-from adaptive_nn_control.studies import bench, compare_command, output
-from adaptive_nn_control.studies import reproduce as reproduce_mod
-from adaptive_nn_control.studies.output import (RunOutput, UsageError, atomic_write_text,
+from adaptive_nn_control.commands import bench, compare as compare_command, output
+from adaptive_nn_control.commands import reproduce as reproduce_mod
+from adaptive_nn_control.commands.output import (RunOutput, UsageError, atomic_write_text,
                                                 check_final_time, check_output_file)
 
 from conftest import FOREIGN, check_raised_by_the_package, check_specific_message

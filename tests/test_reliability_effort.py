@@ -18,7 +18,7 @@ import pytest
 import adaptive_nn_control as anc
 from adaptive_nn_control.bases import HatBasis
 from adaptive_nn_control.studies import setups
-from adaptive_nn_control.studies.compare_command import compare_main
+from adaptive_nn_control.commands.compare import compare_main
 
 from conftest import bad_input_tests, case
 
@@ -331,7 +331,7 @@ def test_a_front_from_zero_effort_interpolates_between_its_points():
 # -- the readme command outside the project's folder -----------------------------------
 
 def _readme_cli(folder, monkeypatch, capsys):
-    from adaptive_nn_control.cli import main
+    from adaptive_nn_control.commands.cli import main
     monkeypatch.chdir(folder)
     status = main(["readme"])
     return status, capsys.readouterr().err
@@ -345,7 +345,7 @@ def test_readme_in_a_folder_without_readme_is_one_line(tmp_path, monkeypatch, ca
 
 def test_readme_without_results_or_markers_leaves_the_files_as_they_were(tmp_path,
                                                                          monkeypatch, capsys):
-    from adaptive_nn_control.studies.readme import FILES
+    from adaptive_nn_control.commands.readme import FILES
     for rel in FILES:
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / rel).write_text("my own notes\n")
@@ -360,7 +360,7 @@ def test_readme_without_results_or_markers_leaves_the_files_as_they_were(tmp_pat
 
 def test_readme_with_a_page_missing_names_it_and_writes_nothing(tmp_path, monkeypatch, capsys):
     """Every file is read before any is written: the README is not left half updated."""
-    from adaptive_nn_control.studies.readme import FILES
+    from adaptive_nn_control.commands.readme import FILES
     root = pathlib.Path(__file__).parent.parent
     shutil.copytree(root / "docs" / "results", tmp_path / "docs" / "results")
     for rel in FILES[:-1]:
@@ -389,7 +389,7 @@ def test_effort_runs_json_is_strict_json_when_a_run_never_settles():
 
 def test_a_failing_bound_is_recorded_and_the_finished_runs_are_kept(monkeypatch):
     """guarantee() raising must not lose the study's sweep: the record says why instead."""
-    from adaptive_nn_control.studies import compare_command, readme
+    from adaptive_nn_control.commands import compare as compare_command, readme
 
     def fails(study, T=None):
         raise RuntimeError("the smooth run went over its budget")

@@ -24,7 +24,9 @@ import adaptive_nn_control as anc
 from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, MultiResolutionRBF,
                                        NormalizedGaussianRBF)
 from adaptive_nn_control.plants._portable import PicklingError
-from adaptive_nn_control.studies import baselines, compare
+import adaptive_nn_control as baselines  # the baselines by their public names
+from adaptive_nn_control.baselines._model import equilibrium_input
+from adaptive_nn_control.evaluation import compare
 
 from conftest import (check_raised_by_the_package, check_specific_message, raised,
                       rigid_body_controller, short_period_networks)

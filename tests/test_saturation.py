@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.studies.metrics import iae
+from adaptive_nn_control.evaluation.metrics.tracking import iae
 
 from conftest import one_state_plant
 

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.studies import share as sh
+from adaptive_nn_control.evaluation import share as sh
 from adaptive_nn_control.studies import sliding_share as ss
-from adaptive_nn_control.studies.reproduce import reproduce, summarize
+from adaptive_nn_control.commands.reproduce import reproduce, summarize
 
 from conftest import bad_input_tests, case
 
@@ -196,7 +196,7 @@ def test_cases_pickle():
 def test_lab_claim_is_its_docstring_first_paragraph(lab_fast):
     lab, _, _ = lab_fast
     assert lab.CLAIM.startswith("Claim: ")
-    from adaptive_nn_control.studies.labs import claim_of
+    from adaptive_nn_control.commands.labs import claim_of
     assert lab.CLAIM == "Claim: " + claim_of(lab.__doc__)
 
 

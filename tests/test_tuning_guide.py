@@ -26,7 +26,7 @@ def check(nb):
 
 def test_the_worked_example_runs_and_its_claim_holds(tmp_path):
     module = load()
-    from adaptive_nn_control.studies.labs import claim_of
+    from adaptive_nn_control.commands.labs import claim_of
     assert claim_of(module.__doc__) == module.CLAIM
     nb = module.main(fast=True, out=tmp_path)
     check(nb)

@@ -17,7 +17,9 @@ import pytest
 
 import adaptive_nn_control as anc
 from adaptive_nn_control.law import gains
-from adaptive_nn_control.studies import baselines, compare
+import adaptive_nn_control as baselines  # the baselines by their public names
+from adaptive_nn_control.baselines._model import equilibrium_input
+from adaptive_nn_control.evaluation import compare
 from adaptive_nn_control.studies.setups import paper as paper_setup
 from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, MultiResolutionRBF,
                                        NormalizedGaussianRBF, TensorProductBasis)
@@ -720,7 +722,7 @@ CASES = [
     case("neural_no_sliding_baseline-neural", lambda: anc.neural_no_sliding_baseline("x"), TE,
          r"^neural: expected a NeuralSMCController; received str", "neural"),
     case("equilibrium_input-x-shape",
-         lambda: baselines.equilibrium_input(anc.paper_plant(), [0, 0, 0]), VE,
+         lambda: equilibrium_input(anc.paper_plant(), [0, 0, 0]), VE,
          r"^x: expected shape \(2,\) \(a state of the model\); received shape \(3,\)", "x"),
 
     # -- comparison runner ------------------------------------------------------------------

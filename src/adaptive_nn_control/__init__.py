@@ -57,7 +57,7 @@ from .studies.paper import (
 )
 
 # -- demo plants ----------------------------------------------------------
-from .plants.demo import (
+from .plants.demo._models import (
     RIGID_BODY_DOMAIN,
     SHORT_PERIOD_DOMAIN,
     rigid_body_bounds,
@@ -67,11 +67,11 @@ from .plants.demo import (
 )
 
 # -- references -------------------------------------------------------------
-from .studies.references import (Sinusoid, command_filter, command_filter_initial_state,
+from .signals import (Sinusoid, command_filter, command_filter_initial_state,
                                  sample_reference, sinusoid)
 
 # -- metrics ----------------------------------------------------------------
-from .studies.metrics import (
+from .evaluation.metrics import (
     TrackingMetrics,
     chattering_index,
     control_energy,
@@ -87,22 +87,17 @@ from .studies.metrics import (
 )
 
 # -- baselines and comparisons ----------------------------------------------
-from .studies.baselines import (
-    fixed_smc_baseline,
-    gainsched_lqr_baseline,
-    lqr_baseline,
-    model_feedforward,
-    neural_no_sliding_baseline,
-)
-from .studies.compare import ComparisonTable, ControllerSpec, Scenario, run_comparison
+from .baselines import gainsched_lqr_baseline, lqr_baseline, model_feedforward
+from .law.ablations import fixed_smc_baseline, neural_no_sliding_baseline
+from .evaluation.compare import ComparisonTable, ControllerSpec, Scenario, run_comparison
 
 # -- effort-matched comparisons: Pareto fronts, equal-effort verdicts, the ready studies --
-from .studies.effort import EffortTable, Study, effort_sweep
-from .studies.pareto import Front, compare_fronts, pareto_front
+from .evaluation.effort_matched import EffortTable, Study, effort_sweep
+from .evaluation.pareto import Front, compare_fronts, pareto_front
 from .studies.setups import (STUDIES, arm_controller, paper_study, rigid_body_controller,
                              rigid_body_study, short_period_controller, short_period_study,
                              two_link_arm_study)
-from .studies.computed_torque import computed_torque_baseline
+from .baselines import computed_torque_baseline
 
 # -- parameter sweeps and Monte Carlo (any concurrent.futures executor, Dask too) --
 from .sim import sweep
@@ -110,7 +105,7 @@ from .sim.sweep import SweepError, SweepTable, run_sweep
 from .studies.paper_sweep import paper_scenario
 
 # -- figures ---------------------------------------------------------------
-from .studies.plotting import plot_approximation, plot_tracking, save_figure
+from .evaluation.plotting import plot_approximation, plot_tracking, save_figure
 
 # -- Lyapunov analysis -----------------------------------------------------
 from .law.analysis import (LyapunovFunction, UUBBound, best_weights, lyapunov_function,

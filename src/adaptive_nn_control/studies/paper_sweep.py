@@ -8,7 +8,7 @@ import numpy as np
 from ..plants import PAPER_A, paper_plant
 from ..sim import DEFAULT_SOLVER, fused_closed_loop, simulate
 from ..sim.sweep import _describe
-from .metrics import tracking_metrics
+from ..evaluation.metrics.tracking import tracking_metrics
 from .paper import paper_controller, paper_reference
 
 __all__ = ["paper_scenario", "evaluation_budget"]

@@ -25,10 +25,10 @@ import numpy as np
 from .._checks import real_scalar
 from ..law.controller import closed_loop_initial_state
 from ..sim.simulate import SimulationError, simulate
-from . import readme as _readme
-from .output import atomic_write_text, check_final_time, check_output_file
+from ..commands import readme as _readme
+from ..commands.output import atomic_write_text, check_final_time, check_output_file
 from .paper import paper_example
-from .share import DEFINITION, FLAT_BAND, PAPER_CLAIM, TREND_VERB, WINDOW, case_measures, trend
+from ..evaluation.share import DEFINITION, FLAT_BAND, PAPER_CLAIM, TREND_VERB, WINDOW, case_measures, trend
 
 __all__ = ["Case", "CASES", "FAST_CASES", "RESULT", "README_START", "README_END", "run_study",
            "sliding_share_markdown", "update_readme", "main"]

@@ -10,9 +10,9 @@ import numpy as np
 
 from ..._checks import real_array, real_scalar
 from ...law.controller import NeuralSMCController
-from ..baselines import (_lqr_weights, fixed_smc_baseline, gainsched_lqr_baseline,
-                         lqr_baseline, neural_no_sliding_baseline)
-from ..compare import ControllerSpec, Scenario, with_effectiveness_loss
+from ...baselines.lqr import _lqr_weights, gainsched_lqr_baseline, lqr_baseline
+from ...law.ablations import fixed_smc_baseline, neural_no_sliding_baseline
+from ...evaluation.compare import ControllerSpec, Scenario, with_effectiveness_loss
 
 __all__ = ["LEVELS", "QUICK_LEVELS", "LQR_SOLVER", "FIXED_SMC_SOLVER", "KNOB_NEURAL",
            "KNOB_LQR", "study_scenarios", "study_controllers", "check_study_plant", "sched_points_1d", "scaled_gains",

@@ -141,7 +141,7 @@ def _performance(root):
 
 
 def _sliding_share(root):
-    from .sliding_share import sliding_share_markdown
+    from ..studies.sliding_share import sliding_share_markdown
     return sliding_share_markdown(_load(root, "sliding_share.json"))
 
 

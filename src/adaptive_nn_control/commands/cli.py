@@ -11,7 +11,7 @@ package still shows its traceback.
 import argparse
 import sys
 
-from .studies.output import GRID_DT, MAX_FINAL_TIME
+from .output import GRID_DT, MAX_FINAL_TIME
 
 __all__ = ["main"]
 
@@ -56,33 +56,33 @@ def _parser():
 
 
 def _reproduce(args):
-    from .studies.reproduce import reproduce
+    from .reproduce import reproduce
     reproduce(out=args.out, T=args.T)
     return 0
 
 
 def _compare(args):
-    from .studies.compare_command import compare_main
+    from .compare import compare_main
     compare_main(out=args.out, T=args.T, quick=args.quick, studies=args.studies,
                  json_path=args.json_path)
     return 0
 
 
 def _readme(args):
-    from .studies.readme import update
+    from .readme import update
     files = update(".")
     print(f"wrote the generated blocks of {', '.join(files)}")
     return 0
 
 
 def _warmup(args):
-    from .studies.warmup import warmup
+    from .warmup import warmup
     warmup()
     return 0
 
 
 def _bench(argv):
-    from .studies.bench import main as bench_main
+    from .bench import main as bench_main
     return bench_main(argv)
 
 
@@ -99,8 +99,8 @@ def _fail(command, message, status):
 
 def _run(command, job):
     """Run ``job()``; the errors a user can cause become one line and an exit status."""
-    from .sim.simulate import SimulationError
-    from .studies.output import UsageError
+    from ..sim.simulate import SimulationError
+    from .output import UsageError
     try:
         status = job()
     except SystemExit as exc:                  # the bench's own parser

@@ -238,7 +238,7 @@ def _paper_runs(T, sliding, echo):
     """The paper run on every path; rows with wall time and evaluations."""
     from ..sim.fused import fused_closed_loop
     from ..sim.simulate import simulate
-    from .paper import paper_example
+    from ..studies.paper import paper_example
     ex = paper_example(T=T, sliding=sliding)
     fused = fused_closed_loop(ex.plant, ex.ctrl)
     rows = []
@@ -280,7 +280,7 @@ def _paper_runs(T, sliding, echo):
 def _sampled_run(T, Ts, echo):
     """The paper's example sampled at ``Ts``, on python-control and on the compiled engine."""
     from ..sim.simulate import simulate
-    from .paper import paper_example
+    from ..studies.paper import paper_example
     ex = paper_example(T=T, Ts=Ts)
     out = {"T": T, "Ts": Ts, "samples": int(ex.timepts.size)}
     states = {}
@@ -368,7 +368,7 @@ def _report_cost(T, echo):
     run with them (as simulate runs it) and without (the engine called with no watch)."""
     from ..sim import engine
     from ..sim.progress import Watch, watching
-    from .paper import paper_example
+    from ..studies.paper import paper_example
     ex = paper_example(T=T)
     p = engine.plan(ex.clsys)
     U = np.asarray(ex.inputs, dtype=float)
@@ -419,7 +419,7 @@ def _solver_study(T, candidates, reference):
     """
     from ..sim.fused import fused_closed_loop
     from ..sim.simulate import simulate
-    from .paper import paper_example
+    from ..studies.paper import paper_example
     ex = paper_example(T=T)
     fused = fused_closed_loop(ex.plant, ex.ctrl)
     n = 2
@@ -536,7 +536,7 @@ def _scaling_section(quick, number, repeat, echo):
 def _memory(T):
     from ..sim.fused import fused_closed_loop
     from ..sim.simulate import simulate
-    from .paper import paper_example
+    from ..studies.paper import paper_example
     ex = paper_example(T=T)
     fused = fused_closed_loop(ex.plant, ex.ctrl)
     out = {"T": T}
@@ -561,7 +561,7 @@ def _memory_section(T, echo):
 
 def _sweep(n_runs, T):
     from ..sim.sweep import grid, run_sweep
-    from .paper_sweep import paper_scenario
+    from ..studies.paper_sweep import paper_scenario
     sets = grid(seed=list(range(n_runs)), T=[T], x0_spread=[0.1], plant_spread=[0.05])
     t0 = time.perf_counter()
     serial = run_sweep(paper_scenario, sets, executor="serial", progress=False)
@@ -592,7 +592,7 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True, startup=Tru
     ``startup`` False skip the solver study, the sweep and the start-up
     timing.
     """
-    from .paper import paper_example
+    from ..studies.paper import paper_example
     number, repeat = (200, 3) if quick else (2000, 7)
     T = 2.0 if quick else 60.0
     res = {"machine": {"python": platform.python_version(), "numpy": np.__version__,

@@ -35,7 +35,7 @@ from .._checks import real_array, real_scalar
 from ..sim.sweep import run_sweep
 from .compare import ComparisonTable, ControllerSpec, Scenario, _check_list, run_one
 from .pareto import Front, compare_fronts
-from .paper_sweep import evaluation_budget
+from ..studies.paper_sweep import evaluation_budget
 
 __all__ = ["Study", "EffortTable", "effort_sweep", "effort_run", "ERROR_METRIC",
            "ERROR_METRICS", "EFFORT_METRICS", "MAX_GRID_POINTS"]

@@ -22,7 +22,7 @@ import numbers
 import numpy as np
 from scipy.integrate import trapezoid
 
-from .._checks import real_array, real_scalar
+from ..._checks import real_array, real_scalar
 
 __all__ = [
     "TrackingMetrics",

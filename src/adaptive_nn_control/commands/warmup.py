@@ -41,7 +41,7 @@ def _steps():
     """``(label, job)``: one small run per compiled path."""
     from ..plants import compiled
     from ..sim.simulate import simulate
-    from .paper import paper_example
+    from ..studies.paper import paper_example
 
     def continuous():
         ex = paper_example(T=0.2)

@@ -3,10 +3,10 @@
 import numpy as np
 
 from ..sim.simulate import simulate
-from .paper import paper_example
+from ..studies.paper import paper_example
 from .output import GRID_DT, RunOutput, check_final_time
-from .plotting import plot_approximation, plot_tracking
-from .share import share_by_window, signal
+from ..evaluation.plotting import plot_approximation, plot_tracking
+from ..evaluation.share import share_by_window, signal
 
 __all__ = ["reproduce", "summarize"]
 

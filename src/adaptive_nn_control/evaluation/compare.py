@@ -25,8 +25,8 @@ import numpy as np
 
 from .._checks import real_array, real_scalar
 from ..law.controller import NeuralSMCController, closed_loop
-from .paper_sweep import evaluation_budget
-from .metrics import tracking_metrics
+from ..studies.paper_sweep import evaluation_budget
+from .metrics.tracking import tracking_metrics
 from ..plants import control_affine_plant
 from ..plants._portable import Portable
 from ..sim._table import json_value

@@ -20,9 +20,9 @@ import numpy as np
 from ..law.analysis import smooth_residual, uub_bound
 from ..law.controller import closed_loop
 from ..sim.simulate import simulate
-from .compare import ComparisonTable, _export, _json_default, plot_overlay
-from .effort import EFFORT_METRICS, ERROR_METRIC, effort_sweep
-from .pareto import compare_fronts
+from ..evaluation.compare import ComparisonTable, _export, _json_default, plot_overlay
+from ..evaluation.effort_matched import EFFORT_METRICS, ERROR_METRIC, effort_sweep
+from ..evaluation.pareto import compare_fronts
 
 __all__ = ["compare_main", "result_record", "guarantee", "SUBJECT"]
 
@@ -252,7 +252,7 @@ def compare_main(out="out/compare", T=None, quick=False, studies=None, quiet=Fal
 
     from .output import RunOutput, atomic_write_text, check_final_time, check_output_file, \
         UsageError
-    from .setups import STUDIES
+    from ..studies.setups import STUDIES
 
     if T is not None:
         T = check_final_time(T)

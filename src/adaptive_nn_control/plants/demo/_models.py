@@ -20,8 +20,8 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.special import expit
 
-from .._checks import real_array, real_scalar
-from .affine import control_affine_plant
+from ..._checks import real_array, real_scalar
+from ..affine import control_affine_plant
 
 __all__ = [
     "RIGID_BODY_DOMAIN",
