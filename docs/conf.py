@@ -5,7 +5,7 @@ import pathlib
 import sys
 
 import adaptive_nn_control
-from adaptive_nn_control.studies.labs import FAST_ENV
+from adaptive_nn_control.commands.labs import FAST_ENV
 
 project = "adaptive_nn_control"
 author = "the adaptive_nn_control developers"

@@ -10,7 +10,7 @@ import os
 import pathlib
 import shutil
 
-from adaptive_nn_control.studies.labs import OUT_ENV
+from adaptive_nn_control.commands.labs import OUT_ENV
 
 FIGURES = pathlib.Path(__file__).parent / "_gallery_figures"
 
