@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out
 
-.PHONY: demo test test-slow test-cpu docs bench compare readme clean clean-cache
+.PHONY: demo test test-slow test-cpu lint docs bench compare readme clean clean-cache
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,14 @@ demo: $(VENV)/.installed
 # on every core (pytest-xdist); the compiled code is built once before the workers start
 test: $(VENV)/.installed-test
 	MPLBACKEND=Agg $(PY) -m pytest -q -n auto
+
+$(VENV)/.installed-lint: $(VENV)/.installed
+	$(PY) -m pip install --quiet -e '.[lint]'
+	touch $@
+
+# the layers of pyproject.toml's [tool.importlinter] (rooms, floors, no circles)
+lint: $(VENV)/.installed-lint
+	$(VENV)/bin/lint-imports
 
 $(VENV)/.installed-docs: $(VENV)/.installed
 	$(PY) -m pip install --quiet -e '.[docs]'

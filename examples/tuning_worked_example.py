@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import adaptive_nn_control as anc  # noqa: E402
-from adaptive_nn_control.plants.demo._models import widen_bounds  # noqa: E402
+from adaptive_nn_control.plants.demo import widen_bounds  # noqa: E402
 from adaptive_nn_control.commands.labs import run_lab, check_lab_args, plain_numbers  # noqa: E402
 
 #: The docstring's claim, without its prefix.

@@ -12,7 +12,9 @@ import adaptive_nn_control as anc
 from adaptive_nn_control.baselines import gainsched_lqr_baseline, lqr_baseline
 from adaptive_nn_control.baselines._model import equilibrium_input
 from adaptive_nn_control.law.ablations import fixed_smc_baseline, neural_no_sliding_baseline
-from adaptive_nn_control.evaluation.compare import ControllerSpec, run_comparison, with_effectiveness_loss
+from adaptive_nn_control.evaluation.compare import run_comparison
+from adaptive_nn_control.evaluation.plant_variants import with_effectiveness_loss
+from adaptive_nn_control.evaluation.specs import ControllerSpec
 from adaptive_nn_control.studies.setups.paper import paper_scenarios
 
 W = dict(Q=[400.0, 400.0], Qi=[400.0, 400.0], R=[1 / 900, 1 / 900])
@@ -107,7 +109,7 @@ def test_runner_records_failures_with_their_reason():
     table = run_comparison(paper_scenarios()[:1], specs, t, np.vstack([xd, xd_dot]), [0.5, -0.5])
     assert [r["success"] for r in table] == [True, False]
     assert "designed to fail" in table[1]["message"]
-    md = anc.evaluation.compare._export(table).to_markdown()
+    md = anc.evaluation.comparison_table._export(table).to_markdown()
     assert "broken / truth-known failed: ValueError: designed to fail" in md
 
 
@@ -139,7 +141,7 @@ def test_compare_cli_writes_every_file(tmp_path):
 
 
 def test_verdict_names_winner_and_loser():
-    from adaptive_nn_control.evaluation.compare import verdict
+    from adaptive_nn_control.evaluation.comparison_table import verdict
     table = [dict(scenario="a", controller="neural", success=True, rms_error_last_third=0.01),
              dict(scenario="a", controller="lqr", success=True, rms_error_last_third=0.02),
              dict(scenario="b", controller="neural", success=True, rms_error_last_third=0.03),

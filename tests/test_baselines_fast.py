@@ -22,7 +22,7 @@ from scipy import interpolate
 
 import adaptive_nn_control as anc
 from adaptive_nn_control.baselines import _lqr_law
-from adaptive_nn_control.evaluation import compare
+from adaptive_nn_control.evaluation import compare, plant_variants
 from adaptive_nn_control.studies.setups import paper as paper_setup
 
 from conftest import bad_input_tests, case
@@ -104,7 +104,7 @@ def _paper_case(model_name):
 def _rigid_case(mismatch):
     """The rigid body, a sinusoidal reference on each rate over 3 s, and a model."""
     plant = anc.rigid_body_plant()
-    model = (compare.scaled_model(plant, f_scale=[1.2, 0.8, 1.1], G_scale=[[0.8, 1.0, 1.0],
+    model = (plant_variants.scaled_model(plant, f_scale=[1.2, 0.8, 1.1], G_scale=[[0.8, 1.0, 1.0],
                                                                         [1.0, 1.25, 1.0],
                                                                         [1.0, 1.0, 0.9]])
              if mismatch else plant)

@@ -5,7 +5,8 @@ import math
 
 import pytest
 
-from adaptive_nn_control.commands.bench import _startup, main, run_benchmark
+from adaptive_nn_control.commands.bench import main, run_benchmark
+from adaptive_nn_control.commands.bench_engine import _startup
 
 
 def _numbers(obj):

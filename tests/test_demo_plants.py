@@ -4,7 +4,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from adaptive_nn_control.plants.demo._models import (
+from adaptive_nn_control.plants.demo import (
     RIGID_BODY_DOMAIN,
     SHORT_PERIOD_DOMAIN,
     WIE_INERTIA,

@@ -13,7 +13,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from adaptive_nn_control.evaluation.metrics.tracking import (
+from adaptive_nn_control.evaluation.metrics import (
     TrackingMetrics,
     chattering_index,
     control_energy,

@@ -44,7 +44,7 @@ def test_performance_table_is_the_committed_results():
     """The table is generated from docs/results/ (`bench --table`), never typed by hand."""
     import json
 
-    from adaptive_nn_control.commands.bench import TABLE_END, TABLE_START, performance_table
+    from adaptive_nn_control.commands.bench_table import TABLE_END, TABLE_START, performance_table
     root = pathlib.Path(__file__).parent.parent
     text = (root / "docs" / "performance.md").read_text()
     now = json.loads((root / "docs/results/bench.json").read_text())

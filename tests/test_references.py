@@ -7,13 +7,13 @@ import control as ct
 import numpy as np
 import pytest
 
-from adaptive_nn_control.signals.filters import (
-    NUMERIC_STEP,
+from adaptive_nn_control.signals import (
     command_filter,
     command_filter_initial_state,
     sample_reference,
     sinusoid,
 )
+from adaptive_nn_control.signals.sampled import NUMERIC_STEP
 
 TIGHT = dict(solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
 

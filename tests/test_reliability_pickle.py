@@ -26,7 +26,7 @@ from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, Mul
 from adaptive_nn_control.plants._portable import PicklingError
 import adaptive_nn_control as baselines  # the baselines by their public names
 from adaptive_nn_control.baselines._model import equilibrium_input
-from adaptive_nn_control.evaluation import compare
+from adaptive_nn_control.evaluation import plant_variants
 
 from conftest import (check_raised_by_the_package, check_specific_message, raised,
                       rigid_body_controller, short_period_networks)
@@ -157,8 +157,8 @@ def closed_loop_jobs():
                      anc.closed_loop_initial_state(cl, [0.2]), "python-control"))
 
     # the studies' plants and the baselines, on python-control
-    model = compare.scaled_model(ex.plant, G_scale=0.8, A=[[-0.8, 1.0], [-2.5, -1.7]])
-    lossy = compare.with_effectiveness_loss(ex.plant, 0.5, 0.7)
+    model = plant_variants.scaled_model(ex.plant, G_scale=0.8, A=[[-0.8, 1.0], [-2.5, -1.7]])
+    lossy = plant_variants.with_effectiveness_loss(ex.plant, 0.5, 0.7)
     W = dict(Q=[400.0, 400.0], Qi=[400.0, 400.0], R=[1 / 900, 1 / 900])
     blocks = {"lossy_neural": (lossy, anc.paper_controller(lossy)),
               "scaled_model_neural": (model, anc.paper_controller()),
@@ -236,14 +236,14 @@ def test_every_closed_loop_runs_identically_after_a_round_trip_here(jobs):
 def _every_block():
     """Every public block by itself: plants, controllers and baselines."""
     ex = anc.paper_example(T=1.0)
-    model = compare.scaled_model(ex.plant, G_scale=0.8)
+    model = plant_variants.scaled_model(ex.plant, G_scale=0.8)
     W = dict(Q=[400.0, 400.0], Qi=[400.0, 400.0], R=[1 / 900, 1 / 900])
     return {
         "paper_plant": ex.plant, "paper_plant_perturbed": anc.paper_plant(G_scale=0.7),
         "short_period_plant": anc.short_period_plant(), "rigid_body_plant": anc.rigid_body_plant(),
         "f_G_plant": anc.control_affine_plant(f_one, G_one, 1),
         "dynamics_plant": anc.control_affine_plant(f_one, G_one, 1, dynamics=dynamics_one),
-        "effectiveness_loss": compare.with_effectiveness_loss(ex.plant, 1.0, 0.7),
+        "effectiveness_loss": plant_variants.with_effectiveness_loss(ex.plant, 1.0, 0.7),
         "scaled_model": model,
         "paper_controller": anc.paper_controller(), "example_controller": ex.ctrl,
         "model_feedforward": baselines.model_feedforward(model),
@@ -434,10 +434,10 @@ CASES = [
         name="c1")), PE, rf"^controller 'c1': networks\[0\]\['network'\]\.basis\.func: {WHAT}",
         "basis.func"),
     case("lambda-under-effectiveness-loss", lambda: pickle.dumps(
-        compare.with_effectiveness_loss(_lambda_plant(), 1.0, 0.5)), PE,
+        plant_variants.with_effectiveness_loss(_lambda_plant(), 1.0, 0.5)), PE,
         rf"^plant 'mine': f: {WHAT}", "f"),
     case("lambda-under-scaled-model", lambda: pickle.dumps(
-        compare.scaled_model(_lambda_plant(), G_scale=0.5)), PE,
+        plant_variants.scaled_model(_lambda_plant(), G_scale=0.5)), PE,
         rf"^plant 'mine_model': f: {WHAT}", "f"),
     case("lambda-model-of-feedforward", lambda: pickle.dumps(
         baselines.model_feedforward(_lambda_plant())), PE, rf"^plant 'mine': f: {WHAT}", "f"),

@@ -25,10 +25,12 @@ import pytest
 
 import adaptive_nn_control as anc
 from adaptive_nn_control.sim.sweep import SweepError, WorkerDiedError, grid, run_sweep
-from adaptive_nn_control.evaluation.compare import ControllerSpec, _export, run_comparison, verdict
+from adaptive_nn_control.evaluation.compare import run_comparison
+from adaptive_nn_control.evaluation.comparison_table import _export, verdict
+from adaptive_nn_control.evaluation.specs import ControllerSpec
 from adaptive_nn_control.studies.setups.paper import paper_scenarios
-from adaptive_nn_control.studies.paper_sweep import (EVALUATIONS_PER_SECOND, MIN_EVALUATIONS,
-                                                     evaluation_budget)
+from adaptive_nn_control.sim.budget import (EVALUATIONS_PER_SECOND, MIN_EVALUATIONS,
+                                            evaluation_budget)
 
 from conftest import bad_input_tests, case
 

@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.law.controller import closed_loop
-from adaptive_nn_control.plants.demo._models import SHORT_PERIOD_DEFAULTS, WIE_INERTIA
+from adaptive_nn_control.law.loops import closed_loop
+from adaptive_nn_control.plants.demo import SHORT_PERIOD_DEFAULTS, WIE_INERTIA
 from adaptive_nn_control.evaluation.effort_matched import EFFORT_METRICS, Study, effort_sweep
-from adaptive_nn_control.studies.paper_sweep import EVALUATIONS_PER_SECOND
+from adaptive_nn_control.sim.budget import EVALUATIONS_PER_SECOND
 from adaptive_nn_control.studies.setups import STUDIES, rigid_body as rb, short_period as sp
 from adaptive_nn_control.studies.setups.common import LEVELS, QUICK_LEVELS
 from adaptive_nn_control.studies.setups.paper import paper_controller_specs

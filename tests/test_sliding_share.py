@@ -18,6 +18,7 @@ import pytest
 
 import adaptive_nn_control as anc
 from adaptive_nn_control.evaluation import share as sh
+from adaptive_nn_control.commands import sliding_share as share_command
 from adaptive_nn_control.studies import sliding_share as ss
 from adaptive_nn_control.commands.reproduce import reproduce, summarize
 
@@ -321,19 +322,20 @@ def test_markdown_follows_the_numbers_not_a_script(committed):
 
 
 def test_update_readme_replaces_only_the_text_between_the_markers(committed):
-    readme = f"before\n{ss.README_START}\nold text\n{ss.README_END}\nafter\n"
-    new = ss.update_readme(readme, committed)
-    assert new.startswith("before\n" + ss.README_START + "\n")
-    assert new.endswith(ss.README_END + "\nafter\n")
+    start, end = share_command.README_START, share_command.README_END
+    readme = f"before\n{start}\nold text\n{end}\nafter\n"
+    new = share_command.update_readme(readme, committed)
+    assert new.startswith("before\n" + share_command.README_START + "\n")
+    assert new.endswith(share_command.README_END + "\nafter\n")
     assert "old text" not in new and ss.sliding_share_markdown(committed) in new
 
 
 def test_command_writes_the_json(tmp_path, monkeypatch):
     """``--json`` writes what run_study returns (the study replaced by a stub: the command only)."""
     stub = {"cases": [], "stub": True}
-    monkeypatch.setattr(ss, "run_study", lambda fast: {**stub, "fast": fast})
+    monkeypatch.setattr(share_command, "run_study", lambda fast: {**stub, "fast": fast})
     path = tmp_path / "share.json"
-    assert ss.main(["--fast", "--json", str(path)]) == 0
+    assert share_command.main(["--fast", "--json", str(path)]) == 0
     assert json.loads(path.read_text()) == {**stub, "fast": True}
 
 
@@ -390,10 +392,10 @@ CASES = [
          r"^T: expected a final time above one window \(10 s\)", "T"),
     case("run_study-T-nan", lambda: ss.run_study(T=float("nan")), VE,
          r"^T: expected a final time in s", "T"),
-    case("update_readme-no-markers", lambda: ss.update_readme("# README\n", {}), VE,
+    case("update_readme-no-markers", lambda: share_command.update_readme("# README\n", {}), VE,
          r"^readme: expected the markers", "readme"),
     case("main-json-in-missing-folder",
-         lambda: ss.main(["--json", "/nonexistent-folder-of-this-test/share.json"]), VE,
+         lambda: share_command.main(["--json", "/nonexistent-folder-of-this-test/share.json"]), VE,
          r"^--json: expected a file in an existing folder", "--json"),
 ]
 

@@ -19,7 +19,7 @@ import adaptive_nn_control as anc
 from adaptive_nn_control.law import gains
 import adaptive_nn_control as baselines  # the baselines by their public names
 from adaptive_nn_control.baselines._model import equilibrium_input
-from adaptive_nn_control.evaluation import compare
+from adaptive_nn_control.evaluation import comparison_table, plant_variants
 from adaptive_nn_control.studies.setups import paper as paper_setup
 from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, MultiResolutionRBF,
                                        NormalizedGaussianRBF, TensorProductBasis)
@@ -726,22 +726,24 @@ CASES = [
          r"^x: expected shape \(2,\) \(a state of the model\); received shape \(3,\)", "x"),
 
     # -- comparison runner ------------------------------------------------------------------
-    case("with_effectiveness_loss-factor", lambda: compare.with_effectiveness_loss(
+    case("with_effectiveness_loss-factor", lambda: plant_variants.with_effectiveness_loss(
         anc.paper_plant(), 1.0, -1), VE,
          r"^factor: expected a finite value > 0; received -1", "factor"),
-    case("with_effectiveness_loss-t_loss-nan", lambda: compare.with_effectiveness_loss(
+    case("with_effectiveness_loss-t_loss-nan", lambda: plant_variants.with_effectiveness_loss(
         anc.paper_plant(), np.nan, 0.5), VE, r"^t_loss: expected a time", "t_loss"),
-    case("with_effectiveness_loss-plant", lambda: compare.with_effectiveness_loss(3, 1.0, 0.5),
+    case("with_effectiveness_loss-plant",
+         lambda: plant_variants.with_effectiveness_loss(3, 1.0, 0.5),
          TE, r"^plant: expected a ControlAffinePlant", "plant"),
-    case("scaled_model-G_scale-shape", lambda: compare.scaled_model(
+    case("scaled_model-G_scale-shape", lambda: plant_variants.scaled_model(
         anc.paper_plant(), G_scale=np.ones(3)), VE,
          r"^G_scale: expected a number or shape \(2, 2\); received shape \(3,\)", "G_scale"),
-    case("scaled_model-f_scale-shape", lambda: compare.scaled_model(
+    case("scaled_model-f_scale-shape", lambda: plant_variants.scaled_model(
         anc.paper_plant(), f_scale=np.ones(3)), VE,
          r"^f_scale: expected a number or shape \(2,\); received shape \(3,\)", "f_scale"),
-    case("scaled_model-A-shape", lambda: compare.scaled_model(anc.paper_plant(), A=np.ones(3)),
+    case("scaled_model-A-shape",
+         lambda: plant_variants.scaled_model(anc.paper_plant(), A=np.ones(3)),
          VE, r"^A: expected shape \(2, 2\); received shape \(3,\)", "A"),
-    case("scaled_model-G_scale-nan", lambda: compare.scaled_model(
+    case("scaled_model-G_scale-nan", lambda: plant_variants.scaled_model(
         anc.paper_plant(), G_scale=np.nan), VE, r"^G_scale: expected finite values", "G_scale"),
     case("paper_scenarios-loss_factor", lambda: paper_setup.paper_scenarios(loss_factor=0), VE,
          r"^loss_factor: expected a finite value > 0; received 0", "loss_factor"),
@@ -798,7 +800,7 @@ CASES = [
     case("run_comparison-progress", lambda: anc.run_comparison(
         [], [], T3, np.zeros((4, 3)), [0, 0], progress=3), TE,
          r"^progress: expected None or a callable", "progress"),
-    case("verdict-metric", lambda: compare.verdict(
+    case("verdict-metric", lambda: comparison_table.verdict(
         [{"scenario": "a", "controller": "neural", "success": True, "iae": 1.0}],
         metric="bogus"), VE, r"^metric: 'bogus' is not a metric of the table", "metric"),
 
@@ -880,7 +882,7 @@ def test_valid_edge_inputs_are_still_accepted():
     assert L.shape == (2, 2)
     assert anc.paper_reference(1.0)[0].shape == (2,)
     plant = anc.paper_plant()
-    hurt = compare.with_effectiveness_loss(plant, np.inf, 0.5)          # never loses
+    hurt = plant_variants.with_effectiveness_loss(plant, np.inf, 0.5)          # never loses
     np.testing.assert_allclose(hurt.G(100.0, np.zeros(2), {}), plant.G(0.0, np.zeros(2), {}))
     assert anc.Scenario("neural-only", plant, None).model is None
     anc.ControllerSpec("x", lambda sc: None, {"method": "BDF", "rtol": 1e-3, "atol": 1e-6})

@@ -57,7 +57,7 @@ from .studies.paper import (
 )
 
 # -- demo plants ----------------------------------------------------------
-from .plants.demo._models import (
+from .plants.demo import (
     RIGID_BODY_DOMAIN,
     SHORT_PERIOD_DOMAIN,
     rigid_body_bounds,
@@ -89,7 +89,9 @@ from .evaluation.metrics import (
 # -- baselines and comparisons ----------------------------------------------
 from .baselines import gainsched_lqr_baseline, lqr_baseline, model_feedforward
 from .law.ablations import fixed_smc_baseline, neural_no_sliding_baseline
-from .evaluation.compare import ComparisonTable, ControllerSpec, Scenario, run_comparison
+from .evaluation.compare import run_comparison
+from .evaluation.comparison_table import ComparisonTable
+from .evaluation.specs import ControllerSpec, Scenario
 
 # -- effort-matched comparisons: Pareto fronts, equal-effort verdicts, the ready studies --
 from .evaluation.effort_matched import EffortTable, Study, effort_sweep
@@ -112,17 +114,15 @@ from .law.analysis import (LyapunovFunction, UUBBound, best_weights, lyapunov_fu
                            smooth_residual, uub_bound)
 
 # -- the controller ------------------------------------------------------
-from .law.controller import (
-    ANTI_WINDUP_RULES,
-    MODIFICATIONS,
-    NeuralSMCController,
+from .law.controller import ANTI_WINDUP_RULES, MODIFICATIONS, NeuralSMCController
+from .law.loops import (
     check_in_domain,
     closed_loop,
     closed_loop_initial_state,
     create_neural_smc_iosystem,
 )
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
     # bases

@@ -19,7 +19,14 @@ import numbers
 import numpy as np
 
 __all__ = ["real_array", "real_scalar", "integer", "sample_period", "real_values",
-           "real_vector", "checked_value"]
+           "real_vector", "checked_value", "final_time", "GRID_DT", "MAX_FINAL_TIME"]
+
+#: Spacing of the commands' time grid (the default of :func:`paper_example`).
+GRID_DT = 0.01
+
+#: Longest final time a command accepts: every state of the paper's loop
+#: (266) is kept at every grid point, about 0.2 GB at 1000 s.
+MAX_FINAL_TIME = 1000.0
 
 
 def _kind_error(value, argname, what, shown=None):
@@ -177,3 +184,40 @@ def checked_value(fun, args, x, shape, name, context=""):
     if not np.all(np.isfinite(val)):
         raise ValueError(f"{name}: returned non-finite values at {at}")
     return val
+
+
+def final_time(T, argname="T", dt=GRID_DT, maximum=MAX_FINAL_TIME, *, error=ValueError):
+    """``T`` as a float: finite, at least one step ``dt`` of the grid, at most ``maximum``.
+
+    Parameters
+    ----------
+    T : float
+        Final time in s.
+    argname : str
+        Name used in the message (``--T`` on the command line).
+    dt : float
+        Spacing of the time grid: the shortest run is one step.
+    maximum : float
+        Longest run accepted.
+    error : type
+        The exception raised for a value out of range (a ``ValueError``;
+        the commands' :func:`check_final_time` raises their ``UsageError``).
+
+    Returns
+    -------
+    T : float
+
+    Raises
+    ------
+    TypeError
+        ``T`` is not a real number.
+    error
+        ``T`` is not finite, or outside ``[dt, maximum]``.
+    """
+    expected = (f"a final time in s of at least {dt:g} (one step of the {dt:g} s time grid) "
+                f"and at most {maximum:g}")
+    if isinstance(T, (bool, np.bool_)) or not isinstance(T, numbers.Real):
+        raise TypeError(f"{argname}: expected {expected}; received {T!r}")
+    if not (np.isfinite(T) and dt <= T <= maximum):
+        raise error(f"{argname}: expected {expected}; received {float(T)!r}")
+    return float(T)

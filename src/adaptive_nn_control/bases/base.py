@@ -238,7 +238,7 @@ class Basis(ABC, metaclass=_CheckedAtConstruction):
         ``centre`` and ``inv_width`` (shape (functions, inputs)), ``bias``
         (a constant feature last), ``lower``, ``upper``. Only the shipped
         bases give one, and only for their own class (a subclass may
-        override the features): see ``law.build.kernel_factors``.
+        override the features): see :func:`kernel_factors`.
         """
         return None
 
@@ -303,18 +303,29 @@ class Basis(ABC, metaclass=_CheckedAtConstruction):
                 f"{list(zip(self.lower.tolist(), self.upper.tolist()))})")
 
 
+#: The classes whose features the compiled law evaluates itself (filled by
+#: :func:`compiled_in_kernel`, which each shipped basis class is decorated with).
+_COMPILED_CLASSES = set()
+
+
+def compiled_in_kernel(cls):
+    """Class decorator: the compiled law evaluates this exact class (``cls._kernel_factors``).
+
+    The shipped bases register themselves; a subclass is not registered by
+    inheritance, since it may change the features.
+    """
+    _COMPILED_CLASSES.add(cls)
+    return cls
+
+
 def kernel_factors(basis):
     """``basis._kernel_factors()`` for the shipped bases, None for any other class.
 
     A subclass of a shipped basis may change its features, so only the
-    exact shipped classes are compiled; the rest are evaluated in Python
-    and their features handed to the compiled law.
+    exact shipped classes (those registered by :func:`compiled_in_kernel`)
+    are compiled; the rest are evaluated in Python and their features
+    handed to the compiled law.
     """
-    from .gaussian import GaussianRBF, NormalizedGaussianRBF
-    from .hat import HatBasis
-    from .mra import MultiResolutionRBF
-    from .product import TensorProductBasis
-    if type(basis) not in (GaussianRBF, NormalizedGaussianRBF, HatBasis, MultiResolutionRBF,
-                           TensorProductBasis):
+    if type(basis) not in _COMPILED_CLASSES:
         return None
     return basis._kernel_factors()

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from .base import Basis, _check_size, _domain, _positive_real, _real_array
+from .base import Basis, _check_size, _domain, _positive_real, _real_array, compiled_in_kernel
 
 __all__ = ["GaussianRBF", "NormalizedGaussianRBF"]
 
@@ -50,6 +50,7 @@ def _inverse_widths(W, argname):
     return inv
 
 
+@compiled_in_kernel
 class GaussianRBF(Basis):
     r"""Gaussian radial basis functions with given centres and widths.
 
@@ -194,6 +195,7 @@ class GaussianRBF(Basis):
                      lower=self.lower, upper=self.upper)]
 
 
+@compiled_in_kernel
 class NormalizedGaussianRBF(GaussianRBF):
     r"""Normalized Gaussians: :math:`\xi_i = \phi_i / \sum_l \phi_l`.
 

@@ -2,11 +2,12 @@
 
 import numpy as np
 
-from .base import Basis, _check_size, _integer
+from .base import Basis, _check_size, _integer, compiled_in_kernel
 
 __all__ = ["HatBasis"]
 
 
+@compiled_in_kernel
 class HatBasis(Basis):
     r"""Linear B-splines ("hat" functions) on uniform knots, endpoints included.
 

@@ -2,12 +2,14 @@
 
 import numpy as np
 
-from .base import _check_size, _domain, _integer, _positive_real, _real_array
+from .base import (_check_size, _domain, _integer, _positive_real, _real_array,
+                   compiled_in_kernel)
 from .gaussian import GaussianRBF, _inverse_widths
 
 __all__ = ["MultiResolutionRBF"]
 
 
+@compiled_in_kernel
 class MultiResolutionRBF(GaussianRBF):
     r"""Dyadic multi-resolution Gaussian RBFs plus a bias: the paper's networks.
 

@@ -4,11 +4,12 @@ import math
 
 import numpy as np
 
-from .base import Basis, _check_size
+from .base import Basis, _check_size, compiled_in_kernel, kernel_factors
 
 __all__ = ["TensorProductBasis"]
 
 
+@compiled_in_kernel
 class TensorProductBasis(Basis):
     r"""Tensor product of bases: features ``xi_a(z_a) (x) xi_b(z_b) (x) ...``.
 
@@ -64,6 +65,5 @@ class TensorProductBasis(Basis):
         return out
 
     def _kernel_factors(self):
-        from .base import kernel_factors
         parts = [kernel_factors(b) for b in self.factors]
         return None if any(p is None for p in parts) else [f for p in parts for f in p]

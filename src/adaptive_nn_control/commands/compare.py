@@ -18,9 +18,9 @@ import json
 import numpy as np
 
 from ..law.analysis import smooth_residual, uub_bound
-from ..law.controller import closed_loop
+from ..law.loops import closed_loop
 from ..sim.simulate import simulate
-from ..evaluation.compare import ComparisonTable, _export, _json_default, plot_overlay
+from ..evaluation.comparison_table import ComparisonTable, _export, _json_default, plot_overlay
 from ..evaluation.effort_matched import EFFORT_METRICS, ERROR_METRIC, effort_sweep
 from ..evaluation.pareto import compare_fronts
 

@@ -25,7 +25,6 @@ line.
 import datetime
 import hashlib
 import json
-import numbers
 import os
 import platform
 import secrets
@@ -33,15 +32,11 @@ import tempfile
 
 import numpy as np
 
+from .._checks import GRID_DT, MAX_FINAL_TIME, final_time
+from .._version import __version__
+
 __all__ = ["UsageError", "check_final_time", "check_output_file", "atomic_write_text",
            "RunOutput", "GRID_DT", "MAX_FINAL_TIME"]
-
-#: Spacing of the commands' time grid (the default of :func:`paper_example`).
-GRID_DT = 0.01
-
-#: Longest final time a command accepts: every state of the paper's loop
-#: (266) is kept at every grid point, about 0.2 GB at 1000 s.
-MAX_FINAL_TIME = 1000.0
 
 #: The file that records a run; written last.
 SUMMARY = "summary.json"
@@ -75,14 +70,10 @@ def check_final_time(T, argname="T", dt=GRID_DT, maximum=MAX_FINAL_TIME):
         ``T`` is not a real number.
     UsageError
         ``T`` is not finite, or outside ``[dt, maximum]``.
+
+    The rule is :func:`adaptive_nn_control._checks.final_time`'s.
     """
-    expected = (f"a final time in s of at least {dt:g} (one step of the {dt:g} s time grid) "
-                f"and at most {maximum:g}")
-    if isinstance(T, (bool, np.bool_)) or not isinstance(T, numbers.Real):
-        raise TypeError(f"{argname}: expected {expected}; received {T!r}")
-    if not (np.isfinite(T) and dt <= T <= maximum):
-        raise UsageError(f"{argname}: expected {expected}; received {float(T)!r}")
-    return float(T)
+    return final_time(T, argname, dt, maximum, error=UsageError)
 
 
 def _umask():
@@ -183,7 +174,6 @@ def _versions():
     import numba
     import scipy
 
-    from .. import __version__          # at call time: the package is imported by then
     return {"adaptive_nn_control": __version__, "python": platform.python_version(),
             "numpy": np.__version__, "scipy": scipy.__version__,
             "control": control.__version__, "numba": numba.__version__}

@@ -15,22 +15,14 @@ disagree.
 import json
 import pathlib
 
+from .bench_table import performance_table
+from .blocks import COMMAND, check_markers, end_marker, replace_block, start_marker
 from .output import UsageError, atomic_write_text
+from ..studies.sliding_share import sliding_share_markdown
 
 __all__ = ["BLOCKS", "FILES", "render", "headline_markdown", "check_markers", "replace_block",
            "update", "start_marker", "end_marker",
            "comparison_verdict_markdown", "single_tuning_markdown"]
-
-COMMAND = "python -m adaptive_nn_control readme"
-
-
-def start_marker(name):
-    return f"<!-- {name}: written by {COMMAND} -->"
-
-
-def end_marker(name):
-    return f"<!-- end of {name} -->"
-
 
 def _load(root, name):
     path = pathlib.Path(root) / "docs" / "results" / name
@@ -136,12 +128,10 @@ def single_tuning_markdown(result):
 
 
 def _performance(root):
-    from .bench import performance_table
     return performance_table(_load(root, "bench.json"), _load(root, "bench_before.json"))
 
 
 def _sliding_share(root):
-    from ..studies.sliding_share import sliding_share_markdown
     return sliding_share_markdown(_load(root, "sliding_share.json"))
 
 
@@ -214,24 +204,6 @@ FILES = tuple(dict.fromkeys(path for path, _ in BLOCKS.values()))
 def render(name, root="."):
     """The text of block ``name`` from the result files under ``root``."""
     return BLOCKS[name][1](root).strip() + "\n"
-
-
-def check_markers(text, name):
-    """UsageError (a ValueError) unless ``text`` holds the markers of block ``name`` once
-    each, in order."""
-    start, end = start_marker(name), end_marker(name)
-    if text.count(start) != 1 or text.count(end) != 1 or text.index(start) > text.index(end):
-        raise UsageError(f"readme: expected the markers {start!r} and {end!r} once each, in "
-                         f"this order")
-    return text
-
-
-def replace_block(text, name, body):
-    """``text`` with the block ``name`` between its markers replaced by ``body``."""
-    start, end = start_marker(name), end_marker(name)
-    head, rest = check_markers(text, name).split(start, 1)
-    _, tail = rest.split(end, 1)
-    return head + start + "\n" + body + end + tail
 
 
 def update(root="."):

@@ -1,7 +1,10 @@
 """Judging a run: metrics, comparisons on equal terms, Pareto fronts, sliding shares, plots.
 
 ``metrics`` (tracking, effort, chattering; of arrays or of a response),
-``compare`` (scenarios x controllers, the comparison table),
+``compare`` (scenarios x controllers: one run, the whole comparison),
+``specs`` (the scenario and controller spec types), ``comparison_table``
+(the comparison table, its exports, verdict and overlay plot),
+``plant_variants`` (a loss of control effectiveness, a scaled model),
 ``effort_matched`` (every controller swept along its aggressiveness knob,
 verdicts at equal effort), ``pareto`` (fronts), ``share`` (the sliding
 term's share of the control, by window), ``plotting`` (figures).

@@ -33,9 +33,11 @@ import numpy as np
 
 from .._checks import real_array, real_scalar
 from ..sim.sweep import run_sweep
-from .compare import ComparisonTable, ControllerSpec, Scenario, _check_list, run_one
+from ..sim.budget import MAX_GRID_POINTS, evaluation_budget
+from .compare import run_one
+from .comparison_table import ComparisonTable
+from .specs import ControllerSpec, Scenario, _check_list
 from .pareto import Front, compare_fronts
-from ..studies.paper_sweep import evaluation_budget
 
 __all__ = ["Study", "EffortTable", "effort_sweep", "effort_run", "ERROR_METRIC",
            "ERROR_METRICS", "EFFORT_METRICS", "MAX_GRID_POINTS"]
@@ -45,9 +47,6 @@ ERROR_METRIC = "rms_error_last_third"
 
 #: The error metrics a front may be drawn on (the tracking-error fields of the records).
 ERROR_METRICS = ("rms_error_last_third", "rms_error", "iae", "ise", "itae", "peak_error")
-
-#: The largest time grid of a study (``T / dt + 1`` points): a bound on memory.
-MAX_GRID_POINTS = 10 ** 6
 
 #: The effort metrics, each with its name in words.
 EFFORT_METRICS = {"control_energy": "control energy", "peak_control": "peak |u|",
@@ -188,7 +187,7 @@ class Study:
 def effort_run(study, scenario, controller, level, max_evaluations="auto", keep_error=False):
     """One run of an effort sweep: a module-level function, so a process pool can send it.
 
-    Returns the record of :func:`~adaptive_nn_control.studies.compare.run_one`
+    Returns the record of :func:`~adaptive_nn_control.evaluation.compare.run_one`
     (metrics, or ``success=False`` with the message), without the time
     series unless ``keep_error``.
     """

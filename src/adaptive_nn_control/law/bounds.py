@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._checks import real_array, real_scalar, real_values
-from ..plants.demo._models import widen_bounds
+from ..plants.demo import widen_bounds
 from .gains import MAX_AUTO_PAIRING_N, _comparison_matrix, _m_matrix_margin, check_bounds
 
 __all__ = ["BoundsReport", "bounds_report", "largest_tolerated_error", "MAX_GRID_POINTS"]

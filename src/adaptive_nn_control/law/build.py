@@ -2,17 +2,18 @@
 
 :class:`NeuralSMCLaw` takes what a user writes (networks on named states,
 bounds on G, a pairing, defaults) and builds, once, the read-only records
-of :mod:`~adaptive_nn_control.law.kernel`. Construction runs in four steps,
-each a function below:
+of :mod:`~adaptive_nn_control.law.kernel`. Construction runs in four steps:
 
-1. :func:`bounds_and_pairing`: the bounds on G, the pairing and the
+1. :func:`bounds_and_pairing` (below): the bounds on G, the pairing and the
    comparison matrix M (the stabilizability condition (46), generalized);
-2. :func:`network_layout`: every network named, its inputs resolved, its
-   place in theta, grouped by shared features, and the kernel's
+2. :func:`~adaptive_nn_control.law.layout.network_layout`: every network
+   named, its inputs resolved, its place in theta, grouped by shared
+   features, and the kernel's
    :class:`~adaptive_nn_control.law.kernel.FeatureMap`;
-3. :func:`state_layout`: the controller state's slices and labels;
+3. :func:`~adaptive_nn_control.law.layout.state_layout`: the controller
+   state's slices and labels;
 4. the defaults of the tunables, validated by :meth:`NeuralSMCLaw.parse_params`
-   like any override.
+   (:func:`~adaptive_nn_control.law.params.parse_params`) like any override.
 
 Controller state ``xc = [eta (n), theta (all weights), psi (n (n+1))]``.
 
@@ -25,16 +26,16 @@ import numbers
 
 import numpy as np
 
-from .._checks import checked_value, real_array
+from .._checks import checked_value
 from .._numba import as_struct
-from ..bases.base import kernel_factors
 from ..plants._portable import Portable
 from . import kernel
 from .gains import check_bounds, find_pairing
-from .networks import Network
+from .layout import _floats, _ints, _projection_boxes, network_layout, state_layout
+from .params import PARAM_NAMES, parse_params
 
-__all__ = ["NeuralSMCLaw", "SLIDING_MODES", "MODIFICATIONS", "PARAM_NAMES", "bounds_and_pairing",
-           "network_layout", "state_layout"]
+__all__ = ["NeuralSMCLaw", "SLIDING_MODES", "MODIFICATIONS", "bounds_and_pairing",
+           "check_order"]
 
 SLIDING_MODES = ("exact", "smooth", "off")
 
@@ -43,34 +44,12 @@ SLIDING_MODES = ("exact", "smooth", "off")
 #: e-modification), or none (the pure gradient, which lets weights drift).
 MODIFICATIONS = ("sigma", "e", "none")
 
-#: Controller tunables held in ``params`` (each prefixed, e.g. ``nsmc_eps``),
-#: plus one ``rate_<network>`` and one ``sigma_<network>`` per network (the
-#: latter None by default: the network leaks with ``sigma``).
-PARAM_NAMES = ("c", "k", "eps", "sigma", "gamma_psi", "psi0", "delta")
-
 #: Width of the smooth projection's boundary layer, as a fraction of the box.
 #: The Lyapunov argument keeps holding when theta* lies in the inner box.
 PROJECTION_LAYER = 0.1
 
-_KINDS = {"gaussian": kernel.GAUSSIAN, "normalized_gaussian": kernel.NORMALIZED_GAUSSIAN,
-          "hat": kernel.HAT}
 _SLIDING = {"exact": kernel.EXACT, "smooth": kernel.SMOOTH, "off": kernel.OFF}
 _MODIFICATION = {"sigma": kernel.SIGMA_MOD, "e": kernel.E_MOD, "none": kernel.NO_LEAKAGE}
-
-
-def _as_list(item):
-    if item is None:
-        return []
-    if isinstance(item, Network):
-        return [item]
-    if isinstance(item, (list, tuple)):
-        for net in item:
-            if not isinstance(net, Network):
-                raise TypeError(
-                    f"expected Network instances; received {type(net).__name__}")
-        return list(item)
-    raise TypeError(f"expected None, a Network or a list of Networks; received "
-                    f"{type(item).__name__}")
 
 
 def _check_callable_vec(fun, name, n, shape, x_probe):
@@ -80,14 +59,6 @@ def _check_callable_vec(fun, name, n, shape, x_probe):
         raise TypeError(f"{name}: expected a callable of x; received {type(fun).__name__}")
     checked_value(fun, (x_probe,), x_probe, shape, name, f" for n = {n}")
     return fun
-
-
-def _ints(values):
-    return np.asarray(values, dtype=np.int64).reshape(-1)
-
-
-def _floats(values):
-    return np.ascontiguousarray(values, dtype=np.float64).reshape(-1)
 
 
 # -- step 1: bounds and pairing -------------------------------------------------------
@@ -107,183 +78,6 @@ def bounds_and_pairing(G_lower, G_upper, n, pairing="auto"):
         raise ValueError("M-matrix check: M^-1 has negative entries (internal error)")
     diag_sign = np.sign(L[np.arange(n), p])
     return L, U, p, M, rho, Minv, diag_sign
-
-
-# -- step 2: networks ------------------------------------------------------------------
-
-def _named_entries(n, f_nets, G_nets):
-    """Every network as ``(net, row j, channel m, function label, name)``, names unique."""
-    if f_nets is None:
-        f_nets = [None] * n
-    if G_nets is None:
-        G_nets = [[None] * n for _ in range(n)]
-    if not isinstance(f_nets, (list, tuple)) or len(f_nets) != n:
-        raise ValueError(f"f_nets: expected a list of {n} entries (one per row of f); "
-                         f"received {type(f_nets).__name__} of length "
-                         f"{len(f_nets) if hasattr(f_nets, '__len__') else '?'}")
-    if (not isinstance(G_nets, (list, tuple)) or len(G_nets) != n
-            or any(not isinstance(r, (list, tuple)) or len(r) != n for r in G_nets)):
-        raise ValueError(f"G_nets: expected a nested list of shape ({n}, {n}) "
-                         "(entry [j][k] for g_jk)")
-    entries = []
-    for j in range(n):
-        try:
-            entries += [(net, j, 0, f"f{j}") for net in _as_list(f_nets[j])]
-        except TypeError as exc:
-            raise TypeError(f"f_nets[{j}]: {exc}") from None
-        for k in range(n):
-            try:
-                entries += [(net, j, k + 1, f"g{j}{k}") for net in _as_list(G_nets[j][k])]
-            except TypeError as exc:
-                raise TypeError(f"G_nets[{j}][{k}]: {exc}") from None
-    # names: the user's, else the function label (suffixed when several)
-    counts = {}
-    for _, _, _, lab in entries:
-        counts[lab] = counts.get(lab, 0) + 1
-    seen, named = {}, []
-    for net, j, m, lab in entries:
-        if net.name is not None:
-            name = net.name
-        else:
-            seen[lab] = seen.get(lab, 0) + 1
-            name = lab if counts[lab] == 1 else f"{lab}_{seen[lab] - 1}"
-        named.append((net, j, m, lab, name))
-    names = [e[4] for e in named]
-    dup = sorted({nm for nm in names if names.count(nm) > 1})
-    if dup:
-        raise ValueError(f"networks: names must be unique; repeated: {dup}")
-    return named
-
-
-def _resolve_inputs(net, name, state_labels):
-    """The plant-state indices a network reads."""
-    n = len(state_labels)
-    label_index = {lab: i for i, lab in enumerate(state_labels)}
-    idx = []
-    for i in net.inputs:
-        if isinstance(i, str):
-            if i not in label_index:
-                raise ValueError(f"network {name!r}: input {i!r} is not a plant state; "
-                                 f"states are {list(state_labels)}")
-            idx.append(label_index[i])
-        else:
-            if not 0 <= i < n:
-                raise ValueError(f"network {name!r}: input index {i} out of range 0..{n - 1}")
-            idx.append(int(i))
-    return tuple(idx)
-
-
-def _feature_map(groups):
-    """The kernel's :class:`~adaptive_nn_control.law.kernel.FeatureMap` of the groups.
-
-    Returns ``(feature_map, external)``: ``external`` lists ``(basis,
-    inputs)`` of the groups whose features Python computes, in the order
-    of ``xi_external``.
-    """
-    g_start, g_size, g_factors, g_external = [], [], [0], []
-    f_kind, f_size, f_bias, f_inputs, f_params = [], [], [], [0], []
-    i_state, i_lower, i_upper, centre, inv_width = [], [], [], [], []
-    external, ext_off, off = [], 0, 0
-    for grp in groups:
-        basis, inputs = grp["basis"], grp["inputs"]
-        g_start.append(off)
-        g_size.append(basis.n_features)
-        factors = kernel_factors(basis)
-        if factors is None:
-            g_external.append(ext_off)
-            external.append((basis, np.asarray(inputs, dtype=int)))
-            ext_off += basis.n_features
-        else:
-            g_external.append(-1)
-            d0 = 0
-            for fac in factors:
-                C = np.asarray(fac["centre"], float)
-                d = C.shape[1]
-                f_kind.append(_KINDS[fac["kind"]])
-                f_size.append(C.shape[0] + int(fac["bias"]))
-                f_bias.append(int(fac["bias"]))
-                f_params.append(len(centre))
-                centre.extend(C.ravel())
-                inv_width.extend(np.asarray(fac["inv_width"], float).ravel())
-                i_state.extend(inputs[d0:d0 + d])
-                i_lower.extend(fac["lower"])
-                i_upper.extend(fac["upper"])
-                f_inputs.append(len(i_state))
-                d0 += d
-        g_factors.append(len(f_kind))
-        grp["xi"] = slice(off, off + basis.n_features)
-        off += basis.n_features
-    fmap = kernel.FeatureMap(
-        group_start=_ints(g_start), group_size=_ints(g_size), group_factors=_ints(g_factors),
-        group_external=_ints(g_external), factor_kind=_ints(f_kind), factor_size=_ints(f_size),
-        factor_bias=_ints(f_bias), factor_inputs=_ints(f_inputs), input_state=_ints(i_state),
-        input_lower=_floats(i_lower), input_upper=_floats(i_upper),
-        factor_params=_ints(f_params), centre=_floats(centre), inv_width=_floats(inv_width),
-        n_features=int(off))
-    return fmap, external
-
-
-def network_layout(n, state_labels, f_nets, G_nets):
-    """Networks named and placed: ``(networks, groups, feature_map, external)``.
-
-    ``networks``: one dict per network, in state order (``name``,
-    ``network``, ``row``, ``channel``, ``function``, ``inputs``, ``theta``
-    (its slice of theta), ``rate``, ``group``). Networks that share a basis
-    object and inputs form a group whose features are computed once; each
-    group's weights are one block of theta.
-    """
-    groups = {}
-    for net, j, m, lab, name in _named_entries(n, f_nets, G_nets):
-        key = (id(net.basis), _resolve_inputs(net, name, state_labels))
-        groups.setdefault(key, []).append((net, j, m, lab, name))
-    group_list = [dict(basis=members[0][0].basis, inputs=inputs, members=members)
-                  for (_, inputs), members in groups.items()]
-    fmap, external = _feature_map(group_list)
-    networks, toff = [], 0
-    for gi, grp in enumerate(group_list):
-        k = grp["basis"].n_features
-        for net, j, m, lab, name in grp["members"]:
-            networks.append(dict(name=name, network=net, row=j, channel=m, function=lab,
-                                 inputs=grp["inputs"], theta=slice(toff, toff + k),
-                                 rate=net.rate, group=gi))
-            toff += k
-    return networks, group_list, fmap, external
-
-
-def _projection_boxes(networks, groups, G_lower, G_upper, enabled):
-    """Per-weight box ``[lo, hi]`` that keeps each g_hat_jk in its bounds, or None.
-
-    Only for partition-of-unity networks on G: their output is a convex
-    combination of the weights, so a box on the weights bounds the output.
-    The box of an entry made of r networks is ``[lower / r, upper / r]``.
-    """
-    n_theta = sum(d["theta"].stop - d["theta"].start for d in networks)
-    lo, hi = np.full(n_theta, -np.inf), np.full(n_theta, np.inf)
-    per_entry = {}
-    for d in networks:
-        per_entry[(d["row"], d["channel"])] = per_entry.get((d["row"], d["channel"]), 0) + 1
-    any_box = False
-    for d in networks:
-        j, m = d["row"], d["channel"]
-        if enabled and m > 0 and groups[d["group"]]["basis"].partition_of_unity:
-            r = per_entry[(j, m)]
-            lo[d["theta"]] = G_lower[j, m - 1] / r
-            hi[d["theta"]] = G_upper[j, m - 1] / r
-            any_box = True
-    return (lo, hi) if any_box else None
-
-
-# -- step 3: the controller state ----------------------------------------------------
-
-def state_layout(n, networks):
-    """``(sl_eta, sl_theta, sl_psi, labels)`` of ``xc = [eta, theta, psi]``."""
-    n_theta = sum(d["theta"].stop - d["theta"].start for d in networks)
-    nstates = n + n_theta + n * (n + 1)
-    labels = [f"eta[{j}]" for j in range(n)]
-    for d in networks:
-        labels += [f"theta_{d['name']}[{i}]" for i in range(d["theta"].stop - d["theta"].start)]
-    labels += [f"psi[{j},{m}]" for j in range(n) for m in range(n + 1)]
-    return slice(0, n), slice(n, n + n_theta), slice(n + n_theta, nstates), labels
 
 
 def check_order(order, Lambda):
@@ -450,80 +244,9 @@ class NeuralSMCLaw(Portable):
         return lo, hi
 
     # ------------------------------------------------------------------
-    # parameters
+    # parameters: validated and converted by law/params.py (the method is that function)
     # ------------------------------------------------------------------
-    def parse_params(self, params):
-        """Validate and convert the controller's entries of ``params``.
-
-        Returns a dict of the tunables by name, their per-network ``rates``
-        and, under ``"kernel"``, the kernel's
-        :class:`~adaptive_nn_control.law.kernel.Tunables`. The result is
-        cached per params dict (python-control passes the same dict to every
-        call of one simulation), so the hot path pays only an identity check;
-        a dict changed in place after it was parsed is therefore not seen
-        again (python-control itself runs on a copy of a block's params made
-        at the start of each run): pass a new dict, ``{**ctrl.params, ...}``.
-        """
-        cached = self._cache
-        if params is cached[0]:
-            return cached[1]
-        n, pre = self.n, self.prefix
-        unknown = [k for k in params if isinstance(k, str) and k.startswith(pre)
-                   and k not in self._keys]
-        if unknown:
-            raise ValueError(
-                f"params: unknown controller parameter(s) {sorted(unknown)}; "
-                f"known: {sorted(self._keys)}")
-
-        def get(key):
-            return params[pre + key] if (pre + key) in params else self.defaults[pre + key]
-
-        def arr(key, shape, lo, strict=False):
-            raw = get(key)
-            val = real_array(raw, f"params[{pre + key!r}]", "a number or an array of numbers")
-            try:
-                val = np.broadcast_to(val, shape).copy()
-            except ValueError:
-                raise ValueError(f"params[{pre + key!r}]: expected a scalar or shape "
-                                 f"{shape}; received shape {val.shape}") from None
-            if not np.all(np.isfinite(val)):
-                raise ValueError(f"params[{pre + key!r}]: expected finite values; "
-                                 f"received {raw!r}")
-            if (np.any(val <= lo) if strict else np.any(val < lo)):
-                raise ValueError(f"params[{pre + key!r}]: expected values "
-                                 f"{'>' if strict else '>='} {lo}; received {raw!r}")
-            return val
-
-        out = {
-            "c": arr("c", (n,), 0.0, strict=True),
-            "k": arr("k", (n,), 0.0, strict=True),
-            "eps": float(arr("eps", (), 0.0, strict=True)),
-            "sigma": float(arr("sigma", (), 0.0)),
-            "gamma_psi": arr("gamma_psi", (n, n + 1), 0.0),
-            "psi0": arr("psi0", (n, n + 1), 0.0),
-            "delta": float(arr("delta", (), 0.0, strict=True)),
-        }
-        # Lambda of the filtered error (mechanical plants only; unused, 1, otherwise)
-        out["Lambda"] = (arr("Lambda", (n,), 0.0, strict=True) if self.order == 2
-                         else np.ones(n))
-        rates = np.array([float(arr("rate_" + d["name"], (), 0.0)) for d in self.networks])
-        out["rates"] = rates
-        # each network's leakage: its own sigma_<name>, else sigma
-        sigmas = np.array([out["sigma"] if get("sigma_" + d["name"]) is None
-                           else float(arr("sigma_" + d["name"], (), 0.0))
-                           for d in self.networks])
-        out["sigmas"] = sigmas
-        # per-weight rates and leakages, laid out like theta
-        sizes = [d["theta"].stop - d["theta"].start for d in self.networks]
-        out["rate_theta"] = np.repeat(rates, sizes).astype(float)
-        out["sigma_theta"] = np.repeat(sigmas, sizes).astype(float)
-        out["kernel"] = kernel.Tunables(
-            c=out["c"], k=out["k"], eps=out["eps"], sigma=out["sigma"], delta=out["delta"],
-            gamma_psi=out["gamma_psi"], psi0=out["psi0"], rate=out["rate_theta"],
-            sigma_theta=out["sigma_theta"], lam=out["Lambda"])
-        out["struct"] = as_struct(out["kernel"])
-        self._cache = (params, out)
-        return out
+    parse_params = parse_params
 
     # ------------------------------------------------------------------
     # the law

@@ -1,26 +1,26 @@
-"""The neural sliding-mode controller as a python-control block, and its builder.
+"""The neural sliding-mode controller as a python-control block.
 
 The law it runs is stated on the theory page of the documentation
 (``docs/theory.md``), and how to choose its bounds and gains in the tuning
-guide (``docs/tuning.md``).
+guide (``docs/tuning.md``). The block's checks of its arguments and
+signals are in :mod:`~adaptive_nn_control.law.block_checks`, the reading
+of its state in :mod:`~adaptive_nn_control.law.block_state`, and the
+builders of its closed loops in :mod:`~adaptive_nn_control.law.loops`.
 """
 
 import control as ct
-import numpy as np
 
-from .._checks import real_array, real_vector, sample_period
-from .build import MODIFICATIONS, NeuralSMCLaw, check_order
+from .._checks import real_vector
+from . import block_state, weights_io
+from .block_checks import check_block_arguments, check_signal_clashes
+from .build import MODIFICATIONS, NeuralSMCLaw
 
 __all__ = [
     "NeuralSMCController",
-    "create_neural_smc_iosystem",
-    "closed_loop_initial_state",
-    "check_in_domain",
     "ANTI_WINDUP_RULES",
     "ANTI_WINDUP_LAYER",
     "ADAPT_LABEL",
     "MODIFICATIONS",
-    "check_timebase",
 ]
 
 #: The label of the adaptation switch input (``adapt_input=True``).
@@ -34,90 +34,9 @@ ANTI_WINDUP_RULES = ("freeze", "none")
 ANTI_WINDUP_LAYER = 0.05
 
 
-def _check_u_max(u_max, n):
-    if u_max is None:
-        return None
-    val = real_array(u_max, "u_max", f"None, a number or an array of {n} numbers")
-    try:
-        val = np.broadcast_to(val, (n,)).copy()
-    except ValueError:
-        raise ValueError(f"u_max: expected a scalar or shape ({n},); received shape "
-                         f"{val.shape}") from None
-    if not (np.all(np.isfinite(val)) and np.all(val > 0)):
-        raise ValueError(f"u_max: expected finite limits > 0; received {val.tolist()}")
-    val.setflags(write=False)
-    return val
-
-
-def _timebase(dt):
-    """A timebase in words; a period in full (0.1 and 0.3 / 3 are different periods)."""
-    return "continuous" if not dt else f"sampled at dt = {float(dt)!r} s"
-
-
-def check_timebase(plant, dt, argname, block=None):
-    """Refuse a plant whose timebase is not ``dt``, naming ``argname`` and the cure.
-
-    python-control refuses to interconnect blocks of different timebases,
-    with a message that names neither; here the mix is caught where it is
-    made. A continuous plant with a sampled controller is sampled with
-    :func:`~adaptive_nn_control.sampled_plant`.
-    """
-    pdt = plant.dt
-    if pdt is True or pdt is None or (pdt or 0) != (dt or 0):
-        who = f"controller {block!r}" if block else "the controller"
-        cure = (f"; sample the plant at the same period: sampled_plant(plant, {float(dt)!r})"
-                if dt and not pdt else
-                "; build the controller with the plant's dt" if pdt else "")
-        raise ValueError(f"{argname}: {who} is {_timebase(dt)}, but plant {plant.name!r} is "
-                         f"{_timebase(pdt) if pdt not in (True, None) else f'dt = {pdt!r}'}; "
-                         f"python-control cannot connect them{cure}")
-
-
-def check_plant_outputs_are_states(plant, argname="plant"):
-    """The plant contract: its outputs are its states, in order (``y = x``).
-
-    The law reads the plant's outputs as its state x; a plant with another
-    output map would be controlled on the wrong signal (and the
-    interconnected and the fused loops would disagree), so it is refused.
-    """
-    outfcn = getattr(plant, "outfcn", None)
-    if plant.noutputs != plant.nstates or outfcn is not None:
-        what = ("an output function" if outfcn is not None else
-                f"{plant.noutputs} outputs for {plant.nstates} states")
-        raise ValueError(
-            f"{argname}: expected a plant whose outputs are its states (y = x, as "
-            f"control_affine_plant makes it); {plant.name!r} has {what}. Put a sensor "
-            "or observer outside the loop, or build the plant with outputs = states")
-
-
-def check_signal_clashes(plant, ctrl_name, ctrl_outputs, ref_labels):
-    """Refuse any label clash that would rewire a closed loop by name, naming both sides.
-
-    python-control connects signals by name: a plant input named like a
-    diagnostic output (``s[0]``) would be driven by it, a reference named
-    like a plant input (``ref='u'``) would close an algebraic loop, and a
-    block named like the other makes the connection ambiguous.
-    """
-    if plant.name == ctrl_name:
-        raise ValueError(f"name: the controller and the plant are both named {ctrl_name!r}; "
-                         "python-control tells blocks apart by name (choose another name)")
-    controls = list(plant.input_labels)
-    sides = [(f"plant {plant.name!r} state", [str(s) for s in plant.state_labels]),
-             (f"plant {plant.name!r} input", controls),
-             (f"plant {plant.name!r} output", list(plant.output_labels)),
-             (f"controller {ctrl_name!r} reference input", list(ref_labels)),
-             (f"controller {ctrl_name!r} output", list(ctrl_outputs)[len(controls):])]
-    seen = {}
-    for side, labels in sides:
-        for lab in labels:
-            other = seen.get(lab)
-            if other is not None and other != side and not (      # its outputs = its states
-                    other == sides[0][0] and side == sides[2][0]):
-                raise ValueError(
-                    f"signals: {side} {lab!r} clashes with {other} {lab!r}; python-control "
-                    "would connect them by name (rename one: the plant's labels, the "
-                    "controller's name or ref=...)")
-            seen.setdefault(lab, side)
+def _resolved_pairing(law):
+    """The pairing a law resolved (a tuple), so that a rebuilt controller keeps it."""
+    return tuple(int(i) for i in law.pairing)
 
 
 class NeuralSMCController(ct.NonlinearIOSystem):
@@ -293,35 +212,8 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                  u_max=None, anti_windup="freeze", diagnostics=True, ref=None,
                  name="nsmc", modification="sigma", adapt_input=False, dt=0, order=None,
                  Lambda=None):
-        if not isinstance(plant, ct.NonlinearIOSystem):
-            raise TypeError(f"plant: expected a control.NonlinearIOSystem; received "
-                            f"{type(plant).__name__}")
-        order = check_order(getattr(plant, "order", 1) if order is None else order, Lambda)
-        n = plant.ninputs
-        if order == 1 and not (plant.nstates == n and plant.noutputs == n and n >= 1):
-            raise ValueError(
-                "plant: expected a square full-state plant (n states, n inputs, "
-                f"n outputs = states); received {plant.nstates} states, "
-                f"{plant.ninputs} inputs, {plant.noutputs} outputs")
-        if order == 2 and not (plant.nstates == 2 * n and plant.noutputs == 2 * n and n >= 1):
-            raise ValueError(
-                "plant: expected a mechanical plant (2 n states q, qdot, n inputs, "
-                f"outputs = states); received {plant.nstates} states, {plant.ninputs} "
-                f"inputs, {plant.noutputs} outputs (as many inputs as positions are needed)")
-        check_plant_outputs_are_states(plant)
-        if ref is None:
-            ref = "xd" if order == 1 else "qd"
-        if G_lower is None or G_upper is None:
-            raise ValueError("G_lower, G_upper: known bounds on G are required "
-                             "(the sliding gains and the bounded estimates need them)")
-        if not isinstance(name, str) or not name.isidentifier():
-            raise ValueError(f"name: expected an identifier-like string; received {name!r}")
-        if not isinstance(ref, str) or not ref.isidentifier():
-            raise ValueError(f"ref: expected an identifier-like string; received {ref!r}")
-        prefix = name + "_"
-        dt = sample_period(dt, "dt")
-        check_timebase(plant, dt, "dt")
-        u_max = _check_u_max(u_max, n)
+        order, n, ref, prefix, dt, u_max = check_block_arguments(
+            plant, G_lower, G_upper, name, ref, dt, u_max, order, Lambda)
         if anti_windup not in ANTI_WINDUP_RULES:
             raise ValueError(f"anti_windup: expected one of {ANTI_WINDUP_RULES}; "
                              f"received {anti_windup!r}")
@@ -433,45 +325,11 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         states are found by their labels (``<name>_eta[0]``, ...), so any
         loop python-control or :func:`fused_closed_loop` made works.
         """
-        if isinstance(X, ct.TimeResponseData):
-            if sys is not None:
-                raise TypeError("sys: not needed with a response (its state labels say where "
-                                "the controller's states are)")
-            labels, X = list(X.state_labels), np.asarray(X.states)
-        elif sys is None:
-            raise TypeError("sys: expected the system whose state X is (controller_state(X, "
-                            "sys)), or pass a response alone (controller_state(resp))")
-        else:
-            labels = list(getattr(sys, "state_labels", None) or [])
-            X = real_array(X, "X", f"a state of {getattr(sys, 'name', 'sys')!r}")
-            if X.ndim not in (1, 2) or X.shape[0] != len(labels):
-                raise ValueError(f"X: expected shape ({len(labels)},) or ({len(labels)}, T) "
-                                 f"(a state of {sys.name!r}); received shape {X.shape}")
-        delim = ct.config.defaults["iosys.state_name_delim"]
-        mine = [f"{self.name}{delim}{lab}" for lab in self.state_labels]
-        try:
-            start = labels.index(mine[0])
-        except ValueError:
-            raise ValueError(f"X: no states of controller {self.name!r} in this system or "
-                             f"response (looked for {mine[0]!r})") from None
-        if labels[start:start + len(mine)] != mine:
-            raise ValueError(f"X: the states of controller {self.name!r} are not in order "
-                             "in this system")
-        return X[start:start + len(mine)]
+        return block_state.controller_state(self, X, sys)
 
     def _own_state(self, xc, argname="xc"):
         """``xc`` checked as this controller's state (nstates,) or (nstates, T), or a response."""
-        if isinstance(xc, ct.TimeResponseData):
-            return self.controller_state(xc)
-        arr = real_array(xc, argname, "the controller's state (numbers)")
-        if arr.ndim not in (1, 2) or arr.shape[0] != self.nstates:
-            hint = (" (a closed loop's state? use ctrl.controller_state(X, clsys), or pass "
-                    "the response)" if arr.ndim in (1, 2) and arr.shape[0] > self.nstates
-                    else "")
-            raise ValueError(f"{argname}: expected the controller's state, shape "
-                             f"({self.nstates},) or ({self.nstates}, T); received shape "
-                             f"{arr.shape}{hint}")
-        return arr
+        return block_state.own_state(self, xc, argname)
 
     def weights(self, name, xc):
         """Weights of network ``name`` in controller state(s) ``xc``.
@@ -493,8 +351,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         ``.npz`` file (numpy's format; ``np.load`` reads it back). See
         :func:`~adaptive_nn_control.law.weights_io.export_weights`.
         """
-        from .weights_io import export_weights
-        return export_weights(self, xc, path)
+        return weights_io.export_weights(self, xc, path)
 
     def with_weights(self, weights, name=None):
         """A controller like this one that starts from saved weights and psi.
@@ -505,8 +362,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         (theta0, psi0), which are also the targets of the sigma-leakage.
         See :func:`~adaptive_nn_control.law.weights_io.with_weights`.
         """
-        from .weights_io import with_weights
-        return with_weights(self, weights, name)
+        return weights_io.with_weights(self, weights, name)
 
     def networks_with_weights(self, xc):
         """``(f_nets, G_nets)`` like this controller's, with the weights of ``xc`` as priors.
@@ -515,26 +371,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
         memory), or to build a controller from offline-fitted weights.
         ``xc`` may also be a weight vector alone (length ``law.n_theta``).
         """
-        law = self.law
-        if not isinstance(xc, ct.TimeResponseData) and np.shape(xc) == (law.n_theta,):
-            theta = real_array(xc, "xc", "a weight vector (numbers)")
-        else:
-            xc = self._own_state(xc)
-            if xc.ndim != 1:
-                raise ValueError(f"xc: expected one state ({self.nstates},) or a weight "
-                                 f"vector ({law.n_theta},); received shape {xc.shape} (take "
-                                 "one column, e.g. the last: xc[:, -1])")
-            theta = xc[law.sl_theta]
-        n = self._n
-        f_nets = [[] for _ in range(n)]
-        G_nets = [[[] for _ in range(n)] for _ in range(n)]
-        for d in law.networks:
-            net = d["network"].with_(theta0=theta[d["theta"]], name=d["name"])
-            if d["channel"] == 0:
-                f_nets[d["row"]].append(net)
-            else:
-                G_nets[d["row"]][d["channel"] - 1].append(net)
-        return f_nets, G_nets
+        return block_state.networks_with_weights(self, xc)
 
     def network_output(self, name, z, xc=None):
         """Output of network ``name`` at its input point(s) z, with weights from xc.
@@ -567,178 +404,3 @@ class NeuralSMCController(ct.NonlinearIOSystem):
             raise KeyError(f"no controller parameter {key!r}; known: "
                            f"{sorted(k[len(self.law.prefix):] for k in self.params)}")
         return full
-
-
-def _check_plant_for_builder(plant):
-    if not isinstance(plant, ct.NonlinearIOSystem):
-        raise TypeError(f"plant: expected a control.NonlinearIOSystem; received "
-                        f"{type(plant).__name__}")
-
-
-def create_neural_smc_iosystem(plant, f_nets=None, G_nets=None, G_lower=None,
-                               G_upper=None, *, name="nsmc", clsys_name=None, **kwargs):
-    """Build the neural sliding-mode controller and its closed loop with ``plant``.
-
-    In the manner of :func:`control.create_statefbk_iosystem`: returns the
-    controller block and a ready closed loop, connected by signal name.
-
-    Parameters
-    ----------
-    plant : NonlinearIOSystem
-        Full-state, square plant.
-    f_nets, G_nets, G_lower, G_upper, **kwargs
-        As for :class:`NeuralSMCController`.
-    name : str
-        Controller name (and params prefix).
-    clsys_name : str, optional
-        Name of the closed loop.
-
-    Returns
-    -------
-    ctrl : NeuralSMCController
-    clsys : InterconnectedSystem
-        Inputs: ``xd[i]`` then ``xd_dot[i]``. Outputs: the plant's outputs,
-        then the controller's (``u[k]`` and the diagnostics). States: the
-        plant's, then the controller's (see :func:`closed_loop_initial_state`).
-
-    Examples
-    --------
-    >>> import numpy as np, control as ct
-    >>> from adaptive_nn_control import control_affine_plant, create_neural_smc_iosystem
-    >>> plant = control_affine_plant(lambda x: -x, lambda x: np.eye(1), n=1)
-    >>> ctrl, clsys = create_neural_smc_iosystem(plant, G_lower=[[0.5]], G_upper=[[2.0]])
-    >>> clsys.input_labels
-    ['xd[0]', 'xd_dot[0]']
-    """
-    _check_plant_for_builder(plant)
-    ctrl = NeuralSMCController(plant, f_nets, G_nets, G_lower, G_upper, name=name, **kwargs)
-    return ctrl, closed_loop(plant, ctrl, name=clsys_name)
-
-
-def _resolved_pairing(law):
-    """The pairing a law resolved (a tuple), so that a rebuilt controller keeps it."""
-    return tuple(int(i) for i in law.pairing)
-
-
-def closed_loop(plant, ctrl, name=None):
-    """Connect ``plant`` and a controller block by signal name.
-
-    ``ctrl`` is a :class:`NeuralSMCController` or any block with the same
-    signals (the plant's outputs, ``xd[i]`` and ``xd_dot[i]`` in, or for a
-    mechanical plant ``qd[i]``, ``qd_dot[i]`` and ``qd_ddot[i]``; the plant's
-    input labels first out), such as the baselines.
-
-    Inputs of the result: ``xd[i]`` then ``xd_dot[i]``; outputs: the plant's
-    outputs then the controller's.
-    """
-    _check_plant_for_builder(plant)
-    if not isinstance(ctrl, ct.NonlinearIOSystem):
-        raise TypeError(f"ctrl: expected a NeuralSMCController or another control block; "
-                        f"received {type(ctrl).__name__}")
-    if isinstance(ctrl, NeuralSMCController):
-        if (list(plant.output_labels) != ctrl.plant_outputs
-                or list(plant.input_labels) != ctrl.control_labels):
-            raise ValueError(
-                "plant: its signal labels differ from those the controller was built for "
-                f"({ctrl.plant_outputs} -> {ctrl.control_labels}); received "
-                f"{list(plant.output_labels)} -> {list(plant.input_labels)}")
-        refs = ctrl.external_labels
-    else:
-        n = plant.ninputs
-        if getattr(plant, "order", 1) == 2:          # a mechanical plant's reference
-            refs = ([f"qd[{i}]" for i in range(n)] + [f"qd_dot[{i}]" for i in range(n)]
-                    + [f"qd_ddot[{i}]" for i in range(n)])
-        else:
-            refs = [f"xd[{i}]" for i in range(n)] + [f"xd_dot[{i}]" for i in range(n)]
-        check_plant_outputs_are_states(plant)
-        check_signal_clashes(plant, ctrl.name, ctrl.output_labels, refs)
-        # python-control connects by name and only warns of what is left unconnected: a
-        # block built on a model with other labels would leave the plant undriven (u = 0)
-        undriven = [lab for lab in plant.input_labels if lab not in ctrl.output_labels]
-        stray = [lab for lab in ctrl.input_labels
-                 if lab not in plant.output_labels and lab not in refs]
-        if undriven or stray:
-            raise ValueError(
-                f"ctrl: expected a block whose outputs drive plant {plant.name!r}'s inputs "
-                f"{list(plant.input_labels)} and whose inputs are its outputs and the "
-                f"references {refs}; {ctrl.name!r} "
-                + (f"has no output {undriven}" if undriven else "")
-                + (" and " if undriven and stray else "")
-                + (f"has inputs {stray} that nothing drives" if stray else "")
-                + " (build it on a model with the plant's signal labels)")
-    check_timebase(plant, ctrl.dt, "ctrl", block=ctrl.name)
-    outs = list(plant.output_labels) + list(ctrl.output_labels)
-    return ct.interconnect([plant, ctrl], inplist=refs, inputs=refs,
-                           outlist=outs, outputs=outs,
-                           name=name or f"{ctrl.name}_loop")
-
-
-def closed_loop_initial_state(clsys, plant_x0, params=None):
-    """Initial state of a closed loop: the plant's x0 and every controller's priors.
-
-    Parameters
-    ----------
-    clsys : InterconnectedSystem
-        A closed loop containing one plant-like block (the only block with
-        states that is not a :class:`NeuralSMCController`) and any number of
-        neural controllers.
-    plant_x0 : array_like
-        Initial state of the plant.
-    params : dict, optional
-        Parameter overrides (e.g. ``{'nsmc_psi0': 0.1}``), applied to the
-        controllers' initial psi.
-
-    Returns
-    -------
-    X0 : ndarray, shape (clsys.nstates,)
-    """
-    if not hasattr(clsys, "syslist"):
-        raise TypeError("clsys: expected an interconnected system (from ct.interconnect "
-                        f"or create_neural_smc_iosystem); received {type(clsys).__name__}")
-    parts = []
-    plant_done = False
-    try:
-        x0 = np.atleast_1d(np.asarray(plant_x0, dtype=float))
-    except (TypeError, ValueError):
-        raise TypeError(f"plant_x0: expected the plant's initial state (numbers); received "
-                        f"{plant_x0!r}") from None
-    for sys in clsys.syslist:
-        if isinstance(sys, NeuralSMCController):
-            parts.append(sys.initial_state(params))
-        elif sys.nstates == 0:
-            continue
-        else:
-            if plant_done:
-                raise ValueError("clsys: more than one block with states besides the "
-                                 "neural controllers; build X0 by hand")
-            if x0.shape != (sys.nstates,):
-                raise ValueError(f"plant_x0: expected shape ({sys.nstates},) for block "
-                                 f"{sys.name!r}; received {x0.shape}")
-            if not np.all(np.isfinite(x0)):
-                raise ValueError(f"plant_x0: expected finite values; received {x0.tolist()}")
-            parts.append(x0)
-            plant_done = True
-    if not plant_done:
-        raise ValueError("clsys: found no plant block with states")
-    for sys in clsys.syslist:
-        if isinstance(sys, NeuralSMCController) and sys.plant.nstates == x0.size:
-            check_in_domain(sys, x0, "plant_x0")
-    return np.concatenate(parts)
-
-
-def check_in_domain(ctrl, x, argname="x0"):
-    """Raise ``ValueError`` if plant state ``x`` lies outside ``ctrl``'s networks' domains.
-
-    The networks are local: outside their bases' domain they have nothing
-    learned and no guarantee, so a run must start inside it.
-    """
-    law = ctrl.law
-    x = real_vector(x, law.nx, argname, "a plant state", "one value per plant state")
-    bad = np.flatnonzero((x < law.domain_lower) | (x > law.domain_upper))
-    if bad.size:
-        i = int(bad[0])
-        raise ValueError(
-            f"{argname}: the initial state lies outside the networks' domain in state "
-            f"{ctrl.plant_outputs[i]!r}: expected a value in [{law.domain_lower[i]:g}, "
-            f"{law.domain_upper[i]:g}], received {x[i]:g}; the local networks have "
-            "learned nothing there (widen the bases' domain or start inside it)")

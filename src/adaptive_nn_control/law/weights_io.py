@@ -26,8 +26,9 @@ _TUNABLES = ("c", "k", "eps", "sigma", "gamma_psi", "delta")
 
 
 def _check_ctrl(ctrl):
-    from .controller import NeuralSMCController
-    if not isinstance(ctrl, NeuralSMCController):
+    # duck-typed (this module does not import the controller, which imports it): a
+    # NeuralSMCController is what keeps what it was built from, to be built again
+    if not hasattr(ctrl, "_construction"):
         raise TypeError(f"ctrl: expected a NeuralSMCController; received "
                         f"{type(ctrl).__name__}")
     return ctrl
@@ -139,14 +140,13 @@ def with_weights(ctrl, weights, name=None):
     -------
     NeuralSMCController
     """
-    from .controller import NeuralSMCController
     _check_ctrl(ctrl)
     theta, psi = _checked(ctrl, _load(weights))
     f_nets, G_nets = ctrl.networks_with_weights(theta)
     tunables = {key: ctrl.params[ctrl.param(key)]
                 for key in _TUNABLES + (("Lambda",) if ctrl.order == 2 else ())}
-    new = NeuralSMCController(ctrl.plant, f_nets, G_nets, **ctrl._construction, **tunables,
-                              psi0=psi, name=ctrl.name if name is None else name)
+    new = type(ctrl)(ctrl.plant, f_nets, G_nets, **ctrl._construction, **tunables,
+                     psi0=psi, name=ctrl.name if name is None else name)
     # the rates and leakages too, as they are now in ctrl's params (the networks carry
     # the defaults)
     old, pre = ctrl.law.prefix, new.law.prefix

@@ -1,7 +1,7 @@
 """Plant blocks: control-affine plants ``xdot = f(x) + G(x) u``, the paper's and the demo plants."""
 
 from .affine import ControlAffinePlant, control_affine_plant
-from .demo._models import (RIGID_BODY_DOMAIN, SHORT_PERIOD_DOMAIN, rigid_body_bounds, rigid_body_plant,
+from .demo import (RIGID_BODY_DOMAIN, SHORT_PERIOD_DOMAIN, rigid_body_bounds, rigid_body_plant,
                    short_period_bounds, short_period_plant)
 from .paper import PAPER_A, paper_plant
 

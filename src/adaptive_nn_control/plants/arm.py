@@ -39,7 +39,7 @@ import numpy as np
 
 from .._checks import real_array, real_scalar
 from ._portable import Portable
-from .demo._models import widen_bounds
+from .demo import widen_bounds
 from .mechanical import mechanical_plant
 
 __all__ = ["TWO_LINK_ARM", "TWO_LINK_ARM_DOMAIN", "arm_inertia", "two_link_arm",

@@ -13,7 +13,8 @@ inputs, outputs and params.
 import control as ct
 import numpy as np
 
-from ..law.controller import NeuralSMCController, check_plant_outputs_are_states
+from ..law.block_checks import check_plant_outputs_are_states
+from ..law.controller import NeuralSMCController
 
 __all__ = ["fused_closed_loop", "FusedClosedLoop"]
 

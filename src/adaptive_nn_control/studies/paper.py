@@ -8,12 +8,13 @@ import numpy as np
 
 from .._checks import real_array, sample_period
 from ..bases import Basis, MultiResolutionRBF
-from ..law.controller import (NeuralSMCController, check_in_domain, closed_loop,
-                         closed_loop_initial_state)
+from ..law.controller import NeuralSMCController
+from ..law.loops import check_in_domain, closed_loop, closed_loop_initial_state
 from ..law.networks import Network
 from ..plants import paper_plant
+from ..sim.budget import MAX_GRID_POINTS
 from ..sim.sampled_plant import sampled_plant
-from ..plants.demo._models import widen_bounds
+from ..plants.demo import widen_bounds
 from ..sim.simulate import DEFAULT_SOLVER, simulate
 
 __all__ = ["PaperExample", "paper_bounds", "paper_controller", "paper_example",
@@ -288,7 +289,6 @@ class PaperExample:
 
 def _check_grid(T, dt, argname):
     """A grid of at most a study's points (``T / dt + 1``), refused before it is allocated."""
-    from ..evaluation.effort_matched import MAX_GRID_POINTS      # the studies' rule (effort imports this module)
     if T / dt + 1 > MAX_GRID_POINTS:
         raise ValueError(f"{argname}: expected a grid of at most {MAX_GRID_POINTS} points "
                          f"over T = {T:g} s; received {argname} = {dt:g} ({T / dt + 1:.3g} "

@@ -1,46 +1,17 @@
 """The paper's example as a sweep scenario (for :func:`~adaptive_nn_control.run_sweep`)."""
 
-import math
 import numbers
 
 import numpy as np
 
 from ..plants import PAPER_A, paper_plant
 from ..sim import DEFAULT_SOLVER, fused_closed_loop, simulate
-from ..sim.sweep import _describe
+from ..sim._sweep_params import _describe
+from ..sim.budget import evaluation_budget
 from ..evaluation.metrics.tracking import tracking_metrics
 from .paper import paper_controller, paper_reference
 
 __all__ = ["paper_scenario", "evaluation_budget"]
-
-#: Default budget of right-hand-side evaluations per simulated second. The
-#: paper's example needs about 340 per second over 60 s (20 276 in all) and
-#: 230 with a 70% loss of control effectiveness (``G_scale=0.3``, 10 s), so
-#: this leaves a healthy run 50 times its need; a diverging one (e.g.
-#: ``G_scale=-1``, whose steps shrink to nothing within 0.2 s) spends it in
-#: about a second on the compiled engine instead of running for minutes.
-EVALUATIONS_PER_SECOND = 20_000
-
-#: Floor of the default budget, for short horizons.
-MIN_EVALUATIONS = 100_000
-
-
-def evaluation_budget(T, max_evaluations="auto"):
-    """The budget of right-hand-side evaluations for a run of ``T`` simulated seconds.
-
-    ``"auto"``: ``max(MIN_EVALUATIONS, EVALUATIONS_PER_SECOND * T)``
-    (:data:`EVALUATIONS_PER_SECOND`, :data:`MIN_EVALUATIONS`); None: no
-    budget; an integer >= 1: itself.
-    """
-    if isinstance(max_evaluations, str) and max_evaluations == "auto":
-        return max(MIN_EVALUATIONS, int(math.ceil(EVALUATIONS_PER_SECOND * T)))
-    if max_evaluations is None:
-        return None
-    if isinstance(max_evaluations, (bool, np.bool_)) or not isinstance(
-            max_evaluations, numbers.Integral) or max_evaluations < 1:
-        raise ValueError(f"max_evaluations: expected 'auto', None or an integer >= 1; "
-                         f"received {_describe(max_evaluations)}")
-    return int(max_evaluations)
 
 
 def _factor(value, name):
@@ -95,8 +66,9 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
         A budget of right-hand-side evaluations: a run that needs more
         raises :class:`~adaptive_nn_control.SimulationError` (an error row
         in a sweep) instead of running on. 'auto' (default): 20 000 per
-        simulated second, at least 100 000 (:func:`evaluation_budget`),
-        50 times what the paper's example needs, so that a diverging run
+        simulated second, at least 100 000
+        (:func:`~adaptive_nn_control.sim.budget.evaluation_budget`), 50
+        times what the paper's example needs, so that a diverging run
         such as ``G_scale=-1`` fails in about a second; None: no budget.
     **params
         Controller tunables, as in ``ct.input_output_response(..., params=...)``:

@@ -9,36 +9,28 @@ fixed, the smooth variant) and, as controls, with the networks frozen; it
 records per window the share and what sets it
 (:func:`~adaptive_nn_control.studies.share.case_measures`).
 :func:`sliding_share_markdown` renders the paragraph of docs/paper_example.md from the
-committed result::
+committed result. The command that runs it and writes the result is
+:mod:`~adaptive_nn_control.commands.sliding_share`::
 
-    python -m adaptive_nn_control.studies.sliding_share --json docs/results/sliding_share.json
+    python -m adaptive_nn_control.commands.sliding_share --json docs/results/sliding_share.json
 
 The share and its trend are defined in :mod:`~adaptive_nn_control.studies.share`.
 """
 
-import argparse
-import json
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .._checks import real_scalar
-from ..law.controller import closed_loop_initial_state
+from .._checks import final_time, real_scalar
+from ..law.loops import closed_loop_initial_state
 from ..sim.simulate import SimulationError, simulate
-from ..commands import readme as _readme
-from ..commands.output import atomic_write_text, check_final_time, check_output_file
 from .paper import paper_example
 from ..evaluation.share import DEFINITION, FLAT_BAND, PAPER_CLAIM, TREND_VERB, WINDOW, case_measures, trend
 
-__all__ = ["Case", "CASES", "FAST_CASES", "RESULT", "README_START", "README_END", "run_study",
-           "sliding_share_markdown", "update_readme", "main"]
+__all__ = ["Case", "CASES", "FAST_CASES", "RESULT", "run_study", "sliding_share_markdown"]
 
 #: The committed full run of the study.
 RESULT = "docs/results/sliding_share.json"
-
-#: The markers of the text written by :func:`update_readme`.
-README_START = _readme.start_marker("sliding-mode share")
-README_END = _readme.end_marker("sliding-mode share")
 
 #: Budget of right-hand-side evaluations per simulated second of each case: the
 #: cases that drive psi hard (every channel leaking in 10 s) chatter, and need tens
@@ -209,7 +201,7 @@ def run_study(fast=False, T=60.0, echo=print):
         raise TypeError(f"fast: expected True or False; received {fast!r}")
     if echo is not None and not callable(echo):
         raise TypeError(f"echo: expected a callable (e.g. print) or None; received {echo!r}")
-    T = check_final_time(T)
+    T = final_time(T)
     if T <= WINDOW:
         raise ValueError(f"T: expected a final time above one window ({WINDOW:g} s), so that "
                          f"the share can change between windows; received {T!r}")
@@ -339,44 +331,3 @@ def sliding_share_markdown(result):
            "|---|---|---|---|---|---|---|---|---|"]
     out += [_row(c) for c in result["cases"]]
     return "\n".join(out) + "\n"
-
-
-def update_readme(readme, result):
-    """``readme``'s text with :func:`sliding_share_markdown` between the markers."""
-    _readme.check_markers(readme, "sliding-mode share")
-    return _readme.replace_block(readme, "sliding-mode share", sliding_share_markdown(result))
-
-
-def main(argv=None):
-    """The command ``python -m adaptive_nn_control.studies.sliding_share``.
-
-    ``--fast``: only :data:`FAST_CASES`; ``--json FILE``: write the result
-    (checked before the runs); ``--markdown``: print that text;
-    ``--readme``: run nothing, rewrite the generated blocks
-    from :data:`RESULT`.
-    """
-    parser = argparse.ArgumentParser(prog="python -m adaptive_nn_control.studies.sliding_share")
-    parser.add_argument("--fast", action="store_true", help=f"only the cases {FAST_CASES}")
-    parser.add_argument("--json", metavar="FILE", help="write the result as JSON")
-    parser.add_argument("--markdown", action="store_true",
-                        help="print the paragraph of docs/paper_example.mds and table")
-    parser.add_argument("--readme", action="store_true",
-                        help=f"run nothing: rewrite the generated text from {RESULT}")
-    args = parser.parse_args(argv)
-    if args.readme:
-        files = _readme.update(".")            # docs/paper_example.md, the README's headline
-        print(f"wrote the generated blocks of {', '.join(files)}")
-        return 0
-    if args.json:                                # before the runs, not after
-        check_output_file(args.json, "--json")
-    result = run_study(fast=args.fast)
-    if args.json:
-        atomic_write_text(args.json, json.dumps(result, indent=1) + "\n")
-        print(f"wrote {args.json}")
-    if args.markdown:
-        print(sliding_share_markdown(result))
-    return 0
-
-
-if __name__ == "__main__":                       # pragma: no cover
-    raise SystemExit(main())

@@ -23,10 +23,10 @@ from ...law.networks import Network
 from ...bases import HatBasis, TensorProductBasis
 from ...plants.arm import TWO_LINK_ARM, two_link_arm, two_link_arm_bounds
 from ...baselines.lqr import lqr_baseline
-from ...evaluation.compare import ControllerSpec, Scenario
+from ...evaluation.specs import ControllerSpec, Scenario
 from ...baselines.computed_torque import computed_torque_baseline
 from ...evaluation.effort_matched import Study
-from ...signals.filters import Sinusoid
+from ...signals.analytic import Sinusoid
 from .common import LEVELS, LQR_SOLVER, QUICK_LEVELS, KNOB_LQR, KNOB_NEURAL, LQRBuild, \
     NeuralBuild, effectiveness_loss
 

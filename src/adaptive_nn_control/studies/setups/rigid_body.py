@@ -26,14 +26,14 @@ from ...bases import HatBasis, TensorProductBasis
 from ...law.networks import Network
 from ...law.controller import NeuralSMCController
 from ...plants import RIGID_BODY_DOMAIN, rigid_body_bounds, rigid_body_plant
-from ...plants.demo._models import WIE_INERTIA
+from ...plants.demo import WIE_INERTIA
 from ...evaluation.effort_matched import Study
 from ..paper import _check_rate
 from ..._checks import real_array, real_scalar
 from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pair,
                      _check_fraction, _check_lqr_weights, _check_neural_kwargs,
                      check_study_plant, study_controllers, study_scenarios)
-from ...signals.filters import Sinusoid
+from ...signals.analytic import Sinusoid
 
 __all__ = ["RIGID_BODY_MISMATCH", "RIGID_BODY_NEURAL", "RIGID_BODY_LQR",
            "RIGID_BODY_REFERENCE", "RIGID_BODY_WIDE_REFERENCE", "rigid_body_controller",

@@ -26,7 +26,7 @@ from ...bases import HatBasis
 from ...law.controller import NeuralSMCController
 from ...law.networks import Network
 from ...plants import SHORT_PERIOD_DOMAIN, short_period_bounds, short_period_plant
-from ...plants.demo._models import SHORT_PERIOD_DEFAULTS
+from ...plants.demo import SHORT_PERIOD_DEFAULTS
 from ...evaluation.effort_matched import Study
 from ..paper import _check_rate
 from ..._checks import real_scalar, real_vector
@@ -34,7 +34,7 @@ from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pai
                      _check_fraction, _check_lqr_weights, _check_neural_kwargs,
                      check_study_plant, sched_points_1d, study_controllers,
                      study_scenarios)
-from ...signals.filters import Sinusoid
+from ...signals.analytic import Sinusoid
 
 __all__ = ["SHORT_PERIOD_MISMATCH", "SHORT_PERIOD_NEURAL", "SHORT_PERIOD_LQR",
            "SHORT_PERIOD_TRIM", "SHORT_PERIOD_REFERENCE", "SHORT_PERIOD_WIDE_REFERENCE",

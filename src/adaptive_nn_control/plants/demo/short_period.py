@@ -1,45 +1,21 @@
-r"""Demo plants with literature defaults, in the style of ControlSystems.jl ``demo_systems``.
+"""The aircraft short-period plant: angle of attack and pitch rate, two pitch effectors.
 
-Two square control-affine plants ``xdot = f(x) + G(x) u``, each with a
-function giving documented elementwise bounds on ``G`` over a stated domain
-(the input of :func:`adaptive_nn_control.law.gains.find_pairing`):
-
-- :func:`short_period_plant` / :func:`short_period_bounds`: a 2-state
-  aircraft short-period model (angle of attack, pitch rate) with lift loss,
-  a stall pitch-up break and two pitch effectors (elevator, canard) whose
-  effectiveness falls off past the stall. Domain :data:`SHORT_PERIOD_DOMAIN`.
-- :func:`rigid_body_plant` / :func:`rigid_body_bounds`: rigid-body angular
-  rates (Euler's equations) with a full inertia matrix, torques as inputs.
-  Domain :data:`RIGID_BODY_DOMAIN`.
-
-Keyword arguments carry the literature defaults; bad values raise
-:class:`ValueError` naming the argument.
+:func:`short_period_plant` (lift loss, a stall pitch-up break, elevator and
+canard whose effectiveness falls off past the stall) and
+:func:`short_period_bounds` (documented elementwise bounds on G over
+:data:`SHORT_PERIOD_DOMAIN`, the input of
+:func:`~adaptive_nn_control.law.gains.find_pairing`).
 """
 
 import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.special import expit
 
-from ..._checks import real_array, real_scalar
 from ..affine import control_affine_plant
+from ._common import (_check_domain, _check_margin, _coeffs, _finite, _fraction, _readonly,
+                      widen_bounds)
 
-__all__ = [
-    "RIGID_BODY_DOMAIN",
-    "SHORT_PERIOD_DEFAULTS",
-    "SHORT_PERIOD_DOMAIN",
-    "WIE_INERTIA",
-    "rigid_body_bounds",
-    "rigid_body_plant",
-    "short_period_bounds",
-    "short_period_plant",
-    "widen_bounds",
-]
-
-
-def _readonly(a):
-    a = np.array(a, dtype=float)
-    a.flags.writeable = False
-    return a
+__all__ = ["SHORT_PERIOD_DEFAULTS", "SHORT_PERIOD_DOMAIN", "short_period_bounds", "short_period_plant"]
 
 
 #: Domain of :func:`short_period_plant`, ``(lower, upper)`` for
@@ -47,77 +23,6 @@ def _readonly(a):
 #: 23 deg, through the stall at 0.25 rad), q in [-1, 1] rad/s.
 SHORT_PERIOD_DOMAIN = (_readonly([-0.2, -1.0]), _readonly([0.4, 1.0]))
 
-#: Domain of :func:`rigid_body_plant`, ``(lower, upper)`` for
-#: ``(p, q, r)`` in rad/s: every body rate in [-1, 1] rad/s.
-RIGID_BODY_DOMAIN = (_readonly([-1.0, -1.0, -1.0]), _readonly([1.0, 1.0, 1.0]))
-
-#: Spacecraft inertia matrix [kg m^2] of Wie, Weiss and Arapostathis (1989),
-#: with products of inertia; see :func:`rigid_body_plant`.
-WIE_INERTIA = _readonly([[1200.0, 100.0, -200.0],
-                         [100.0, 2200.0, 300.0],
-                         [-200.0, 300.0, 3100.0]])
-
-
-# -- validation helpers ------------------------------------------------------
-
-def _finite(value, name):
-    return real_scalar(value, name, "a finite number")
-
-
-def _coeffs(value, name, size):
-    c = real_array(value, name, f"{size} finite numbers")
-    if c.shape != (size,) or not np.all(np.isfinite(c)):
-        raise ValueError(f"{name}: expected {size} finite numbers; received {value!r}")
-    return c
-
-
-def _fraction(value, name):
-    v = _finite(value, name)
-    if not 0.0 <= v < 1.0:
-        raise ValueError(f"{name}: expected 0 <= {name} < 1; received {value!r}")
-    return v
-
-
-def _check_margin(margin):
-    return _fraction(margin, "margin")
-
-
-def _check_domain(domain, n, name="domain"):
-    try:
-        lo, hi = domain
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected (lower, upper) arrays of length {n}; "
-                         f"received {domain!r}") from None
-    lo = real_array(lo, name, f"(lower, upper) arrays of length {n}").reshape(-1)
-    hi = real_array(hi, name, f"(lower, upper) arrays of length {n}").reshape(-1)
-    if lo.shape != (n,) or hi.shape != (n,):
-        raise ValueError(f"{name}: expected (lower, upper) arrays of length {n}; "
-                         f"received shapes {lo.shape} and {hi.shape}")
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
-        raise ValueError(f"{name}: expected finite lower < upper; received "
-                         f"lower={lo.tolist()}, upper={hi.tolist()}")
-    return lo, hi
-
-
-def widen_bounds(gmin, gmax, margin):
-    """Bounds that contain each entry's range ``[gmin, gmax]``, widened outwards.
-
-    ``lower = gmin - m_lo |gmin|`` and ``upper = gmax + m_hi |gmax|``, with
-    ``margin = m`` (both sides) or a pair ``(m_lo, m_hi)``: each side moves
-    away from the range by its margin times its own magnitude, whatever the
-    signs (so a negative entry's interval widens too, and a range that
-    contains 0 keeps it inside).
-
-    >>> L, U = widen_bounds(np.array([-2.0, 1.0]), np.array([-1.0, 3.0]), 0.5)
-    >>> L.tolist(), U.tolist()
-    ([-3.0, 0.5], [-0.5, 4.5])
-    """
-    m_lo, m_hi = (margin, margin) if np.ndim(margin) == 0 else margin
-    gmin, gmax = np.asarray(gmin, dtype=float), np.asarray(gmax, dtype=float)
-    return gmin - m_lo * np.abs(gmin), gmax + m_hi * np.abs(gmax)
-
-
-# -- short-period aircraft model ---------------------------------------------
 
 #: Defaults of :func:`short_period_plant` (see its docstring for sources).
 SHORT_PERIOD_DEFAULTS = {
@@ -423,163 +328,3 @@ def _refined_extremum(g, grid, sign):
     res = minimize_scalar(lambda s: sign * float(g(s)), bounds=(a, b), method="bounded",
                           options={"xatol": 1e-13})
     return sign * min(vals[i], res.fun)
-
-
-# -- rigid body ----------------------------------------------------------------
-
-def _check_inertia(J):
-    try:
-        Jm = np.array(J, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"J: expected a 3 x 3 symmetric positive definite matrix; "
-                         f"received {J!r}") from None
-    if Jm.shape != (3, 3) or not np.all(np.isfinite(Jm)):
-        raise ValueError(f"J: expected a finite 3 x 3 matrix; received shape {Jm.shape}")
-    if not np.allclose(Jm, Jm.T, rtol=0.0, atol=1e-12 * np.max(np.abs(Jm))):
-        raise ValueError(f"J: expected a symmetric matrix; received {Jm.tolist()}")
-    Jm = 0.5 * (Jm + Jm.T)
-    lam = np.linalg.eigvalsh(Jm)
-    if lam[0] <= 0:
-        raise ValueError(f"J: expected a positive definite matrix; its eigenvalues are "
-                         f"{lam.tolist()}")
-    # principal moments of a real rigid body obey the triangle inequality
-    if lam[0] + lam[1] < lam[2] * (1 - 1e-12):
-        raise ValueError(f"J: principal moments {lam.tolist()} violate the triangle "
-                         "inequality J1 + J2 >= J3 of a rigid body")
-    return Jm
-
-
-def rigid_body_plant(J=WIE_INERTIA, *, name="rigid_body"):
-    r"""Rigid-body angular rates with torque inputs (Euler's equations).
-
-    .. math::
-        \dot\omega = J^{-1}\left(-\omega \times J\omega + \tau\right), \qquad
-        \tau = u,
-
-    so ``f(omega) = -J^-1 (omega x J omega)`` (gyroscopic coupling, quadratic
-    in omega) and ``G = J^-1``, constant. With ``u = 0`` the kinetic energy
-    ``0.5 omega^T J omega`` and the body angular momentum magnitude
-    ``|J omega|`` are conserved.
-
-    Parameters
-    ----------
-    J : array_like, shape (3, 3)
-        Inertia matrix about the centre of mass in body axes [kg m^2]:
-        symmetric, positive definite, principal moments obeying the triangle
-        inequality. Default :data:`WIE_INERTIA`,
-        ``[[1200, 100, -200], [100, 2200, 300], [-200, 300, 3100]]``.
-    name : str
-        System name.
-
-    Returns
-    -------
-    ControlAffinePlant
-        States ``['p', 'q', 'r']`` (body rates, rad/s), inputs ``['u[0]',
-        'u[1]', 'u[2]']`` (body torques, N m). ``truth`` holds ``f(omega)``,
-        ``G(omega)``, ``kinetic_energy(omega)`` and
-        ``angular_momentum(omega) = J omega``; ``omega`` may be shape (3,) or
-        (3, N).
-
-    Raises
-    ------
-    ValueError
-        If ``J`` is not a valid inertia matrix (message names ``J``).
-
-    Notes
-    -----
-    Equations: Wie, *Space Vehicle Dynamics and Control*, 2nd ed., AIAA,
-    2008; Schaub and Junkins, *Analytical Mechanics of Space Systems*, AIAA.
-    The default inertia, with products of inertia, is the spacecraft of
-    Wie, Weiss and Arapostathis, "Quaternion feedback regulator for
-    spacecraft eigenaxis rotations", *J. Guidance, Control, and Dynamics*
-    12(3), 375-380, 1989 (a large spacecraft, not a small satellite).
-
-    Check for the sliding-mode design: ``J^-1`` is diagonally dominant
-    enough that :func:`rigid_body_bounds` passes
-    :func:`~adaptive_nn_control.law.gains.find_pairing` with the identity
-    pairing, Jacobi spectral radius about 0.21 for ``margin=0`` and 0.31
-    for the default ``margin=0.2`` (it stays < 1 up to ``margin`` of about
-    0.65). A J with large products of inertia relative to the spread of its
-    moments may fail; check with ``find_pairing``.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> plant = rigid_body_plant()
-    >>> plant.state_labels, plant.nstates, plant.ninputs
-    (['p', 'q', 'r'], 3, 3)
-    >>> w = np.array([0.1, -0.2, 0.3])
-    >>> bool(np.allclose(plant.G(0, w, {}) @ WIE_INERTIA, np.eye(3)))
-    True
-    """
-    Jm = _check_inertia(J)
-    Jinv = np.linalg.inv(Jm)
-    Jinv = 0.5 * (Jinv + Jinv.T)
-
-    body = _RigidBody(Jm, Jinv)
-    truth = {"f": body.f, "G": body.G, "kinetic_energy": body.kinetic_energy,
-             "angular_momentum": body.angular_momentum}
-    return control_affine_plant(body.f, body.G, 3, states=["p", "q", "r"],
-                                inputs=["u[0]", "u[1]", "u[2]"], name=name, truth=truth,
-                                _compiled_rhs=("rigid_body_rhs",
-                                               [*Jm.ravel(), *Jinv.ravel()]))
-
-
-class _RigidBody:
-    """Euler's equations of a body of inertia J (a class, not closures, so plants pickle)."""
-
-    def __init__(self, Jm, Jinv):
-        self.Jm, self.Jinv = Jm, Jinv
-
-    def f(self, omega):
-        w = np.asarray(omega, dtype=float)
-        return -self.Jinv @ np.cross(w, self.Jm @ w, axis=0)
-
-    def G(self, omega):
-        return self.Jinv.copy()
-
-    def kinetic_energy(self, omega):
-        w = np.asarray(omega, dtype=float)
-        return 0.5 * np.sum(w * (self.Jm @ w), axis=0)
-
-    def angular_momentum(self, omega):
-        return self.Jm @ np.asarray(omega, dtype=float)
-
-
-def rigid_body_bounds(margin=0.2, J=WIE_INERTIA):
-    """Elementwise bounds on ``G = J^-1`` of :func:`rigid_body_plant`.
-
-    G is constant, so the bounds hold on any domain (in particular on
-    :data:`RIGID_BODY_DOMAIN`). Each entry ``g`` of ``J^-1`` gets the
-    interval ``[g - margin |g|, g + margin |g|]``: the margin stands for an
-    inertia known only roughly. With ``margin=0`` the intervals are
-    degenerate (the estimates are pinned to the truth).
-
-    Parameters
-    ----------
-    margin : float
-        Relative widening, ``0 <= margin < 1``; default 0.2.
-    J : array_like, shape (3, 3)
-        Inertia matrix, as for :func:`rigid_body_plant`.
-
-    Returns
-    -------
-    G_lower, G_upper : ndarray, shape (3, 3)
-
-    Raises
-    ------
-    ValueError
-        On a bad ``margin`` or ``J``, naming it.
-
-    Examples
-    --------
-    >>> from adaptive_nn_control.law.gains import find_pairing
-    >>> L, U = rigid_body_bounds()
-    >>> pairing, M, rho = find_pairing(L, U)
-    >>> pairing, bool(rho < 1)
-    ((0, 1, 2), True)
-    """
-    margin = _check_margin(margin)
-    Jinv = np.linalg.inv(_check_inertia(J))
-    Jinv = 0.5 * (Jinv + Jinv.T)
-    return widen_bounds(Jinv, Jinv.copy(), margin)
