@@ -17,7 +17,7 @@ __all__ = ["main"]
 
 PROG = "python -m adaptive_nn_control"
 
-#: What an interrupted reproduce or compare leaves (see studies/output.py).
+#: What an interrupted reproduce or compare leaves (see commands/output.py).
 INTERRUPTED = ("interrupted; a run moves its files into place only when all are written, "
                "so the output folder keeps the files of the earlier run")
 

@@ -1,7 +1,7 @@
 """``python -m adaptive_nn_control compare``: the effort-matched comparison, files into a folder.
 
 For every study (plant) of :data:`~adaptive_nn_control.studies.setups.STUDIES`
-it runs :func:`~adaptive_nn_control.studies.effort.effort_sweep` and writes,
+it runs :func:`~adaptive_nn_control.evaluation.effort_matched.effort_sweep` and writes,
 per study and scenario, the Pareto table (``pareto_<study>_<scenario>.csv``
 and ``.md``: the points on each controller's fronts, for each effort
 measure) and a figure with one front per controller
@@ -228,7 +228,7 @@ def compare_main(out="out/compare", T=None, quick=False, studies=None, quiet=Fal
     T : float, optional
         Final time in s for every study (default: each study's own, 60 s for
         the paper's), from 0.01 s to
-        :data:`~adaptive_nn_control.studies.output.MAX_FINAL_TIME`.
+        :data:`~adaptive_nn_control.commands.output.MAX_FINAL_TIME`.
     quick : bool
         Three aggressiveness levels instead of seven (for tests and a first look).
     studies : list of str, optional

@@ -47,31 +47,11 @@ class UsageError(ValueError):
 
 
 def check_final_time(T, argname="T", dt=GRID_DT, maximum=MAX_FINAL_TIME):
-    """``T`` as a float: finite, at least one step ``dt`` of the grid, at most ``maximum``.
+    """``T`` checked by :func:`adaptive_nn_control._checks.final_time`, the commands' way.
 
-    Parameters
-    ----------
-    T : float
-        Final time in s.
-    argname : str
-        Name used in the message (``--T`` on the command line).
-    dt : float
-        Spacing of the command's time grid: the shortest run is one step.
-    maximum : float
-        Longest run the command accepts.
-
-    Returns
-    -------
-    T : float
-
-    Raises
-    ------
-    TypeError
-        ``T`` is not a real number.
-    UsageError
-        ``T`` is not finite, or outside ``[dt, maximum]``.
-
-    The rule is :func:`adaptive_nn_control._checks.final_time`'s.
+    The same rule and messages; a value out of range raises
+    :class:`UsageError` (the command line prints it as one line, exit
+    status 2), a value that is not a real number ``TypeError``.
     """
     return final_time(T, argname, dt, maximum, error=UsageError)
 

@@ -27,7 +27,7 @@ def summarize(ex, resp, info, w3_interval=(-3.0, 3.0)):
     window and over the last third, ``RMS |u_s| / RMS |u_ce|`` (Euclidean
     norms over the input vector, RMS over the window; ``u* = u_ce + u_s``),
     whether it falls as the paper says (section 4) or grows, and a sentence
-    that says so: see :func:`~adaptive_nn_control.studies.share.share_by_window`.
+    that says so: see :func:`~adaptive_nn_control.evaluation.share.share_by_window`.
     None when the controller has no diagnostic outputs.
     """
     t = resp.time
@@ -79,7 +79,7 @@ def reproduce(out="out", T=60.0, quiet=False):
         Output folder, checked (and created if missing) before the run.
     T : float
         Final time in s, from one step of the 0.01 s grid to
-        :data:`~adaptive_nn_control.studies.output.MAX_FINAL_TIME`.
+        :data:`~adaptive_nn_control.commands.output.MAX_FINAL_TIME`.
     quiet : bool
         Print nothing.
 
@@ -100,7 +100,7 @@ def reproduce(out="out", T=60.0, quiet=False):
     Notes
     -----
     The files are written whole and moved into place at the end,
-    ``summary.json`` last (see :mod:`~adaptive_nn_control.studies.output`):
+    ``summary.json`` last (see :mod:`~adaptive_nn_control.commands.output`):
     a run that fails or is interrupted leaves the folder as it was.
     """
     import matplotlib

@@ -228,7 +228,7 @@ class EffortTable(ComparisonTable):
         return list(dict.fromkeys(r["controller"] for r in self))
 
     def fronts(self, scenario, effort="control_energy", error=ERROR_METRIC):
-        """Each controller's :class:`~adaptive_nn_control.studies.pareto.Front` in a scenario."""
+        """Each controller's :class:`~adaptive_nn_control.evaluation.pareto.Front` in a scenario."""
         _check_metric(effort, "effort", EFFORT_METRICS)
         _check_metric(error, "error", ERROR_METRICS)
         _check_metric(scenario, "scenario", self.scenarios())

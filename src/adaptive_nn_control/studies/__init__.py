@@ -1,1 +1,2 @@
-"""Studies built on the method: the paper's example, baselines, comparisons, metrics, benchmark."""
+"""The studies: the paper's example and its sweep scenario, the sliding-mode share, the ready
+comparison setups (``setups/``, one file per plant)."""

@@ -7,14 +7,14 @@ example under the settings that could change that (the leakage sigma, the
 boundary layer eps, faster rates and leakage of psi, psi0 > 0, bounds held
 fixed, the smooth variant) and, as controls, with the networks frozen; it
 records per window the share and what sets it
-(:func:`~adaptive_nn_control.studies.share.case_measures`).
+(:func:`~adaptive_nn_control.evaluation.share.case_measures`).
 :func:`sliding_share_markdown` renders the paragraph of docs/paper_example.md from the
 committed result. The command that runs it and writes the result is
 :mod:`~adaptive_nn_control.commands.sliding_share`::
 
     python -m adaptive_nn_control.commands.sliding_share --json docs/results/sliding_share.json
 
-The share and its trend are defined in :mod:`~adaptive_nn_control.studies.share`.
+The share and its trend are defined in :mod:`~adaptive_nn_control.evaluation.share`.
 """
 
 from dataclasses import asdict, dataclass

@@ -1,7 +1,7 @@
 """Ready-made comparison studies, one file per plant.
 
 Each module gives ``<plant>_scenarios()``, ``<plant>_controller_specs()`` and
-``<plant>_study()`` (a :class:`~adaptive_nn_control.studies.effort.Study`):
+``<plant>_study()`` (a :class:`~adaptive_nn_control.evaluation.effort_matched.Study`):
 the truth-known, model-mismatch, effectiveness-loss and wide-range
 scenarios, and the neural controller (paper-exact and smooth), its two
 ablations, LQR and gain-scheduled LQR, each with the levels of its

@@ -174,7 +174,7 @@ def two_link_arm_controller_specs(levels=LEVELS):
 
 
 def two_link_arm_study(T=20.0, quick=False):
-    """The two-link arm as a :class:`~adaptive_nn_control.studies.effort.Study`.
+    """The two-link arm as a :class:`~adaptive_nn_control.evaluation.effort_matched.Study`.
 
     ``quick``: three levels instead of seven; ``T`` the horizon (the
     effectiveness loss at ``T / 2``).

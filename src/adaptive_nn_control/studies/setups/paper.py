@@ -95,7 +95,7 @@ def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_poi
 
 
 def paper_study(T=60.0, quick=False):
-    """The paper's example as a :class:`~adaptive_nn_control.studies.effort.Study`.
+    """The paper's example as a :class:`~adaptive_nn_control.evaluation.effort_matched.Study`.
 
     ``quick``: three levels instead of seven (for tests); ``T`` the horizon
     (the effectiveness loss at ``T / 2``).

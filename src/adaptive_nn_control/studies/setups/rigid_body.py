@@ -275,7 +275,7 @@ def rigid_body_controller_specs(lqr_weights=None, bound_margin=0.35, sched_point
 
 
 def rigid_body_study(T=30.0, quick=False):
-    """The rigid body as a :class:`~adaptive_nn_control.studies.effort.Study`.
+    """The rigid body as a :class:`~adaptive_nn_control.evaluation.effort_matched.Study`.
 
     ``T`` the horizon (the effectiveness loss at ``T / 2``); ``quick``:
     three levels instead of seven (for tests). Reference

@@ -261,7 +261,7 @@ def short_period_controller_specs(lqr_weights=None, bound_margin=0.35, sched_poi
 
 
 def short_period_study(T=30.0, quick=False):
-    """The short-period plant as a :class:`~adaptive_nn_control.studies.effort.Study`.
+    """The short-period plant as a :class:`~adaptive_nn_control.evaluation.effort_matched.Study`.
 
     ``T`` the horizon (the effectiveness loss at ``T / 2``); ``quick``:
     three levels instead of seven (for tests). Reference
