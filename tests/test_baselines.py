@@ -13,7 +13,7 @@ from adaptive_nn_control.baselines import gainsched_lqr_baseline, lqr_baseline
 from adaptive_nn_control.baselines._model import equilibrium_input
 from adaptive_nn_control.law.ablations import fixed_smc_baseline, neural_no_sliding_baseline
 from adaptive_nn_control.evaluation.compare import run_comparison
-from adaptive_nn_control.evaluation.plant_variants import with_effectiveness_loss
+from adaptive_nn_control.plants.variants import with_effectiveness_loss
 from adaptive_nn_control.evaluation.specs import ControllerSpec
 from adaptive_nn_control.studies.setups.paper import paper_scenarios
 

@@ -22,7 +22,8 @@ from scipy import interpolate
 
 import adaptive_nn_control as anc
 from adaptive_nn_control.baselines import _lqr_law
-from adaptive_nn_control.evaluation import compare, plant_variants
+from adaptive_nn_control.evaluation import compare
+from adaptive_nn_control.plants import variants as plant_variants
 from adaptive_nn_control.studies.setups import paper as paper_setup
 
 from conftest import bad_input_tests, case

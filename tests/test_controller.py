@@ -8,7 +8,8 @@ from scipy.ndimage import maximum_filter1d
 from hypothesis import given, settings, strategies as st
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.law.analysis import best_weights, lyapunov_function, uub_bound
+from adaptive_nn_control.law.analysis import lyapunov_function, uub_bound
+from adaptive_nn_control.law.truth_fit import best_weights
 
 from conftest import one_state_plant, three_state_plant
 

@@ -40,3 +40,13 @@ def test_an_editable_install_prints_no_setuptools_warning(tmp_path):
     assert not re.search(r"BuildBackendWarning|SetuptoolsDeprecationWarning|[Dd]eprecat", out), out
     assert (ROOT / "src" / "adaptive_nn_control" / "__init__.py").is_file()
     assert not (ROOT / "adaptive_nn_control").exists()         # the package lives in src/ only
+
+
+def test_every_console_script_of_the_install_loads():
+    """The console scripts point at functions that exist (they moved with the commands)."""
+    import importlib.metadata as md
+    scripts = [ep for ep in md.distribution("adaptive-nn-control").entry_points
+               if ep.group == "console_scripts"]
+    assert [ep.name for ep in scripts] == ["adaptive-nn-control"]
+    for ep in scripts:
+        assert callable(ep.load()), ep.value

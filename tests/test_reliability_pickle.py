@@ -24,9 +24,7 @@ import adaptive_nn_control as anc
 from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, MultiResolutionRBF,
                                        NormalizedGaussianRBF)
 from adaptive_nn_control.plants._portable import PicklingError
-import adaptive_nn_control as baselines  # the baselines by their public names
-from adaptive_nn_control.baselines._model import equilibrium_input
-from adaptive_nn_control.evaluation import plant_variants
+from adaptive_nn_control.plants import variants as plant_variants
 
 from conftest import (check_raised_by_the_package, check_specific_message, raised,
                       rigid_body_controller, short_period_networks)
@@ -162,12 +160,12 @@ def closed_loop_jobs():
     W = dict(Q=[400.0, 400.0], Qi=[400.0, 400.0], R=[1 / 900, 1 / 900])
     blocks = {"lossy_neural": (lossy, anc.paper_controller(lossy)),
               "scaled_model_neural": (model, anc.paper_controller()),
-              "lqr": (ex.plant, baselines.lqr_baseline(model, **W)),
-              "gainsched_lqr": (ex.plant, baselines.gainsched_lqr_baseline(
+              "lqr": (ex.plant, anc.lqr_baseline(model, **W)),
+              "gainsched_lqr": (ex.plant, anc.gainsched_lqr_baseline(
                   model, np.linspace(-6, 6, 5), ("x",), **W)),
-              "fixed_smc": (ex.plant, baselines.fixed_smc_baseline(ex.ctrl, 0.1,
+              "fixed_smc": (ex.plant, anc.fixed_smc_baseline(ex.ctrl, 0.1,
                                                                    sliding="smooth")),
-              "neural_no_sliding": (ex.plant, baselines.neural_no_sliding_baseline(ex.ctrl))}
+              "neural_no_sliding": (ex.plant, anc.neural_no_sliding_baseline(ex.ctrl))}
     solvers = {"lqr": {"method": "RK45", "rtol": 1e-6, "atol": 1e-8},      # as in compare.py
                "gainsched_lqr": {"method": "RK45", "rtol": 1e-6, "atol": 1e-8},
                "fixed_smc": {"method": "BDF", "rtol": 1e-3, "atol": 1e-6}}
@@ -246,12 +244,12 @@ def _every_block():
         "effectiveness_loss": plant_variants.with_effectiveness_loss(ex.plant, 1.0, 0.7),
         "scaled_model": model,
         "paper_controller": anc.paper_controller(), "example_controller": ex.ctrl,
-        "model_feedforward": baselines.model_feedforward(model),
-        "lqr": baselines.lqr_baseline(model, **W),
-        "gainsched_lqr": baselines.gainsched_lqr_baseline(model, np.linspace(-6, 6, 5), ("x",),
+        "model_feedforward": anc.model_feedforward(model),
+        "lqr": anc.lqr_baseline(model, **W),
+        "gainsched_lqr": anc.gainsched_lqr_baseline(model, np.linspace(-6, 6, 5), ("x",),
                                                           **W),
-        "fixed_smc": baselines.fixed_smc_baseline(ex.ctrl, 0.1),
-        "neural_no_sliding": baselines.neural_no_sliding_baseline(ex.ctrl),
+        "fixed_smc": anc.fixed_smc_baseline(ex.ctrl, 0.1),
+        "neural_no_sliding": anc.neural_no_sliding_baseline(ex.ctrl),
     }
 
 
@@ -440,7 +438,7 @@ CASES = [
         plant_variants.scaled_model(_lambda_plant(), G_scale=0.5)), PE,
         rf"^plant 'mine_model': f: {WHAT}", "f"),
     case("lambda-model-of-feedforward", lambda: pickle.dumps(
-        baselines.model_feedforward(_lambda_plant())), PE, rf"^plant 'mine': f: {WHAT}", "f"),
+        anc.model_feedforward(_lambda_plant())), PE, rf"^plant 'mine': f: {WHAT}", "f"),
 ]
 
 

@@ -40,7 +40,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import adaptive_nn_control as anc
-from adaptive_nn_control.evaluation.plant_variants import with_effectiveness_loss
+from adaptive_nn_control.plants.variants import with_effectiveness_loss
 
 from conftest import diagonally_dominant_bounds
 

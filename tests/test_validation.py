@@ -17,9 +17,9 @@ import pytest
 
 import adaptive_nn_control as anc
 from adaptive_nn_control.law import gains
-import adaptive_nn_control as baselines  # the baselines by their public names
 from adaptive_nn_control.baselines._model import equilibrium_input
-from adaptive_nn_control.evaluation import comparison_table, plant_variants
+from adaptive_nn_control.evaluation import comparison_table
+from adaptive_nn_control.plants import variants as plant_variants
 from adaptive_nn_control.studies.setups import paper as paper_setup
 from adaptive_nn_control.bases import (FunctionBasis, GaussianRBF, HatBasis, MultiResolutionRBF,
                                        NormalizedGaussianRBF, TensorProductBasis)

@@ -67,8 +67,8 @@ from .plants.demo import (
 )
 
 # -- references -------------------------------------------------------------
-from .signals import (Sinusoid, command_filter, command_filter_initial_state,
-                                 sample_reference, sinusoid)
+from .signals import (Sinusoid, command_filter, command_filter_initial_state, sample_reference,
+                      sinusoid)
 
 # -- metrics ----------------------------------------------------------------
 from .evaluation.metrics import (
@@ -87,7 +87,8 @@ from .evaluation.metrics import (
 )
 
 # -- baselines and comparisons ----------------------------------------------
-from .baselines import gainsched_lqr_baseline, lqr_baseline, model_feedforward
+from .baselines import (computed_torque_baseline, gainsched_lqr_baseline, lqr_baseline,
+                        model_feedforward)
 from .law.ablations import fixed_smc_baseline, neural_no_sliding_baseline
 from .evaluation.compare import run_comparison
 from .evaluation.comparison_table import ComparisonTable
@@ -99,7 +100,6 @@ from .evaluation.pareto import Front, compare_fronts, pareto_front
 from .studies.setups import (STUDIES, arm_controller, paper_study, rigid_body_controller,
                              rigid_body_study, short_period_controller, short_period_study,
                              two_link_arm_study)
-from .baselines import computed_torque_baseline
 
 # -- parameter sweeps and Monte Carlo (any concurrent.futures executor, Dask too) --
 from .sim import sweep
@@ -110,8 +110,9 @@ from .studies.paper_sweep import paper_scenario
 from .evaluation.plotting import plot_approximation, plot_tracking, save_figure
 
 # -- Lyapunov analysis -----------------------------------------------------
-from .law.analysis import (LyapunovFunction, UUBBound, best_weights, lyapunov_function,
-                           smooth_residual, uub_bound)
+from .law.analysis import (LyapunovFunction, UUBBound, lyapunov_function, smooth_residual,
+                           uub_bound)
+from .law.truth_fit import best_weights
 
 # -- the controller ------------------------------------------------------
 from .law.controller import ANTI_WINDUP_RULES, MODIFICATIONS, NeuralSMCController

@@ -11,7 +11,12 @@ package that takes numbers coerces them here:
 - :func:`integer` for counts and indices (``2.0`` and ``True`` are refused);
 - :func:`sample_period` for a block's timebase (``dt``);
 - :func:`real_values` for what a user's function returns (f(x), G(x), a
-  basis), and :func:`checked_value` to call it with clear errors.
+  basis), and :func:`checked_value` to call it with clear errors;
+- :func:`real_vector` for a state of known length;
+- :func:`name_string` for a block's or a signal's name (a non-empty string);
+- :func:`final_time` for a run's final time on a time grid (:data:`GRID_DT`,
+  :data:`MAX_FINAL_TIME`);
+- :func:`describe` for a received value shown in a message.
 """
 
 import numbers
@@ -19,9 +24,11 @@ import numbers
 import numpy as np
 
 __all__ = ["real_array", "real_scalar", "integer", "sample_period", "real_values",
-           "real_vector", "checked_value", "final_time", "GRID_DT", "MAX_FINAL_TIME"]
+           "real_vector", "checked_value", "name_string", "describe", "final_time", "GRID_DT",
+           "MAX_FINAL_TIME"]
 
-#: Spacing of the commands' time grid (the default of :func:`paper_example`).
+#: Spacing of the commands' time grid (the default of
+#: :func:`~adaptive_nn_control.paper_example`).
 GRID_DT = 0.01
 
 #: Longest final time a command accepts: every state of the paper's loop
@@ -186,6 +193,21 @@ def checked_value(fun, args, x, shape, name, context=""):
     return val
 
 
+def name_string(value, argname="name"):
+    """``value`` if it is a non-empty string (a block's or a label's name); else ``TypeError``."""
+    if not isinstance(value, str) or not value:
+        raise TypeError(f"{argname}: expected a non-empty string; received {value!r}")
+    return value
+
+
+def describe(value):
+    """``value`` as a message shows it: its type and its repr, cut at 60 characters."""
+    text = repr(value)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return f"{type(value).__name__} {text}"
+
+
 def final_time(T, argname="T", dt=GRID_DT, maximum=MAX_FINAL_TIME, *, error=ValueError):
     """``T`` as a float: finite, at least one step ``dt`` of the grid, at most ``maximum``.
 
@@ -201,7 +223,8 @@ def final_time(T, argname="T", dt=GRID_DT, maximum=MAX_FINAL_TIME, *, error=Valu
         Longest run accepted.
     error : type
         The exception raised for a value out of range (a ``ValueError``;
-        the commands' :func:`check_final_time` raises their ``UsageError``).
+        the commands' :func:`~adaptive_nn_control.commands.output.check_final_time` raises their
+        ``UsageError``).
 
     Returns
     -------

@@ -1,6 +1,13 @@
 """The controllers put beside the neural law, each built from the designer's model.
 
-``feedforward`` (the model's equilibrium input), ``lqr`` (LQR with integral
+Every baseline is a :class:`control.NonlinearIOSystem` with the same
+signals as :class:`~adaptive_nn_control.NeuralSMCController`: inputs are the
+plant's outputs, then ``xd[i]`` and ``xd_dot[i]``; outputs are the plant's
+input labels. So one closed-loop builder and one reference array serve them
+all, and a user swaps controllers in the same script.
+
+``feedforward`` (the model-inverting feedforward ``u_d``), ``_model`` (the
+model's checks and its equilibrium input), ``lqr`` (LQR with integral
 action, and gain-scheduled LQR), ``computed_torque`` (for mechanical plants).
 They know nothing of the law (an import-linter contract holds it); the law's
 own ablations (fixed-gain SMC, no sliding term) are in

@@ -23,12 +23,6 @@ def _first_order(model):
                          f"computed_torque_baseline take mechanical models)")
 
 
-def _check_name(name, argname="name"):
-    if not isinstance(name, str) or not name:
-        raise TypeError(f"{argname}: expected a non-empty string; received {name!r}")
-    return name
-
-
 def _state_vector(x, n, argname):
     """``x`` as a finite float array of shape (n,), or a clear error naming ``argname``."""
     return real_vector(x, n, argname, "a state of the model", "a state of the model")

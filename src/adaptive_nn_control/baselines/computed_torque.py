@@ -17,7 +17,7 @@ Control*, 2006, section 8.3, "inverse dynamics").
 import control as ct
 import numpy as np
 
-from .._checks import real_array
+from .._checks import name_string, real_array
 from ..plants._portable import Portable
 
 __all__ = ["computed_torque_baseline"]
@@ -93,8 +93,7 @@ def computed_torque_baseline(model, Kp=None, Kd=None, *, omega=None, zeta=1.0, n
                         f"two_link_arm); received {type(model).__name__}"
                         + ("" if not isinstance(model, ct.NonlinearIOSystem)
                            else f" {model.name!r} of order {getattr(model, 'order', 1)}"))
-    if not isinstance(name, str) or not name:
-        raise TypeError(f"name: expected a non-empty string; received {name!r}")
+    name_string(name)
     n = model.ninputs
     if omega is not None:
         if Kp is not None or Kd is not None:

@@ -2,8 +2,10 @@
 
 import control as ct
 
+from .._checks import name_string
+
 from ._lqr_law import Feedforward
-from ._model import _check_model, _check_name, _first_order
+from ._model import _check_model, _first_order
 
 __all__ = ["model_feedforward"]
 
@@ -41,8 +43,8 @@ def model_feedforward(model, name="ffwd", ref="xd"):
     """
     n = _check_model(model)
     _first_order(model)
-    _check_name(name)
-    _check_name(ref, "ref")
+    name_string(name)
+    name_string(ref, "ref")
     refs = [f"{ref}[{i}]" for i in range(n)]
     refs_dot = [f"{ref}_dot[{i}]" for i in range(n)]
     return ct.nlsys(None, Feedforward(model, n), inputs=refs + refs_dot,

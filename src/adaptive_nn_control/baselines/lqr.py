@@ -1,27 +1,21 @@
-"""Baseline controllers to put next to the neural controller.
-
-Every baseline here is a :class:`control.NonlinearIOSystem` with the same
-signals as :class:`~adaptive_nn_control.NeuralSMCController`: inputs are the
-plant's outputs, then ``xd[i]`` and ``xd_dot[i]``; outputs are the plant's
-input labels. So one closed-loop builder and one reference array serve them
-all, and a user swaps controllers in the same script.
+"""LQR with integral action, and gain-scheduled LQR, on the designer's model.
 
 The LQR baselines are designed with python-control's own tools
 (``ct.linearize``, ``ct.lqr`` with ``integral_action``) on a *designer's
 model* passed in by the user: the baselines need a model, the neural
 controller only bounds on G. Each is one block, with the law that
 python-control's construction (``ct.create_statefbk_iosystem`` and
-:func:`model_feedforward`, joined by ``ct.interconnect``) gives, at a
+:func:`~adaptive_nn_control.model_feedforward`, joined by ``ct.interconnect``) gives, at a
 fraction of its cost per evaluation: sweeps run them thousands of times.
 """
 
 import control as ct
 import numpy as np
 
-from .._checks import real_array
+from .._checks import name_string, real_array
 
 from ._lqr_law import Feedforward, FixedGain, IntegralLQR, ScheduledGain, TrackingError
-from ._model import _check_model, _check_name, _first_order, _state_vector, equilibrium_input
+from ._model import _check_model, _first_order, _state_vector, equilibrium_input
 
 __all__ = ["lqr_baseline", "gainsched_lqr_baseline"]
 
@@ -103,7 +97,7 @@ def lqr_baseline(model, Q=None, R=None, Qi=None, x_op=None, name="lqr"):
     Design: ``ct.linearize(model, x_op, u_op)`` (u_op holds x_op at rest),
     then ``K = [K_p, K_i] = ct.lqr(lin, Qa, R, integral_action=I)`` with
     ``Qa = blkdiag(Q, Qi)``. Law: ``u = u_d - K_p (x - x_d) - K_i eta``,
-    ``eta' = x - x_d``, with ``u_d`` of :func:`model_feedforward`: the law of
+    ``eta' = x - x_d``, with ``u_d`` of :func:`~adaptive_nn_control.model_feedforward`: the law of
     ``ct.create_statefbk_iosystem(model, K, integral_action=I)`` joined with
     the feedforward, in one block (``tests/test_baselines_fast.py`` checks
     that the two give the same closed-loop response).
@@ -133,7 +127,7 @@ def lqr_baseline(model, Q=None, R=None, Qi=None, x_op=None, name="lqr"):
     """
     n = _check_model(model)
     m = model.ninputs                              # n, or the positions of a mechanical model
-    _check_name(name)
+    name_string(name)
     x_op = np.zeros(n) if x_op is None else _state_vector(x_op, n, "x_op")
     Qa, R = _lqr_weights(n, Q, R, Qi, m)
     K = _lqr_gain(model, x_op, Qa, R, "x_op")
@@ -241,12 +235,13 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
     block is built of closures, which do not pickle. Its construction is
     therefore a gain-scheduled state feedback on the stacked ``[x; eta]``
     against ``[x_d; 0]``, with the integrators ``eta' = x - x_d`` in a block
-    of their own and :func:`model_feedforward`; ``tests/test_baselines_fast.py``
-    checks that this block gives the same closed-loop response.
+    of their own and :func:`~adaptive_nn_control.model_feedforward`;
+    ``tests/test_baselines_fast.py`` checks that this block gives the same
+    closed-loop response.
     """
     n = _check_model(model)
     _first_order(model)
-    _check_name(name)
+    name_string(name)
     labels = list(model.state_labels)
     idx = _sched_indices(sched_states, labels)
     points = _sched_points(points, idx, labels)

@@ -43,7 +43,7 @@ def main(argv=None):
     parser.add_argument("--fast", action="store_true", help=f"only the cases {FAST_CASES}")
     parser.add_argument("--json", metavar="FILE", help="write the result as JSON")
     parser.add_argument("--markdown", action="store_true",
-                        help="print the paragraph of docs/paper_example.mds and table")
+                        help="print the paragraph of docs/paper_example.md's and table")
     parser.add_argument("--readme", action="store_true",
                         help=f"run nothing: rewrite the generated text from {RESULT}")
     args = parser.parse_args(argv)

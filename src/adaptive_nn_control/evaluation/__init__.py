@@ -4,7 +4,6 @@
 ``compare`` (scenarios x controllers: one run, the whole comparison),
 ``specs`` (the scenario and controller spec types), ``comparison_table``
 (the comparison table, its exports, verdict and overlay plot),
-``plant_variants`` (a loss of control effectiveness, a scaled model),
 ``effort_matched`` (every controller swept along its aggressiveness knob,
 verdicts at equal effort), ``pareto`` (fronts), ``share`` (the sliding
 term's share of the control, by window), ``plotting`` (figures).

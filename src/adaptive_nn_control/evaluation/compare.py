@@ -13,8 +13,9 @@ controller needs, and a spec with ``levels`` is built at any of them
 :mod:`.effort_matched` runs every level, :func:`run_comparison` the nominal one.
 
 The scenario and controller spec types are in :mod:`.specs`, the table with
-its export, verdict and overlay plot in :mod:`.comparison_table`, the study
-plants (effectiveness loss, scaled model) in :mod:`.plant_variants`.
+its export, verdict and overlay plot in :mod:`.comparison_table`, the
+plants' variants (effectiveness loss, scaled model) in
+:mod:`adaptive_nn_control.plants.variants`.
 """
 
 import time

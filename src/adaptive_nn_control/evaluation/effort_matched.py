@@ -31,9 +31,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import real_array, real_scalar
+from .._checks import name_string, real_array, real_scalar
 from ..sim.sweep import run_sweep
-from ..sim.budget import MAX_GRID_POINTS, evaluation_budget
+from ..sim.budget import MAX_GRID_POINTS, check_grid, evaluation_budget
 from .compare import run_one
 from .comparison_table import ComparisonTable
 from .specs import ControllerSpec, Scenario, _check_list
@@ -93,8 +93,7 @@ class Study:
     extras: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name:
-            raise TypeError(f"name: expected a non-empty string; received {self.name!r}")
+        name_string(self.name, "name")
         self.scenarios = _check_list(self.scenarios, Scenario, "scenarios")
         self.controllers = _check_list(self.controllers, ControllerSpec, "controllers")
         for items, nm, key in ((self.scenarios, "scenarios", "name"),
@@ -113,10 +112,7 @@ class Study:
         if not self.dt < self.T:
             raise ValueError(f"dt: expected a step smaller than T = {self.T:g}; received "
                              f"{self.dt:g}")
-        if self.T / self.dt + 1 > MAX_GRID_POINTS:
-            raise ValueError(f"dt: expected a grid of at most {MAX_GRID_POINTS} points over "
-                             f"T = {self.T:g} s; received dt = {self.dt:g} "
-                             f"({self.T / self.dt + 1:.3g} points)")
+        check_grid(self.T, self.dt, "dt")
         if not isinstance(self.description, str):
             raise TypeError(f"description: expected a string; received "
                             f"{type(self.description).__name__}")

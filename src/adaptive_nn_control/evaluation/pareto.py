@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import integer, real_array, real_scalar
+from .._checks import integer, name_string, real_array, real_scalar
 
 __all__ = ["pareto_front", "Front", "FrontComparison", "compare_fronts", "TIE"]
 
@@ -94,8 +94,7 @@ class Front:
     levels: np.ndarray = field(default=None)
 
     def __post_init__(self):
-        if not isinstance(self.label, str) or not self.label:
-            raise TypeError(f"label: expected a non-empty string; received {self.label!r}")
+        name_string(self.label, "label")
         effort, error = _points(self.effort, self.error)
         keep = pareto_front(effort, error)
         if self.levels is not None:

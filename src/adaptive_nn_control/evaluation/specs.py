@@ -11,16 +11,10 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from .._checks import real_array, real_scalar
+from .._checks import name_string, real_array, real_scalar
 from ..sim.simulate import DEFAULT_SOLVER, SOLVE_IVP_METHODS
 
 __all__ = ["Scenario", "ControllerSpec"]
-
-
-def _check_label(value, argname):
-    if not isinstance(value, str) or not value:
-        raise TypeError(f"{argname}: expected a non-empty string; received {value!r}")
-    return value
 
 
 def _real_array(value, argname, what):
@@ -44,7 +38,7 @@ class Scenario:
     x0: object = None
 
     def __post_init__(self):
-        _check_label(self.name, "name")
+        name_string(self.name, "name")
         for obj, nm in ((self.plant, "plant"), (self.model, "model")):
             if not isinstance(obj, ct.NonlinearIOSystem) and not (nm == "model" and obj is None):
                 raise TypeError(f"{nm}: expected a plant block (a control.NonlinearIOSystem, "
@@ -100,7 +94,7 @@ class ControllerSpec:
     uses_model: bool = True
 
     def __post_init__(self):
-        _check_label(self.label, "label")
+        name_string(self.label, "label")
         if not callable(self.build):
             raise TypeError(f"build: expected a callable build(scenario) -> block; received "
                             f"{type(self.build).__name__}")

@@ -1,9 +1,10 @@
-"""Uniform ultimate boundedness as numbers: theta*, psi*, V(t), lambda and mu (29)-(30).
+"""Uniform ultimate boundedness as numbers: V(t), lambda and mu (29)-(30).
 
 When the truth is known (the paper's example ships it), the best weights
-theta* (8) are estimated by a least-squares fit of the truth on the
-networks' bases over the domain, and psi* (11) by the largest remaining
-reconstruction error on a dense grid. Then
+theta* (8) and the bounds psi* (11) come from
+:func:`~adaptive_nn_control.law.truth_fit.best_weights` (a least-squares
+fit of the truth on the networks' bases over the domain, and the largest
+remaining reconstruction error on a dense grid). Then
 
     V = 1/2 s^T s + sum_i |theta_i - theta*_i|^2 / (2 Gamma_i)
                   + sum_jm (psi_jm - psibar*_jm)^2 / (2 gamma_psi_jm)       (16)
@@ -77,8 +78,7 @@ from .._checks import real_array, real_scalar
 from .gains import KAPPA
 from .truth_fit import _check_ctrl, best_weights
 
-__all__ = ["best_weights", "LyapunovFunction", "UUBBound", "lyapunov_function", "uub_bound",
-           "smooth_residual"]
+__all__ = ["LyapunovFunction", "UUBBound", "lyapunov_function", "uub_bound", "smooth_residual"]
 
 
 @dataclass

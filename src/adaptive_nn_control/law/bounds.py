@@ -13,7 +13,7 @@ a direction that the condition tolerates.
 
 A grid gives each entry's range at its points only; between them the
 entry may reach a little further, which the relative ``margin`` (applied
-as :func:`~adaptive_nn_control.plants.demo.widen_bounds` does) is there to
+as :func:`~adaptive_nn_control.plants.margins.widen_bounds` does) is there to
 cover. ``tests/test_mechanical.py`` checks the bounds against a dense
 random sample.
 """
@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .._checks import real_array, real_scalar, real_values
-from ..plants.demo import widen_bounds
+from ..plants.margins import widen_bounds
 from .gains import MAX_AUTO_PAIRING_N, _comparison_matrix, _m_matrix_margin, check_bounds
 
 __all__ = ["BoundsReport", "bounds_report", "largest_tolerated_error", "MAX_GRID_POINTS"]

@@ -5,7 +5,7 @@ import inspect
 import control as ct
 import numpy as np
 
-from .._checks import checked_value
+from .._checks import checked_value, name_string
 from ._portable import Portable
 
 __all__ = ["ControlAffinePlant", "control_affine_plant", "compile_recipe"]
@@ -277,8 +277,7 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     """
     fw, f_arity = _normalize_callable(f, "f")
     Gw, G_arity = _normalize_callable(G, "G")
-    if not isinstance(name, str) or not name:
-        raise TypeError(f"name: expected a non-empty string; received {name!r}")
+    name_string(name)
     if truth is not None and not isinstance(truth, dict):
         raise TypeError(f"truth: expected a dict of named functions; received "
                         f"{type(truth).__name__}")

@@ -39,7 +39,7 @@ import numpy as np
 
 from .._checks import real_array, real_scalar
 from ._portable import Portable
-from .demo import widen_bounds
+from .margins import widen_bounds
 from .mechanical import mechanical_plant
 
 __all__ = ["TWO_LINK_ARM", "TWO_LINK_ARM_DOMAIN", "arm_inertia", "two_link_arm",
@@ -223,7 +223,7 @@ def two_link_arm_bounds(model_error=(0.0, 0.0, 0.0), margin=0.05, domain=None, p
     ``G'`` depends on the elbow angle q2 only; each entry's range over q2 in
     the domain (a grid of ``points`` angles, its ends included) is taken
     over every model error given, then widened by ``margin`` (relative,
-    outwards: :func:`~adaptive_nn_control.plants.demo.widen_bounds`).
+    outwards: :func:`~adaptive_nn_control.plants.margins.widen_bounds`).
 
     Parameters
     ----------

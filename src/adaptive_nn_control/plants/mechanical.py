@@ -10,7 +10,7 @@ Lambda e`` (see :class:`~adaptive_nn_control.NeuralSMCController`).
 
 import numpy as np
 
-from .._checks import checked_value
+from .._checks import checked_value, name_string
 from ._portable import Portable
 from .affine import ControlAffinePlant, _labels, _normalize_callable, compile_recipe
 
@@ -94,8 +94,7 @@ def mechanical_plant(f, G, n, *, states=None, inputs=None, name="plant", params=
         raise ValueError(f"n: expected the number of positions, an integer >= 1; "
                          f"received {n!r}")
     n = int(n)
-    if not isinstance(name, str) or not name:
-        raise TypeError(f"name: expected a non-empty string; received {name!r}")
+    name_string(name)
     if truth is not None and not isinstance(truth, dict):
         raise TypeError(f"truth: expected a dict of named functions; received "
                         f"{type(truth).__name__}")

@@ -11,7 +11,7 @@ model's errors, not by the plant's coupling.
 
 import numpy as np
 
-from .._checks import checked_value
+from .._checks import checked_value, name_string
 from ._portable import Portable
 from .affine import ControlAffinePlant, _labels, _normalize_callable
 
@@ -78,8 +78,7 @@ def input_transform(plant, T, *, inputs=None, name=None):
         raise ValueError(f"inputs: expected labels distinct from the states; both contain "
                          f"{sorted(set(inputs) & set(plant.state_labels))}")
     name = plant.name if name is None else name
-    if not isinstance(name, str) or not name:
-        raise TypeError(f"name: expected a non-empty string; received {name!r}")
+    name_string(name)
     xp = np.zeros(plant.nstates)
     T0 = checked_value(Tw, (0.0, xp, plant.params), xp, (m, m), "T", f" for {m} inputs")
     if np.linalg.matrix_rank(T0) < m:

@@ -15,18 +15,14 @@ derivative). Wire it in front of the controller with
 import control as ct
 import numpy as np
 
+from .._checks import name_string
+
 from ._args import _check_n, _positive_channels, _real_array
 
 __all__ = [
     "command_filter",
     "command_filter_initial_state",
 ]
-
-
-def _check_label(value, argname):
-    if not isinstance(value, str) or not value:
-        raise TypeError(f"{argname}: expected a non-empty string; received {value!r}")
-    return value
 
 
 def _channel_values(value, n, argname):
@@ -161,9 +157,9 @@ def command_filter(n=1, omega=1.0, zeta=1.0, name="cmdfilt", ref=None, cmd="r", 
     ref = ("xd" if order == 2 else "qd") if ref is None else ref
     omega = _positive_channels(omega, n, "omega")
     zeta = _positive_channels(zeta, n, "zeta")
-    name = _check_label(name, "name")
-    ref = _check_label(ref, "ref")
-    cmd = _check_label(cmd, "cmd")
+    name = name_string(name, "name")
+    ref = name_string(ref, "ref")
+    cmd = name_string(cmd, "cmd")
     if ref == cmd:
         raise ValueError(f"ref, cmd: expected different base names; received {ref!r} for both")
 

@@ -1,4 +1,5 @@
-"""Simulation: ``simulate`` (python-control or the compiled engine), the fused loop, sweeps."""
+"""Simulation: ``simulate`` (python-control or the compiled engine), sampled data, the fused
+loop, sweeps, and the budgets of a run."""
 
 from .fused import fused_closed_loop
 from .simulate import (DEFAULT_SOLVER, DomainWarning, SimulationError, check_domain,

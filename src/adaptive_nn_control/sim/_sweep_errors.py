@@ -24,6 +24,10 @@ class SweepError(RuntimeError):
                              self.table))
 
 
+#: Shown, and pickled, under the module users import it from (``anc.sweep``).
+SweepError.__module__ = "adaptive_nn_control.sim.sweep"
+
+
 class _WorkerTraceback(Exception):
     """Carries the text of a traceback from another process (shown as a cause)."""
 

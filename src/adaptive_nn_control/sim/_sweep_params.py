@@ -5,16 +5,11 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from .._checks import describe
+
 from ._table import _ERROR
 
 __all__ = ["grid"]
-
-
-def _describe(value):
-    text = repr(value)
-    if len(text) > 60:
-        text = text[:57] + "..."
-    return f"{type(value).__name__} {text}"
 
 
 def grid(**axes):
@@ -53,7 +48,7 @@ def grid(**axes):
         elif isinstance(axis, (str, bytes)) or not isinstance(axis, Sequence):
             raise TypeError(f"{name}: expected a non-empty sequence of values (list, tuple, "
                             f"range or 1-D array; wrap a single value in a list); received "
-                            f"{_describe(axis)}")
+                            f"{describe(axis)}")
         if len(axis) == 0:
             raise ValueError(f"{name}: expected a non-empty sequence of values; received an "
                              f"empty {type(axis).__name__}")
@@ -68,14 +63,14 @@ def _check_param_sets(param_sets):
                         "single dict (wrap it in a list, or make a grid with grid(**axes))")
     if isinstance(param_sets, (str, bytes)) or not hasattr(param_sets, "__iter__"):
         raise TypeError(f"param_sets: expected a sequence of parameter dicts; received "
-                        f"{_describe(param_sets)}")
+                        f"{describe(param_sets)}")
     sets = list(param_sets)
     if not sets:
         raise ValueError("param_sets: expected at least one parameter set; received none")
     for i, p in enumerate(sets):
         if not isinstance(p, Mapping):
             raise TypeError(f"param_sets[{i}]: expected a dict of parameter names to values; "
-                            f"received {_describe(p)}")
+                            f"received {describe(p)}")
         bad = [k for k in p if not isinstance(k, str)]
         if bad:
             raise TypeError(f"param_sets[{i}]: expected string keys (they become keyword "

@@ -17,9 +17,11 @@ from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
+from .._checks import describe
+
 from ._pool import over_budget, run_in_processes
 from ._sweep_errors import SweepError, _WorkerTraceback
-from ._sweep_params import _check_param_sets, _describe, grid  # noqa: F401 - grid: the doctest
+from ._sweep_params import _check_param_sets, grid  # noqa: F401 - grid: the doctest
 from ._sweep_progress import _StderrProgress
 from ._table import _ERROR, SweepTable
 
@@ -36,7 +38,7 @@ def _run_one(scenario, params, portable=True):
         out = scenario(**params)
         if not isinstance(out, Mapping):
             raise TypeError(f"scenario: expected it to return a mapping of metric names to "
-                            f"values; it returned {_describe(out)}")
+                            f"values; it returned {describe(out)}")
         out = dict(out)
         clash = sorted(str(k) for k in out if k in params or k == _ERROR)
         if clash:
@@ -77,7 +79,7 @@ def _check_max_wall_s(value):
         return None
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise TypeError(f"max_wall_s: expected None or a number of seconds > 0; received "
-                        f"{_describe(value)}")
+                        f"{describe(value)}")
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"max_wall_s: expected None or a finite number of seconds > 0; "
                          f"received {value!r}")
@@ -141,7 +143,7 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
     scenario : callable
         ``scenario(**params) -> {metric name: value}``; a module-level
         function for process pools and clusters (it is pickled by
-        reference). It must be pure: see the module documentation (seeds
+        reference). It must be pure: see :mod:`adaptive_nn_control.sim.sweep` (seeds
         come in as parameters, e.g. ``seed=3`` and
         ``rng = np.random.default_rng(seed)`` inside).
     param_sets : sequence of dict
@@ -215,17 +217,17 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
     """
     if not callable(scenario):
         raise TypeError(f"scenario: expected a callable scenario(**params) -> metrics; "
-                        f"received {_describe(scenario)}")
+                        f"received {describe(scenario)}")
     sets = _check_param_sets(param_sets)
     if errors not in ("record", "raise"):
         raise ValueError(f"errors: expected 'record' or 'raise'; received {errors!r}")
     if not (progress is None or isinstance(progress, bool) or callable(progress)):
         raise TypeError(f"progress: expected None, True, False or a callable "
-                        f"progress(done, total, elapsed_s); received {_describe(progress)}")
+                        f"progress(done, total, elapsed_s); received {describe(progress)}")
     serial = isinstance(executor, str) and executor == "serial"
     if not (executor is None or serial or isinstance(executor, cf.Executor)):
         raise TypeError(f"executor: expected None (worker processes), 'serial' or a "
-                        f"concurrent.futures.Executor; received {_describe(executor)}")
+                        f"concurrent.futures.Executor; received {describe(executor)}")
     if max_workers is not None:
         if executor is not None:
             raise ValueError("max_workers: only used by the default worker processes "
@@ -233,7 +235,7 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
         if isinstance(max_workers, bool) or not isinstance(max_workers, numbers.Integral) \
                 or max_workers < 1:
             raise ValueError(f"max_workers: expected an integer >= 1; received "
-                             f"{_describe(max_workers)}")
+                             f"{describe(max_workers)}")
     max_wall_s = _check_max_wall_s(max_wall_s)
 
     total = len(sets)

@@ -13,9 +13,9 @@ import numbers
 
 import numpy as np
 
-from ._sweep_params import _describe
+from .._checks import describe
 
-__all__ = ["evaluation_budget", "EVALUATIONS_PER_SECOND", "MIN_EVALUATIONS",
+__all__ = ["evaluation_budget", "check_grid", "EVALUATIONS_PER_SECOND", "MIN_EVALUATIONS",
            "MAX_GRID_POINTS"]
 
 #: Default budget of right-hand-side evaluations per simulated second. The
@@ -47,5 +47,13 @@ def evaluation_budget(T, max_evaluations="auto"):
     if isinstance(max_evaluations, (bool, np.bool_)) or not isinstance(
             max_evaluations, numbers.Integral) or max_evaluations < 1:
         raise ValueError(f"max_evaluations: expected 'auto', None or an integer >= 1; "
-                         f"received {_describe(max_evaluations)}")
+                         f"received {describe(max_evaluations)}")
     return int(max_evaluations)
+
+
+def check_grid(T, dt, argname):
+    """A grid of at most a study's points (``T / dt + 1``), refused before it is allocated."""
+    if T / dt + 1 > MAX_GRID_POINTS:
+        raise ValueError(f"{argname}: expected a grid of at most {MAX_GRID_POINTS} points "
+                         f"over T = {T:g} s; received {argname} = {dt:g} ({T / dt + 1:.3g} "
+                         "points)")

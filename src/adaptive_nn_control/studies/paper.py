@@ -12,9 +12,9 @@ from ..law.controller import NeuralSMCController
 from ..law.loops import check_in_domain, closed_loop, closed_loop_initial_state
 from ..law.networks import Network
 from ..plants import paper_plant
-from ..sim.budget import MAX_GRID_POINTS
+from ..sim.budget import check_grid
 from ..sim.sampled_plant import sampled_plant
-from ..plants.demo import widen_bounds
+from ..plants.margins import widen_bounds
 from ..sim.simulate import DEFAULT_SOLVER, simulate
 
 __all__ = ["PaperExample", "paper_bounds", "paper_controller", "paper_example",
@@ -92,7 +92,7 @@ def paper_bounds(margin=PAPER_DEFAULTS["bound_margin"], domain=(-8.0, 8.0), plan
     """Bounds on G for the paper's example, from (47) over the domain.
 
     Each entry's range over ``x in domain`` is widened outwards by a relative
-    margin (:func:`~adaptive_nn_control.plants.demo.widen_bounds`):
+    margin (:func:`~adaptive_nn_control.plants.margins.widen_bounds`):
     ``lower = min g - margin |min g|``, ``upper = max g + margin |max g|``; a
     pair ``(lower_margin, upper_margin)`` widens the two sides differently (a
     lower margin of 0.35 admits a 30% loss of control effectiveness). For
@@ -287,14 +287,6 @@ class PaperExample:
         return {"solve_ivp_method": s.pop("method"), "solve_ivp_kwargs": s}
 
 
-def _check_grid(T, dt, argname):
-    """A grid of at most a study's points (``T / dt + 1``), refused before it is allocated."""
-    if T / dt + 1 > MAX_GRID_POINTS:
-        raise ValueError(f"{argname}: expected a grid of at most {MAX_GRID_POINTS} points "
-                         f"over T = {T:g} s; received {argname} = {dt:g} ({T / dt + 1:.3g} "
-                         "points)")
-
-
 def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), Ts=None, **controller_kwargs):
     """The paper's simulation example: plant (47), controller, reference, X0.
 
@@ -345,10 +337,10 @@ def paper_example(T=60.0, dt=0.01, x0=(0.5, -0.5), Ts=None, **controller_kwargs)
     plant = paper_plant()
     name = controller_kwargs.pop("name", "nsmc")
     if Ts is None:
-        _check_grid(T, dt, "dt")
+        check_grid(T, dt, "dt")
     else:
         Ts = sample_period(Ts, "Ts", continuous=False)
-        _check_grid(T, Ts, "Ts")
+        check_grid(T, Ts, "Ts")
         periods = int(round(T / Ts))
         if periods < 1 or not np.isclose(periods * Ts, T, rtol=1e-9, atol=0.0):
             raise ValueError(f"Ts: expected a period that divides T = {T!r} into whole "

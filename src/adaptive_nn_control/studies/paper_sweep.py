@@ -6,7 +6,7 @@ import numpy as np
 
 from ..plants import PAPER_A, paper_plant
 from ..sim import DEFAULT_SOLVER, fused_closed_loop, simulate
-from ..sim._sweep_params import _describe
+from .._checks import describe
 from ..sim.budget import evaluation_budget
 from ..evaluation.metrics.tracking import tracking_metrics
 from .paper import paper_controller, paper_reference
@@ -18,7 +18,7 @@ def _factor(value, name):
     arr = np.asarray(value, dtype=float)
     if arr.shape not in ((), (2, 2)) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name}: expected a finite number or a 2 x 2 array; received "
-                         f"{_describe(value)}")
+                         f"{describe(value)}")
     return np.broadcast_to(arr, (2, 2))
 
 
@@ -95,7 +95,7 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
     """
     for name, v in (("T", T), ("dt", dt)):
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
-            raise TypeError(f"{name}: expected a number of seconds; received {_describe(v)}")
+            raise TypeError(f"{name}: expected a number of seconds; received {describe(v)}")
     if not (np.isfinite(T) and T > 0):
         raise ValueError(f"T: expected a final time > 0; received {T!r}")
     if not (np.isfinite(dt) and 0 < dt <= T):
@@ -117,7 +117,7 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
     rng = np.random.default_rng(seed)
     x_init = np.array(x0, dtype=float)
     if x_init.shape != (2,):
-        raise ValueError(f"x0: expected (x, z); received {_describe(x0)}")
+        raise ValueError(f"x0: expected (x, z); received {describe(x0)}")
     if x0_spread:
         x_init = x_init + x0_spread * rng.standard_normal(2)
     if plant_spread:

@@ -13,10 +13,11 @@ function giving documented elementwise bounds on ``G`` over a stated domain
   Domain :data:`RIGID_BODY_DOMAIN`.
 
 Keyword arguments carry the literature defaults; bad values raise
-:class:`ValueError` naming the argument.
+:class:`ValueError` naming the argument. :func:`widen_bounds` (from
+:mod:`adaptive_nn_control.plants.margins`) is passed on here too.
 """
 
-from ._common import widen_bounds
+from ..margins import widen_bounds
 from .rigid_body import RIGID_BODY_DOMAIN, WIE_INERTIA, rigid_body_bounds, rigid_body_plant
 from .short_period import (SHORT_PERIOD_DEFAULTS, SHORT_PERIOD_DOMAIN, short_period_bounds,
                            short_period_plant)

@@ -1,11 +1,10 @@
-"""What the demo plants share: read-only constants, argument checks, and widening bounds on G
-by a safety margin (:func:`widen_bounds`)."""
+"""What the demo plants share: read-only constants and their arguments' checks."""
 
 import numpy as np
 
 from ..._checks import real_array, real_scalar
 
-__all__ = ["widen_bounds"]
+__all__ = []
 
 
 def _readonly(a):
@@ -53,24 +52,3 @@ def _check_domain(domain, n, name="domain"):
         raise ValueError(f"{name}: expected finite lower < upper; received "
                          f"lower={lo.tolist()}, upper={hi.tolist()}")
     return lo, hi
-
-
-def widen_bounds(gmin, gmax, margin):
-    """Bounds that contain each entry's range ``[gmin, gmax]``, widened outwards.
-
-    ``lower = gmin - m_lo |gmin|`` and ``upper = gmax + m_hi |gmax|``, with
-    ``margin = m`` (both sides) or a pair ``(m_lo, m_hi)``: each side moves
-    away from the range by its margin times its own magnitude, whatever the
-    signs (so a negative entry's interval widens too, and a range that
-    contains 0 keeps it inside).
-
-    >>> L, U = widen_bounds(np.array([-2.0, 1.0]), np.array([-1.0, 3.0]), 0.5)
-    >>> L.tolist(), U.tolist()
-    ([-3.0, 0.5], [-0.5, 4.5])
-    """
-    m_lo, m_hi = (margin, margin) if np.ndim(margin) == 0 else margin
-    gmin, gmax = np.asarray(gmin, dtype=float), np.asarray(gmax, dtype=float)
-    return gmin - m_lo * np.abs(gmin), gmax + m_hi * np.abs(gmax)
-
-
-# -- short-period aircraft model ---------------------------------------------

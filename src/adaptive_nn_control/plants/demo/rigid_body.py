@@ -7,7 +7,8 @@ over :data:`RIGID_BODY_DOMAIN`, widened by a margin).
 import numpy as np
 
 from ..affine import control_affine_plant
-from ._common import _readonly, _check_margin, widen_bounds
+from ..margins import widen_bounds
+from ._common import _check_margin, _readonly
 
 __all__ = ["RIGID_BODY_DOMAIN", "WIE_INERTIA", "rigid_body_bounds", "rigid_body_plant"]
 

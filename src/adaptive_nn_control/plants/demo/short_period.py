@@ -12,10 +12,11 @@ from scipy.optimize import minimize_scalar
 from scipy.special import expit
 
 from ..affine import control_affine_plant
-from ._common import (_check_domain, _check_margin, _coeffs, _finite, _fraction, _readonly,
-                      widen_bounds)
+from ..margins import widen_bounds
+from ._common import _check_domain, _check_margin, _coeffs, _finite, _fraction, _readonly
 
-__all__ = ["SHORT_PERIOD_DEFAULTS", "SHORT_PERIOD_DOMAIN", "short_period_bounds", "short_period_plant"]
+__all__ = ["SHORT_PERIOD_DEFAULTS", "SHORT_PERIOD_DOMAIN", "short_period_bounds",
+           "short_period_plant"]
 
 
 #: Domain of :func:`short_period_plant`, ``(lower, upper)`` for

@@ -12,7 +12,7 @@ from ..._checks import real_array, real_scalar
 from ...law.controller import NeuralSMCController
 from ...baselines.lqr import _lqr_weights, gainsched_lqr_baseline, lqr_baseline
 from ...law.ablations import fixed_smc_baseline, neural_no_sliding_baseline
-from ...evaluation.plant_variants import with_effectiveness_loss
+from ...plants.variants import with_effectiveness_loss
 from ...evaluation.specs import ControllerSpec, Scenario
 
 __all__ = ["LEVELS", "QUICK_LEVELS", "LQR_SOLVER", "FIXED_SMC_SOLVER", "KNOB_NEURAL",

@@ -13,7 +13,7 @@ and the linearization would matter only for the error's dynamics).
 import numpy as np
 
 from ...plants import PAPER_A, paper_plant
-from ...evaluation.plant_variants import scaled_model
+from ...plants.variants import scaled_model
 from ...evaluation.effort_matched import Study
 from ..paper import _check_margin, paper_controller, paper_reference
 from ..._checks import real_array, real_scalar

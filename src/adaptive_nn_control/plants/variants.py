@@ -1,4 +1,4 @@
-"""Study plants: a plant with a loss of control effectiveness, a designer's scaled model.
+"""Variants of a plant: the plant with a loss of control effectiveness, a designer's scaled model.
 
 The plants' functions are small classes holding their data, so that the
 plants pickle (to the sweep's worker processes).
@@ -7,10 +7,10 @@ plants pickle (to the sweep's worker processes).
 import control as ct
 import numpy as np
 
-from .._checks import real_scalar
-from ..plants import control_affine_plant
-from ..plants._portable import Portable
-from .specs import _real_array
+from .._checks import real_array, real_scalar
+
+from ._portable import Portable
+from .affine import control_affine_plant
 
 __all__ = ["with_effectiveness_loss", "scaled_model"]
 
@@ -78,7 +78,7 @@ def with_effectiveness_loss(plant, t_loss, factor, name=None):
         raise ValueError(f"factor: expected a finite value > 0; received {factor!r}")
 
     if getattr(plant, "order", 1) == 2:
-        from ..plants.mechanical import mechanical_plant
+        from .mechanical import mechanical_plant
         return mechanical_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor), plant.ninputs,
                                 states=plant.state_labels, inputs=plant.input_labels,
                                 name=name or plant.name, params=dict(plant.params),
@@ -97,10 +97,10 @@ def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
     """
     _check_plant(plant)
     n = plant.nstates
-    Gs = np.ones((n, n)) if G_scale is None else _real_array(
-        G_scale, "G_scale", f"a number or an ({n}, {n}) array")
-    fs = np.ones(n) if f_scale is None else _real_array(
-        f_scale, "f_scale", f"a number or an array of {n} numbers")
+    Gs = np.ones((n, n)) if G_scale is None else real_array(
+        G_scale, "G_scale", f"a number or an ({n}, {n}) array", finite=True)
+    fs = np.ones(n) if f_scale is None else real_array(
+        f_scale, "f_scale", f"a number or an array of {n} numbers", finite=True)
     if Gs.shape not in ((), (n, n)):
         raise ValueError(f"G_scale: expected a number or shape ({n}, {n}); received shape "
                          f"{Gs.shape}")
@@ -108,7 +108,7 @@ def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
         raise ValueError(f"f_scale: expected a number or shape ({n},); received shape "
                          f"{fs.shape}")
     if A is not None:
-        A = _real_array(A, "A", f"an ({n}, {n}) matrix")
+        A = real_array(A, "A", f"an ({n}, {n}) matrix", finite=True)
         if A.shape != (n, n):
             raise ValueError(f"A: expected shape ({n}, {n}); received shape {A.shape}")
         f = _LinearF(A)
