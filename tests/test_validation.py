@@ -263,7 +263,8 @@ CASES = [
          r"with 4 required arguments", "f"),
     case("plant-f-raises", lambda: anc.control_affine_plant(lambda x: x[5], lambda x: np.eye(2),
                                                             n=2), VE,
-         r"^f: failed when called at x = \[0\.0, 0\.0\]: IndexError: index 5 is out of bounds",
+         r"^f: failed when called as f\(x\) at x = \[0\.0, 0\.0\]: IndexError: index 5 is "
+         r"out of bounds",
          "f"),
     case("plant-n-0", lambda: anc.control_affine_plant(lambda x: -x, lambda x: np.eye(2), n=0),
          VE, r"^n: expected an integer >= 1; received 0", "n"),

@@ -12,8 +12,14 @@ package that takes numbers coerces them here:
 - :func:`sample_period` for a block's timebase (``dt``);
 - :func:`real_values` for what a user's function returns (f(x), G(x), a
   basis), and :func:`checked_value` to call it with clear errors;
+- :func:`shaped` for the shape of what a user's function returns during a
+  run, at every call (a :class:`ShapeError` naming the block, the function,
+  the time and both shapes);
 - :func:`real_vector` for a state of known length;
 - :func:`name_string` for a block's or a signal's name (a non-empty string);
+- :func:`flag` for a switch (``True`` or ``False``; ``diagnostics='no'`` is a slip, not
+  True);
+- :func:`string_keys` for a params dict (its keys are parameter names);
 - :func:`final_time` for a run's final time on a time grid (:data:`GRID_DT`,
   :data:`MAX_FINAL_TIME`);
 - :func:`describe` for a received value shown in a message.
@@ -24,8 +30,10 @@ import numbers
 import numpy as np
 
 __all__ = ["real_array", "real_scalar", "integer", "sample_period", "real_values",
-           "real_vector", "checked_value", "name_string", "describe", "final_time", "GRID_DT",
-           "MAX_FINAL_TIME"]
+           "real_vector", "checked_value", "shaped", "ShapeError", "NotRealError",
+           "name_string", "flag",
+           "string_keys", "describe",
+           "final_time", "GRID_DT", "MAX_FINAL_TIME"]
 
 #: Spacing of the commands' time grid (the default of
 #: :func:`~adaptive_nn_control.paper_example`).
@@ -172,17 +180,20 @@ def real_vector(value, n, argname, what, shape_what):
     return arr
 
 
-def checked_value(fun, args, x, shape, name, context=""):
+def checked_value(fun, args, x, shape, name, context="", form=None):
     """``fun(*args)`` as a float array of ``shape``, finite and real; clear errors naming ``name``.
 
     ``x`` is the state the call is made at (for the messages); ``context``
-    is appended to the expected shape (e.g. ``" for n = 2"``).
+    is appended to the expected shape (e.g. ``" for n = 2"``); ``form``, the
+    call form the user's function is called in (``"f(x, params)"``), is shown
+    when it fails.
     """
     at = f"x = {np.asarray(x).tolist()}"
     try:
         out = fun(*args)
     except Exception as exc:
-        raise ValueError(f"{name}: failed when called at {at}: {type(exc).__name__}: "
+        how = f" as {form}" if form else ""
+        raise ValueError(f"{name}: failed when called{how} at {at}: {type(exc).__name__}: "
                          f"{exc}") from exc
     val = real_values(out, name, f" at {at}")
     if val.shape != shape:
@@ -193,11 +204,114 @@ def checked_value(fun, args, x, shape, name, context=""):
     return val
 
 
+class ShapeError(ValueError):
+    """A user's function returned a value of the wrong shape during a run.
+
+    ``function`` names it (``'f'``, ``'G'``, ``'T'``, ``'f0'``, ...),
+    ``expected`` and ``received`` are the shapes (``received`` may be a
+    description, for a value that has no shape), ``block`` and ``t`` say
+    where and when (either may be None: the message then leaves it out;
+    :func:`~adaptive_nn_control.simulate` says them from the run).
+    :attr:`detail` is the message without the block and the time.
+    """
+
+    def __init__(self, function, expected, received, block=None, t=None, context=""):
+        self.function, self.expected, self.received = function, tuple(expected), received
+        self.block, self.t = block, t
+        self.detail = (f"{function}: expected shape {self.expected}{context}; received "
+                       f"{'shape ' if isinstance(received, tuple) else ''}{received}")
+        where = ", ".join(([f"block {block!r}"] if block is not None else [])
+                          + ([f"at t = {t:.6g} s"] if t is not None else []))
+        super().__init__(f"{where}: {self.detail}" if where else self.detail)
+
+
+class NotRealError(ShapeError):
+    """A user's function returned values that are not real numbers (complex, bool) during
+    a run: a :class:`ShapeError` whose :attr:`detail` says the dtype received."""
+
+    def __init__(self, function, expected, dtype, block=None, t=None, context=""):
+        super().__init__(function, expected, str(dtype), block, t, context)
+        self.detail = (f"{function}: expected real numbers of shape {self.expected}{context}; "
+                       f"received {dtype}")
+        where = ", ".join(([f"block {block!r}"] if block is not None else [])
+                          + ([f"at t = {t:.6g} s"] if t is not None else []))
+        self.args = (f"{where}: {self.detail}" if where else self.detail,)
+
+
+_FLOAT = np.dtype(float)
+
+
+def shaped(value, shape, function, block=None, t=None, context=""):
+    """``value``, what a user's function returned during a run, if its shape is ``shape``.
+
+    Values that are not real numbers (dtype kind not float, int or unsigned:
+    complex, bool) are a :class:`NotRealError` (a ShapeError): numpy would drop
+    the imaginary part or take True as 1.0.
+    Cheap (a comparison of ``value.shape`` and of the dtype's kind) when it is
+    an array of that shape,
+    which is the case to be fast; a list or a number of that shape comes back
+    as an array. Otherwise a :class:`ShapeError` naming ``function``,
+    ``block``, the time ``t`` and both shapes: numpy would broadcast a wrong
+    shape (a scalar, a row) or the kernel read part of it, and the run would
+    go on with a wrong answer.
+    """
+    if (getattr(value, "shape", None) == shape
+            and getattr(value, "dtype", _FLOAT).kind in "fiu"):
+        return value
+    try:
+        arr = np.asarray(value)
+        kind = arr.dtype.kind
+        if kind not in "fiuO":          # complex, bool, ...: numpy would drop or cast them
+            raise NotRealError(function, shape, arr.dtype, block, t, context)
+        arr = arr.astype(float, copy=False)
+    except (TypeError, ValueError) as exc:     # ragged, or not numbers
+        if isinstance(exc, NotRealError):
+            raise
+        raise ShapeError(function, shape, describe(value), block, t, context) from None
+    if arr.shape != shape:
+        raise ShapeError(function, shape, arr.shape, block, t, context)
+    return arr
+
+
 def name_string(value, argname="name"):
     """``value`` if it is a non-empty string (a block's or a label's name); else ``TypeError``."""
     if not isinstance(value, str) or not value:
         raise TypeError(f"{argname}: expected a non-empty string; received {value!r}")
     return value
+
+
+def flag(value, argname, *, none=False, what=None):
+    """``value`` as a bool, if it is ``True`` or ``False`` (or a numpy bool); else TypeError.
+
+    A switch takes nothing else: ``1``, ``'no'`` (truthy, so it would turn
+    the switch on) and ``np.array([True])`` are refused. ``none``: None is
+    accepted too (and returned), for a switch whose None has a meaning of
+    its own (``progress=None``: on a terminal only). ``what``: the message's
+    expected values instead of ``True or False`` (``None, True or False``).
+    """
+    if value is None and none:
+        return None
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind == "b":
+        value = value[()]
+    if not isinstance(value, (bool, np.bool_)):
+        what = what or ("None, True or False" if none else "True or False")
+        shown = repr(value)
+        raise TypeError(f"{argname}: expected {what}; received "
+                        f"{shown if len(shown) <= 60 else shown[:57] + '...'}")
+    return bool(value)
+
+
+def string_keys(params, argname="params", what="string keys (parameter names)"):
+    """``params`` if every key of it is a string; else TypeError naming the first other key.
+
+    ``params`` is a dict of parameter names to values (a controller's
+    tunables, a sweep's parameter set).
+    """
+    for key in params:
+        if not isinstance(key, str):
+            raise TypeError(f"{argname}: expected {what}; received the key {key!r} "
+                            f"({type(key).__name__})")
+    return params
 
 
 def describe(value):

@@ -8,7 +8,9 @@ all, and a user swaps controllers in the same script.
 
 ``feedforward`` (the model-inverting feedforward ``u_d``), ``_model`` (the
 model's checks and its equilibrium input), ``lqr`` (LQR with integral
-action, and gain-scheduled LQR), ``computed_torque`` (for mechanical plants).
+action, and gain-scheduled LQR), ``computed_torque`` (for mechanical plants),
+``_design`` (one rule for them all: a failed design step raises a ValueError
+naming the argument that failed it).
 They know nothing of the law (an import-linter contract holds it); the law's
 own ablations (fixed-gain SMC, no sliding term) are in
 :mod:`adaptive_nn_control.law.ablations`.

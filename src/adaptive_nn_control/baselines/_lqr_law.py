@@ -14,6 +14,7 @@ import bisect
 import numpy as np
 from scipy import interpolate
 
+from .._checks import shaped
 from ..plants._portable import Portable
 
 
@@ -35,6 +36,9 @@ class Feedforward(Portable):
     def __init__(self, model, n, order=1):
         self.model, self.n, self.order = model, n, order
         self._last = None
+        # the names of the model's f and G in a wrong shape's message (built once)
+        self._names = (f"the model {model.name!r}'s f", f"the model {model.name!r}'s G",
+                       f" for n = {n}")
 
     def __call__(self, t, x, u, params):
         return self.ud(t, u, params).copy()
@@ -48,8 +52,11 @@ class Feedforward(Portable):
         n, model = self.n, self.model
         nx = self.order * n                           # x_d = ref[:nx], its target after
         xd = ref[:nx]
+        fname, gname, ctx = self._names               # the model's f, G: shapes checked
         try:
-            ud = np.linalg.solve(model.G(t, xd, params), ref[nx:nx + n] - model.f(t, xd, params))
+            ud = np.linalg.solve(shaped(model.G(t, xd, params), (n, n), gname, context=ctx),
+                                 ref[nx:nx + n] - shaped(model.f(t, xd, params), (n,), fname,
+                                                         context=ctx))
         except np.linalg.LinAlgError:
             raise ValueError(f"feedforward: the model {model.name!r} has a singular G(x_d) at "
                              f"t = {t:g}, x_d = {xd.tolist()}, so no input follows the "
@@ -146,3 +153,18 @@ class ScheduledGain:
             return self.gains[-1]
         j = min(max(bisect.bisect_left(nodes, s), 1), len(nodes) - 1) - 1
         return self.slopes[j] * (s - nodes[j]) + self.gains[j]
+
+
+class ZeroState:
+    """A block's own initial state, all zeros: ``block.initial_state(params=None)``.
+
+    The LQR baselines' integrators start at zero; with this attribute
+    :func:`~adaptive_nn_control.closed_loop_initial_state` builds the state
+    of a loop that holds them (a module-level class, so the block pickles).
+    """
+
+    def __init__(self, n):
+        self.n = int(n)
+
+    def __call__(self, params=None):
+        return np.zeros(self.n)

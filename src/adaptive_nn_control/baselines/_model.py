@@ -3,7 +3,9 @@
 import control as ct
 import numpy as np
 
-from .._checks import real_vector
+from .._checks import real_vector, string_keys
+
+from ._design import design_step
 
 __all__ = ["equilibrium_input"]
 
@@ -34,10 +36,18 @@ def equilibrium_input(model, x, params=None, *, argname="x"):
     x = _state_vector(x, n, argname)
     if params is not None and not isinstance(params, dict):
         raise TypeError(f"params: expected a dict; received {type(params).__name__}")
-    p = dict(model.params, **(params or {}))
-    Gx = np.asarray(model.G(0.0, x, p), dtype=float)
-    sv = np.linalg.svd(Gx, compute_uv=False) if np.all(np.isfinite(Gx)) else np.zeros(1)
+    p = {**model.params, **string_keys(params or {})}
+    at = f"the model {model.name!r} at x = {x.tolist()}"
+    with design_step(argname, f"evaluating {at}") as step:
+        rows = n // getattr(model, "order", 1)        # a mechanical model's f, G: (n_q,)
+        Gx = step.real("G(x)", model.G(0.0, x, p), (rows, model.ninputs))
+        fx = step.real("f(x)", model.f(0.0, x, p), (rows,))
+        step.finite(**{"G(x)": Gx, "f(x)": fx})
+        sv = np.linalg.svd(Gx, compute_uv=False)
     if not sv[-1] > sv[0] * n * np.finfo(float).eps:
         raise ValueError(f"{argname}: the model's G(x) is singular at x = {x.tolist()}, so "
                          "no input holds the state at rest")
-    return -np.linalg.solve(Gx, model.f(0.0, x, p))
+    with design_step(argname, f"solving for the input that holds {at} at rest") as step:
+        u = -np.linalg.solve(Gx, fx)
+        step.finite(u=u)
+    return u

@@ -17,8 +17,10 @@ Control*, 2006, section 8.3, "inverse dynamics").
 import control as ct
 import numpy as np
 
-from .._checks import name_string, real_array
+from .._checks import name_string, real_array, shaped
 from ..plants._portable import Portable
+
+from ._design import design_step
 
 __all__ = ["computed_torque_baseline"]
 
@@ -29,15 +31,20 @@ class _ComputedTorque(Portable):
     def __init__(self, model, Kp, Kd):
         self.model, self.Kp, self.Kd = model, Kp, Kd
         self.n = model.ninputs
+        # the names of the model's f and G in a wrong shape's message (built once)
+        self._names = (f"the model {model.name!r}'s f", f"the model {model.name!r}'s G",
+                       f" for n = {self.n}")
 
     def __call__(self, t, _, u, params):
         n, model = self.n, self.model
         x = u[:2 * n]
         q, qdot = x[:n], x[n:]
         qd, qd_dot, qd_ddot = u[2 * n:3 * n], u[3 * n:4 * n], u[4 * n:5 * n]
-        a = qd_ddot - self.Kd * (qdot - qd_dot) - self.Kp * (q - qd) - model.f(t, x, params)
+        fname, gname, ctx = self._names               # the model's f, G: shapes checked
+        a = (qd_ddot - self.Kd * (qdot - qd_dot) - self.Kp * (q - qd)
+             - shaped(model.f(t, x, params), (n,), fname, context=ctx))
         try:
-            return np.linalg.solve(model.G(t, x, params), a)
+            return np.linalg.solve(shaped(model.G(t, x, params), (n, n), gname, context=ctx), a)
         except np.linalg.LinAlgError:
             raise ValueError(f"computed torque: the model {model.name!r} has a singular G at "
                              f"t = {t:g}, x = {x.tolist()}") from None
@@ -99,7 +106,18 @@ def computed_torque_baseline(model, Kp=None, Kd=None, *, omega=None, zeta=1.0, n
         if Kp is not None or Kd is not None:
             raise ValueError("omega: give either Kp and Kd, or omega (and zeta); received both")
         w, z = _gains(omega, n, "omega"), _gains(zeta, n, "zeta")
-        Kp, Kd = w * w, 2.0 * z * w
+        with design_step("omega", "K_p = omega^2") as step:
+            Kp = w * w
+            step.finite(Kp=Kp)
+        with design_step("omega, zeta", "K_d = 2 zeta omega") as step:
+            Kd = 2.0 * z * w
+            step.finite(Kd=Kd)
+        # an omega (zeta) so small that the gains underflow to 0: name what the user passed
+        for gain, nm, what, args in ((Kp, "Kp", "K_p = omega^2", "omega"),
+                                     (Kd, "Kd", "K_d = 2 zeta omega", "omega, zeta")):
+            if np.any(gain <= 0):
+                raise ValueError(f"{args}: {what} gave {nm} = {gain.tolist()}, not > 0 (it "
+                                 "underflows)")
     elif Kp is None or Kd is None:
         raise ValueError("Kp, Kd: expected both gains (or omega); received "
                          f"Kp={Kp!r}, Kd={Kd!r}")

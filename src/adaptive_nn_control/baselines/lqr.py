@@ -14,7 +14,9 @@ import numpy as np
 
 from .._checks import name_string, real_array
 
-from ._lqr_law import Feedforward, FixedGain, IntegralLQR, ScheduledGain, TrackingError
+from ._design import design_step
+from ._lqr_law import (Feedforward, FixedGain, IntegralLQR, ScheduledGain, TrackingError,
+                       ZeroState)
 from ._model import _check_model, _first_order, _state_vector, equilibrium_input
 
 __all__ = ["lqr_baseline", "gainsched_lqr_baseline"]
@@ -41,7 +43,9 @@ def _weight(W, n, nm):
         raise ValueError(f"{nm}: expected {what}; received non-finite entries")
     if not np.allclose(W, W.T, rtol=1e-10, atol=0.0):
         raise ValueError(f"{nm}: expected a symmetric matrix; received {W.tolist()}")
-    lam = np.linalg.eigvalsh(0.5 * (W + W.T))
+    with design_step(nm, "computing the weight's eigenvalues") as step:
+        lam = np.linalg.eigvalsh(0.5 * (W + W.T))
+        step.finite(eigenvalue=lam)
     definite = nm == "R"
     if (lam.min() <= 0) if definite else (lam.min() < -1e-12 * max(1.0, abs(lam).max())):
         kind = "positive definite" if definite else "positive semidefinite"
@@ -59,15 +63,52 @@ def _lqr_weights(n, Q, R, Qi, m=None):
     return Qa, _weight(R, m, "R")
 
 
-def _lqr_gain(model, x_op, Qa, R, argname):
+def _lqr_gain(model, x_op, Qa, R, argname, where=""):
     """``[K_p, K_i]``: ``ct.lqr`` with integral action on the model linearized at rest at x_op.
 
-    The integrators act on the states, or on the positions of a mechanical model.
+    The integrators act on the states, or on the positions of a mechanical model. A
+    failed step raises a ValueError naming ``argname`` (the operating point), or the
+    weight or the model that failed it (:mod:`._design`); ``where`` follows x_op there.
     """
     n, m = model.nstates, model.ninputs
-    lin = ct.linearize(model, x_op, equilibrium_input(model, x_op, argname=argname))
-    K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(m, n))
+    u_op = equilibrium_input(model, x_op, argname=argname)
+    at = f"the model {model.name!r} at x = {x_op.tolist()}{where}"
+    with design_step(argname, f"linearizing {at}") as step:
+        lin = ct.linearize(model, x_op, u_op)
+        step.finite(A=lin.A, B=lin.B)
+    with design_step(argname, f"the LQR design on {at}",
+                     blame=lambda: _lqr_blame(lin, Qa, R, n, m, argname)) as step:
+        K, _, _ = ct.lqr(lin, Qa, R, integral_action=np.eye(m, n))
+        step.finite(K=K)
     return K
+
+
+def _lqr_blame(lin, Qa, R, n, m, argname):
+    """The argument that failed an LQR design, and why: the first weight whose swap for
+    the identity lets the design through, else all three, else the model (linearized there)."""
+    def works(Qt, Rt):
+        try:
+            K, _, _ = ct.lqr(lin, Qt, Rt, integral_action=np.eye(m, n))
+        except Exception:                        # noqa: BLE001 - any failure is a no
+            return False
+        return bool(np.all(np.isfinite(K)))
+
+    def swapped(block):
+        Qt = Qa.copy()
+        Qt[block, block] = np.eye(block.stop - block.start)
+        return Qt
+
+    trials = (("R", Qa, np.eye(m)), ("Q", swapped(slice(0, n)), R),
+              ("Qi", swapped(slice(n, n + m)), R))
+    for nm, Qt, Rt in trials:
+        if works(Qt, Rt):
+            return nm, f"it succeeds with {nm} = I: {nm} is out of scale with the other weights"
+    if works(np.eye(n + m), np.eye(m)):
+        return "Q, R, Qi", "it succeeds with Q = R = Qi = I: the weights are out of scale"
+    size = " and ".join(f"|{nm}| <= {np.abs(M).max():.3g}" for nm, M in (("A", lin.A),
+                                                                          ("B", lin.B)))
+    return "model", (f"it fails with Q = R = Qi = I too: the model linearized at {argname} "
+                     f"({size}) is out of the design's numerical range or not stabilizable")
 
 
 def _integral_lqr_block(model, gain, name, states):
@@ -86,9 +127,11 @@ def _integral_lqr_block(model, gain, name, states):
         ins = (list(model.output_labels) + [f"xd[{i}]" for i in range(n)]
                + [f"xd_dot[{i}]" for i in range(n)])
         ffwd = Feedforward(model, n)
-    return ct.nlsys(TrackingError(m, n), IntegralLQR(ffwd, gain, n),
-                    inputs=ins, outputs=list(model.input_labels), states=states, name=name,
-                    dt=0, params=dict(model.params))
+    block = ct.nlsys(TrackingError(m, n), IntegralLQR(ffwd, gain, n),
+                     inputs=ins, outputs=list(model.input_labels), states=states, name=name,
+                     dt=0, params=dict(model.params))
+    block.initial_state = ZeroState(block.nstates)   # for closed_loop_initial_state
+    return block
 
 
 def lqr_baseline(model, Q=None, R=None, Qi=None, x_op=None, name="lqr"):
@@ -181,10 +224,14 @@ def _sched_points(points, idx, labels):
         raise ValueError(f"points: expected distinct scheduling points; received "
                          f"{points.tolist()}")
     k = len(idx)
-    if k > 1 and np.linalg.matrix_rank(points[1:] - points[0]) < k:
-        raise ValueError(f"points: expected points that span the {k} scheduled states (at "
-                         f"least {k + 1}, not all on one hyperplane) to interpolate between; "
-                         f"received {points.tolist()}")
+    if k > 1:
+        with design_step("points", "computing the rank of the points' differences") as step:
+            step.finite(difference=points[1:] - points[0])
+            rank = np.linalg.matrix_rank(points[1:] - points[0])
+        if rank < k:
+            raise ValueError(f"points: expected points that span the {k} scheduled states "
+                             f"(at least {k + 1}, not all on one hyperplane) to interpolate "
+                             f"between; received {points.tolist()}")
     return points
 
 
@@ -249,11 +296,14 @@ def gainsched_lqr_baseline(model, points, sched_states=(0,), Q=None, R=None, Qi=
                                                                    "other_states")
     Qa, R = _lqr_weights(n, Q, R, Qi)
     gains = []
-    for mu in points:
+    for k, mu in enumerate(points):
         xe = base.copy()
         xe[idx] = mu
-        gains.append(_lqr_gain(model, xe, Qa, R, "points"))
-    ctrl = _integral_lqr_block(model, ScheduledGain(points, gains, idx), name,
+        gains.append(_lqr_gain(model, xe, Qa, R, f"points[{k}]",
+                               f" (points[{k}] = {mu.tolist()})"))
+    with design_step("points", "interpolating the gains between the scheduling points"):
+        schedule = ScheduledGain(points, gains, idx)
+    ctrl = _integral_lqr_block(model, schedule, name,
                                [f"{name}_int_{name}_eta[{i}]" for i in range(n)])
     ctrl.gains, ctrl.points = gains, points
     return ctrl

@@ -11,6 +11,8 @@ import numbers
 
 import numpy as np
 
+from .._checks import flag
+
 __all__ = ["PARTITION_TOL", "SAMPLE_CORNERS", "SAMPLE_RANDOM", "SAMPLE_SEED", "check_basis",
            "checked_features", "sample_points"]
 
@@ -101,9 +103,7 @@ def check_basis(basis):
                         f"received {k!r}")
     if k < 1:
         raise ValueError(f"{cls}: n_features: expected an integer >= 1; received {k!r}")
-    pou = basis.partition_of_unity
-    if not isinstance(pou, (bool, np.bool_)):
-        raise TypeError(f"{cls}: partition_of_unity: expected True or False; received {pou!r}")
+    pou = flag(basis.partition_of_unity, f"{cls}: partition_of_unity")
     Z = sample_points(basis.lower, basis.upper)
     rows = max(1, _CHECK_CHUNK // k)              # bounded memory for a large basis
     Xi = np.vstack([checked_features(basis._evaluate(Z[i:i + rows]), Z[i:i + rows], k,

@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from .._checks import flag
 from .base import Basis, _check_size
 from .claims import _array, checked_features, sample_points
 
@@ -56,12 +57,10 @@ class FunctionBasis(Basis):
     def __init__(self, func, lower, upper, partition_of_unity=False, *, max_features=None):
         if not callable(func):
             raise TypeError(f"func: expected a callable; received {type(func).__name__}")
-        if not isinstance(partition_of_unity, (bool, np.bool_)):
-            raise TypeError(f"partition_of_unity: expected True or False; received "
-                            f"{partition_of_unity!r}")
+        partition_of_unity = flag(partition_of_unity, "partition_of_unity")
         super().__init__(lower, upper)
         self.func = func
-        self.partition_of_unity = bool(partition_of_unity)
+        self.partition_of_unity = partition_of_unity
         probe = sample_points(self.lower, self.upper)
         out = _array(self._call(probe), "func").shape
         if len(out) != 2 or out[0] != probe.shape[0] or out[1] == 0:

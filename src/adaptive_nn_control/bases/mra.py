@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from .._checks import flag
 from .base import (_check_size, _domain, _integer, _positive_real, _real_array,
                    compiled_in_kernel)
 from .gaussian import GaussianRBF, _inverse_widths
@@ -82,8 +83,7 @@ class MultiResolutionRBF(GaussianRBF):
                 "use TensorProductBasis for several inputs; received shapes "
                 f"{lo.shape} and {hi.shape}")
         levels = _integer(levels, "levels", 1)
-        if not isinstance(bias, (bool, np.bool_)):
-            raise TypeError(f"bias: expected True or False; received {bias!r}")
+        bias = flag(bias, "bias")
         width_factor = _positive_real(width_factor, "width_factor")
         (lo,), (hi,) = _domain(lo, hi, "MultiResolutionRBF: ")
         count = 2 ** levels - 1 + int(bias) if levels <= 1024 else None

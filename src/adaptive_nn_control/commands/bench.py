@@ -46,6 +46,7 @@ import control as ct
 import numpy as np
 import scipy
 
+from .._checks import flag
 from . import readme as _readme
 from .bench_engine import _paper_runs, _report_cost, _rhs_section, _sampled_run, _startup
 from .bench_scaling import _memory_section, _scaling_section, _solver_section, _sweep_section
@@ -66,6 +67,8 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True, startup=Tru
     ``startup`` False skip the solver study, the sweep and the start-up
     timing.
     """
+    quick, solvers = flag(quick, "quick"), flag(solvers, "solvers")
+    sweep, startup = flag(sweep, "sweep"), flag(startup, "startup")
     from ..studies.paper import paper_example
     number, repeat = (200, 3) if quick else (2000, 7)
     T = 2.0 if quick else 60.0

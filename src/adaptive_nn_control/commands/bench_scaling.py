@@ -16,6 +16,7 @@ import tracemalloc
 
 import numpy as np
 
+from .._checks import flag
 from .bench_engine import _compiled_rhs_us, _median_us, _times
 
 __all__ = ["solver_candidates"]
@@ -28,6 +29,7 @@ def solver_candidates(quick=False):
     but switching, and without a Jacobian they estimate one by finite
     differences, one evaluation per state (266 here) per estimate.
     """
+    quick = flag(quick, "quick")
     rows = [("RK23 rtol 1e-3 atol 1e-6", {"method": "RK23", "rtol": 1e-3, "atol": 1e-6}),
             ("RK45 rtol 1e-3 atol 1e-6", {"method": "RK45", "rtol": 1e-3, "atol": 1e-6}),
             ("RK23 rtol 1e-2 atol 1e-5", {"method": "RK23", "rtol": 1e-2, "atol": 1e-5}),

@@ -17,6 +17,7 @@ import json
 
 import numpy as np
 
+from .._checks import flag
 from ..law.analysis import smooth_residual, uub_bound
 from ..law.loops import closed_loop
 from ..sim.simulate import simulate
@@ -254,6 +255,7 @@ def compare_main(out="out/compare", T=None, quick=False, studies=None, quiet=Fal
         UsageError
     from ..studies.setups import STUDIES
 
+    quick, quiet = flag(quick, "quick"), flag(quiet, "quiet")
     if T is not None:
         T = check_final_time(T)
     if isinstance(studies, str):

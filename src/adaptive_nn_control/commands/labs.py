@@ -26,6 +26,8 @@ import sys
 
 import numpy as np
 
+from .._checks import flag
+
 __all__ = ["claim_of", "check_lab_args", "run_lab", "format_table", "plain_numbers",
            "FAST_ENV", "OUT_ENV"]
 
@@ -111,8 +113,7 @@ def check_lab_args(fast, out):
     fast : bool
     out : str
     """
-    if not isinstance(fast, (bool, np.bool_)):
-        raise TypeError(f"fast: expected True or False; received {_shown(fast)}")
+    fast = flag(fast, "fast")
     path = os.fspath(out) if isinstance(out, os.PathLike) else out
     if not isinstance(path, str):
         raise TypeError(f"out: expected a folder name (a str or a path); received {_shown(out)}")

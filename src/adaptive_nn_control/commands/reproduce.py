@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from .._checks import flag
 from ..sim.simulate import simulate
 from ..studies.paper import paper_example
 from .output import GRID_DT, RunOutput, check_final_time
@@ -107,7 +108,7 @@ def reproduce(out="out", T=60.0, quiet=False):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    T = check_final_time(T)
+    T, quiet = check_final_time(T), flag(quiet, "quiet")
     with RunOutput(out, "reproduce", {"T": T, "quiet": bool(quiet)}, names=FILES) as run:
         ex = paper_example(T=T, dt=GRID_DT)
         # a two-step run first: in a new process the compiled engine compiles (or

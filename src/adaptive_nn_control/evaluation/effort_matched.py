@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import name_string, real_array, real_scalar
+from .._checks import flag, name_string, real_array, real_scalar
 from ..sim.sweep import run_sweep
 from ..sim.budget import MAX_GRID_POINTS, check_grid, evaluation_budget
 from .compare import run_one
@@ -187,6 +187,7 @@ def effort_run(study, scenario, controller, level, max_evaluations="auto", keep_
     (metrics, or ``success=False`` with the message), without the time
     series unless ``keep_error``.
     """
+    keep_error = flag(keep_error, "keep_error")
     sc = study.scenario(scenario)
     spec = study.controller(controller)
     t, inputs, x0 = study.setting(sc)

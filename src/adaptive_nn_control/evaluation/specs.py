@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from .._checks import name_string, real_array, real_scalar
+from .._checks import flag, name_string, real_array, real_scalar
 from ..sim.simulate import DEFAULT_SOLVER, SOLVE_IVP_METHODS
 
 __all__ = ["Scenario", "ControllerSpec"]
@@ -121,9 +121,7 @@ class ControllerSpec:
             self.levels = tuple(float(v) for v in np.sort(lev))
         if not isinstance(self.knob, str):
             raise TypeError(f"knob: expected a string; received {type(self.knob).__name__}")
-        if not isinstance(self.uses_model, bool):
-            raise TypeError(f"uses_model: expected True or False; received "
-                            f"{self.uses_model!r}")
+        self.uses_model = flag(self.uses_model, "uses_model")
 
     @property
     def sweep_levels(self):

@@ -26,7 +26,7 @@ import numbers
 
 import numpy as np
 
-from .._checks import checked_value
+from .._checks import checked_value, flag, shaped
 from .._numba import as_struct
 from ..plants._portable import Portable
 from . import kernel
@@ -135,9 +135,9 @@ class NeuralSMCLaw(Portable):
             raise ValueError(f"modification: expected one of {MODIFICATIONS}; received "
                              f"{modification!r}")
         self.modification = modification
-        if not isinstance(adapt_input, (bool, np.bool_)):
-            raise TypeError(f"adapt_input: expected True or False; received {adapt_input!r}")
-        self.adapt_input = bool(adapt_input)
+        self.adapt_input = flag(adapt_input, "adapt_input")
+        projection, freeze = flag(projection, "projection"), flag(freeze, "freeze")
+        diagnostics = flag(diagnostics, "diagnostics")
 
         # 1. bounds, pairing and comparison matrix (stabilizability, (46))
         (self.G_lower, self.G_upper, self.pairing, self.M, self.rho, self.Minv,
@@ -258,12 +258,19 @@ class NeuralSMCLaw(Portable):
         the groups whose basis is not one the kernel knows (a
         :class:`~adaptive_nn_control.bases.FunctionBasis` or a user's own
         :class:`~adaptive_nn_control.bases.Basis`), evaluated here in Python.
+        Their shapes are checked at every call (a
+        :class:`~adaptive_nn_control._checks.ShapeError`: the compiled law
+        would read part of a longer vector, or past a shorter one).
         """
-        f0x = self._zeros_f if self.f0 is None else np.asarray(self.f0(x), dtype=float)
-        G0x = self._zeros_G if self.G0 is None else np.asarray(self.G0(x), dtype=float)
+        n = self.n
+        f0x = self._zeros_f if self.f0 is None else np.asarray(
+            shaped(self.f0(x), (n,), "f0", context=f" for n = {n}"), dtype=float)
+        G0x = self._zeros_G if self.G0 is None else np.asarray(
+            shaped(self.G0(x), (n, n), "G0", context=f" for n = {n}"), dtype=float)
         if self.external:
-            xi_ext = np.concatenate([np.asarray(b._evaluate_point(x[inputs]), dtype=float)
-                                     for b, inputs in self.external])
+            xi_ext = np.concatenate([np.asarray(shaped(
+                b._evaluate_point(x[inputs]), (b.n_features,),
+                f"basis {type(b).__name__}"), dtype=float) for b, inputs in self.external])
         else:
             xi_ext = self._zeros_f[:0]
         return f0x, G0x, xi_ext

@@ -10,7 +10,7 @@ builders of its closed loops in :mod:`~adaptive_nn_control.law.loops`.
 
 import control as ct
 
-from .._checks import real_vector
+from .._checks import flag, real_vector
 from . import block_state, weights_io
 from .block_checks import check_block_arguments, check_signal_clashes
 from .build import MODIFICATIONS, NeuralSMCLaw
@@ -214,6 +214,8 @@ class NeuralSMCController(ct.NonlinearIOSystem):
                  Lambda=None):
         order, n, ref, prefix, dt, u_max = check_block_arguments(
             plant, G_lower, G_upper, name, ref, dt, u_max, order, Lambda)
+        projection, diagnostics = flag(projection, "projection"), flag(diagnostics, "diagnostics")
+        adapt_input = flag(adapt_input, "adapt_input")
         if anti_windup not in ANTI_WINDUP_RULES:
             raise ValueError(f"anti_windup: expected one of {ANTI_WINDUP_RULES}; "
                              f"received {anti_windup!r}")
@@ -384,6 +386,7 @@ class NeuralSMCController(ct.NonlinearIOSystem):
 
     def estimates(self, x, xc=None, clip=True):
         """``(f_hat, G_hat)`` at plant state x, from controller state xc (default: priors)."""
+        clip = flag(clip, "clip")
         xc = self.initial_state() if xc is None else self._own_state(xc)
         if xc.ndim != 1:
             raise ValueError(f"xc: expected one state ({self.nstates},); received shape "

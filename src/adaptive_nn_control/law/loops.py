@@ -12,7 +12,7 @@ learned something.
 import control as ct
 import numpy as np
 
-from .._checks import real_vector
+from .._checks import real_vector, string_keys
 from .block_checks import check_plant_outputs_are_states, check_signal_clashes, check_timebase
 from .controller import NeuralSMCController
 
@@ -126,8 +126,10 @@ def closed_loop_initial_state(clsys, plant_x0, params=None):
     ----------
     clsys : InterconnectedSystem
         A closed loop containing one plant-like block (the only block with
-        states that is not a :class:`NeuralSMCController`) and any number of
-        neural controllers.
+        states that does not know its own initial state) and any number of
+        controllers that do: every :class:`NeuralSMCController` (its priors),
+        the LQR baselines (their integrators at zero), and any block with a
+        method ``initial_state(params=None)`` returning its state.
     plant_x0 : array_like
         Initial state of the plant.
     params : dict, optional
@@ -141,6 +143,10 @@ def closed_loop_initial_state(clsys, plant_x0, params=None):
     if not hasattr(clsys, "syslist"):
         raise TypeError("clsys: expected an interconnected system (from ct.interconnect "
                         f"or create_neural_smc_iosystem); received {type(clsys).__name__}")
+    if params is not None:
+        if not isinstance(params, dict):
+            raise TypeError(f"params: expected a dict; received {type(params).__name__}")
+        string_keys(params)
     parts = []
     plant_done = False
     try:
@@ -153,10 +159,13 @@ def closed_loop_initial_state(clsys, plant_x0, params=None):
             parts.append(sys.initial_state(params))
         elif sys.nstates == 0:
             continue
+        elif callable(getattr(sys, "initial_state", None)):
+            parts.append(_own_initial_state(sys, params))
         else:
             if plant_done:
-                raise ValueError("clsys: more than one block with states besides the "
-                                 "neural controllers; build X0 by hand")
+                raise ValueError("clsys: more than one block with states that does not "
+                                 "know its initial state (no initial_state method); build X0 "
+                                 "by hand")
             if x0.shape != (sys.nstates,):
                 raise ValueError(f"plant_x0: expected shape ({sys.nstates},) for block "
                                  f"{sys.name!r}; received {x0.shape}")
@@ -170,6 +179,25 @@ def closed_loop_initial_state(clsys, plant_x0, params=None):
         if isinstance(sys, NeuralSMCController) and sys.plant.nstates == x0.size:
             check_in_domain(sys, x0, "plant_x0")
     return np.concatenate(parts)
+
+
+def _own_initial_state(block, params):
+    """``block.initial_state(params)``, checked: its state as ``block.nstates`` finite reals."""
+    where = f"clsys: block {block.name!r}'s initial_state(params)"
+    try:
+        value = block.initial_state(params)
+    except Exception as exc:            # noqa: BLE001 - a user's block: say which one
+        raise ValueError(f"{where} failed: {type(exc).__name__}: {exc}") from exc
+    try:
+        x = np.asarray(value)
+        ok = x.dtype.kind in "fiu" and x.shape == (block.nstates,)
+        x = x.astype(float) if ok else x
+    except Exception:                   # noqa: BLE001 - ragged, or objects
+        ok = False
+    if not ok or not np.all(np.isfinite(x)):
+        raise ValueError(f"{where} returned {value!r}; expected {block.nstates} finite real "
+                         "numbers")
+    return x
 
 
 def check_in_domain(ctrl, x, argname="x0"):

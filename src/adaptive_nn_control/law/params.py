@@ -9,7 +9,7 @@ method :meth:`NeuralSMCLaw.parse_params
 
 import numpy as np
 
-from .._checks import real_array
+from .._checks import real_array, string_keys
 from .._numba import as_struct
 from . import kernel
 
@@ -38,8 +38,8 @@ def parse_params(law, params):
     if params is cached[0]:
         return cached[1]
     n, pre = law.n, law.prefix
-    unknown = [k for k in params if isinstance(k, str) and k.startswith(pre)
-               and k not in law._keys]
+    string_keys(params)
+    unknown = [k for k in params if k.startswith(pre) and k not in law._keys]
     if unknown:
         raise ValueError(
             f"params: unknown controller parameter(s) {sorted(unknown)}; "

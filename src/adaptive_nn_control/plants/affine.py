@@ -1,12 +1,11 @@
 """Control-affine plants ``xdot = f(x) + G(x) u`` as python-control blocks."""
 
-import inspect
-
 import control as ct
 import numpy as np
 
-from .._checks import checked_value, name_string
+from .._checks import checked_value, name_string, shaped, string_keys
 from ._portable import Portable
+from ._signature import _call_form, call_text
 
 __all__ = ["ControlAffinePlant", "control_affine_plant", "compile_recipe"]
 
@@ -34,56 +33,58 @@ class _OfXParams(Portable):
 
 
 class _AffineRHS(Portable):
-    """``f(t, x, params) + G(t, x, params) u``, the update function of (4)."""
+    """``f(t, x, params) + G(t, x, params) u``, the update function of (4).
 
-    def __init__(self, f, G):
+    The shapes of f (n,) and G (n, n) are checked at every call
+    (:func:`~adaptive_nn_control._checks.shaped`): numpy would broadcast a
+    wrong one. ``block`` names the plant in the message.
+    """
+
+    def __init__(self, f, G, n, block):
         self.f, self.G = f, G
+        self.n, self.block = n, block
 
     def __call__(self, t, x, u, params):
-        return self.f(t, x, params) + self.G(t, x, params) @ u     # (4)
+        n, b = self.n, self.block
+        return (shaped(self.f(t, x, params), (n,), "f", b, t, f" for n = {n}")
+                + shaped(self.G(t, x, params), (n, n), "G", b, t, f" for n = {n}") @ u)  # (4)
 
 
-class _DirectRHS(Portable):
+class _DirectRHS(_AffineRHS):
     """``f(x) + G(x) u`` calling the user's ``f(x)``, ``G(x)`` directly (no wrappers)."""
 
-    def __init__(self, f, G):
-        self.f, self.G = f, G
-
     def __call__(self, t, x, u, params):
-        return self.f(x) + self.G(x) @ u                           # (4)
+        n, b = self.n, self.block
+        return (shaped(self.f(x), (n,), "f", b, t, f" for n = {n}")
+                + shaped(self.G(x), (n, n), "G", b, t, f" for n = {n}") @ u)         # (4)
 
 
 class _DynamicsRHS(Portable):
-    """The user's ``dynamics(x, u)``, written out by hand, as the update function."""
+    """The user's ``dynamics(x, u)``, written out by hand, as the update function (its
+    shape (n,) checked at every call)."""
 
-    def __init__(self, dynamics):
+    def __init__(self, dynamics, n, block):
         self.dynamics = dynamics
+        self.n, self.block = n, block
 
     def __call__(self, t, x, u, params):
-        return self.dynamics(x, u)                                  # (4), by hand
+        return shaped(self.dynamics(x, u), (self.n,), "dynamics", self.block, t,
+                      f" for n = {self.n}")                          # (4), by hand
 
 
 def _normalize_callable(fun, name):
-    """Wrap f(x), f(x, params) or f(t, x, params) as g(t, x, params)."""
+    """Wrap f(x), f(x, params) or f(t, x, params) as g(t, x, params); and the form (1, 2, 3).
+
+    The form is read from ``fun``'s signature by :func:`_call_form`, the one rule.
+    """
     if not callable(fun):
         raise TypeError(f"{name}: expected a callable; received {type(fun).__name__}")
-    try:
-        sig = inspect.signature(fun)
-        npos = sum(1 for p in sig.parameters.values()
-                   if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)
-                   and p.default is p.empty)
-        if any(p.kind == p.VAR_POSITIONAL for p in sig.parameters.values()):
-            npos = 1
-    except (TypeError, ValueError):       # builtins without a signature
-        npos = 1
+    npos = _call_form(fun, name)
     if npos == 1:
         return _OfX(fun), 1
     if npos == 2:
         return _OfXParams(fun), 2
-    if npos == 3:
-        return fun, 3
-    raise TypeError(f"{name}: expected a callable of (x), (x, params) or (t, x, params); "
-                    f"received one with {npos} required arguments")
+    return fun, 3
 
 
 def _labels(labels, name):
@@ -106,7 +107,7 @@ def _labels(labels, name):
     return labels
 
 
-def _checked_dynamics(dynamics, fw, Gw, n, xp, params):
+def _checked_dynamics(dynamics, fw, Gw, n, xp, params, name):
     """``dynamics(x, u)`` as an update function, after checking it against f + G u."""
     if not callable(dynamics):
         raise TypeError(f"dynamics: expected a callable (x, u) -> f(x) + G(x) u, or None; "
@@ -121,7 +122,7 @@ def _checked_dynamics(dynamics, fw, Gw, n, xp, params):
             raise ValueError(
                 f"dynamics: expected f(x) + G(x) u; received {got.tolist()} against "
                 f"{want.tolist()} at x = {x.tolist()}, u = {u.tolist()}")
-    return _DynamicsRHS(dynamics)
+    return _DynamicsRHS(dynamics, n, name)
 
 
 class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
@@ -152,7 +153,7 @@ class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
             ("no", "f and G take params or t (only f(x), G(x) or dynamics(x, u) compile)")
         self._compiled = None
         # f + G u, or the same calling the user's f(x), G(x) or dynamics(x, u) directly
-        updfcn = _AffineRHS(f, G) if _updfcn is None else _updfcn
+        updfcn = _AffineRHS(f, G, n, name) if _updfcn is None else _updfcn
         super().__init__(updfcn, None, states=states, inputs=inputs, outputs=states,
                          params=params, name=name, dt=0)
 
@@ -216,8 +217,13 @@ class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
                     f"u = {u.tolist()}")
 
     def model_rhs(self, x, u):
-        """The right-hand side from the model, ``f(x) + G(x) u`` (t = 0, the plant's params)."""
-        return self.f(0.0, x, self.params) + self.G(0.0, x, self.params) @ u
+        """The right-hand side from the model, ``f(x) + G(x) u`` (t = 0, the plant's params).
+
+        A :class:`~adaptive_nn_control._checks.ShapeError` if f or G returns a wrong shape.
+        """
+        n, m, b = self.nstates, self.ninputs, self.name
+        return (shaped(self.f(0.0, x, self.params), (n,), "f", b)
+                + shaped(self.G(0.0, x, self.params), (n, m), "G", b) @ u)
 
     # pickles and deep copies leave the compiled code out; compiled() makes it again
     _transient = {"_compiled": None}
@@ -234,7 +240,8 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     Parameters
     ----------
     f : callable
-        ``f(x)``, ``f(x, params)`` or ``f(t, x, params)``, returning shape (n,).
+        ``f(x)``, ``f(x, params)`` or ``f(t, x, params)`` (which one is read
+        from its signature: see Notes), returning shape (n,).
     G : callable
         Same signatures, returning shape (n, n).
     n : int, optional
@@ -244,7 +251,7 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     name : str
         System name.
     params : dict, optional
-        Plant parameters, passed to f and G (if they take them).
+        Plant parameters, passed to f and G (if they take them: see Notes).
     x_probe : array_like, optional
         Point where f and G are evaluated once at construction to check
         their shapes; default zeros.
@@ -265,6 +272,33 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
     ------
     TypeError, ValueError
         On non-callables, wrong shapes or non-finite values at ``x_probe``.
+
+    Notes
+    -----
+    How a function given here is called is read from its signature. Its
+    positional parameters count, with or without a default: one is called as
+    ``fun(x)``, two as ``fun(x, params)`` (so ``fun(x, p={...})`` receives the
+    plant's ``params``, not its default), three as ``fun(t, x, params)`` when
+    the first two have no default. ``*args`` is room for a second:
+    ``fun(*args)``, ``fun(x, *args)`` and a wrapper of ``(*args, **kwargs)``
+    (one without ``functools.wraps``) are called as ``fun(x, params)``.
+    Keyword-only parameters and ``**kwargs`` are never filled, nor are those a
+    ``functools.partial`` binds. A function with more positional parameters
+    than the form it can be read as (``fun(x, k=2.0, opts=None)``: not
+    ``fun(x, params)``, with ``opts`` left over, nor ``fun(t, x, params)``) is
+    not guessed: it is refused with a TypeError naming the argument; wrap it
+    (``lambda x, params: fun(x, params)``) or make the extra parameters
+    keyword-only (after a ``*``). Lambdas, bound methods, callable objects
+    (their ``__call__``), ``functools.partial`` and numba dispatchers are read
+    so; a numpy ufunc by its inputs (``np.negative`` is ``fun(x)``), through a
+    ``functools.partial`` too, less the inputs it binds
+    (``functools.partial(np.multiply, -1.0)`` is ``fun(x)``), an
+    ``np.vectorize`` by its Python function. A callable whose signature cannot
+    be read (``operator.itemgetter(0)``) is called as ``fun(x)``. One with no
+    positional parameter, or more than three required, is refused with a
+    TypeError naming the argument too. When the check at construction fails,
+    the message says the form the function was called as (``f: failed when
+    called as f(x, params) at x = ...``).
 
     Examples
     --------
@@ -287,7 +321,7 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
         n = len(states)
     if params is not None and not isinstance(params, dict):
         raise TypeError(f"params: expected a dict; received {type(params).__name__}")
-    params = dict(params or {})
+    params = dict(string_keys(params) if params else {})
     if n is None:
         if x_probe is None:
             raise ValueError("n: give n, states or x_probe so the state size is known")
@@ -314,13 +348,14 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
         raise ValueError(f"x_probe: expected shape ({n},); received {xp.shape}")
     if not np.all(np.isfinite(xp)):
         raise ValueError(f"x_probe: expected finite values; received {xp.tolist()}")
-    for fun, nm, shape in ((fw, "f", (n,)), (Gw, "G", (n, n))):
-        checked_value(fun, (0.0, xp, params), xp, shape, nm, f" for n = {n}")
+    for fun, nm, shape, form in ((fw, "f", (n,), f_arity), (Gw, "G", (n, n), G_arity)):
+        checked_value(fun, (0.0, xp, params), xp, shape, nm, f" for n = {n}",
+                      form=call_text(nm, form))
     direct = None
     if dynamics is not None:
-        direct = _checked_dynamics(dynamics, fw, Gw, n, xp, params)
+        direct = _checked_dynamics(dynamics, fw, Gw, n, xp, params, name)
     elif f_arity == 1 and G_arity == 1:   # f(x), G(x): skip the wrappers in the hot path
-        direct = _DirectRHS(f, G)
+        direct = _DirectRHS(f, G, n, name)
     return ControlAffinePlant(fw, Gw, n, states, inputs, name, params, truth, _updfcn=direct,
                               _compile=compile_recipe(_compiled_rhs, f, G, f_arity, G_arity,
                                                       dynamics))

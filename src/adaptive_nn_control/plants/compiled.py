@@ -13,6 +13,12 @@ plant through a function pointer.
   callback made for it when the engine first needs it (about a second;
   it is not cached, because it closes over the user's functions). At that
   point it is checked against the Python plant at a few seeded points.
+  At every call it checks the shapes of what the user's functions return
+  (numba reads a longer vector's first entries, or a larger matrix's
+  corner, without a word): on a wrong shape it writes the function, the
+  time and the shape received into its ``p`` (:data:`SHAPE_SLOTS` entries)
+  and NaN into the derivative, which ends the run; the engine then reads
+  ``p`` (:meth:`CompiledPlant.shape_fault`) and reports the shape.
 
 Anything else (``f(x, params)``, time-varying ``f(t, x, params)``, a
 function numba cannot compile) raises :class:`NotCompilable` with the
@@ -24,8 +30,11 @@ from math import exp
 import numpy as np
 from numba import carray, cfunc, njit, types
 
+from .._checks import ShapeError
+
 __all__ = ["PLANT_SIGNATURE", "NotCompilable", "CompiledPlant", "callback", "paper_rhs",
-           "short_period_rhs", "rigid_body_rhs", "two_link_arm_rhs", "compile_user_plant"]
+           "short_period_rhs", "rigid_body_rhs", "two_link_arm_rhs", "compile_user_plant",
+           "SHAPE_SLOTS"]
 
 _ptr = types.CPointer(types.float64)
 
@@ -37,21 +46,40 @@ class NotCompilable(ValueError):
     """This plant (or block) cannot run on the compiled engine; the message says why."""
 
 
-class CompiledPlant:
-    """A plant's compiled right-hand side: the callback, its constants, its size."""
+#: Entries of a user plant's ``p``: a wrong shape's record (function code, t, rows, cols).
+SHAPE_SLOTS = 4
 
-    def __init__(self, callback, params, n, source):
+
+class CompiledPlant:
+    """A plant's compiled right-hand side: the callback, its constants, its size.
+
+    ``shapes``: for a user's plant, what its functions must return, by the code
+    its callback records in ``p`` on a wrong shape: ``{code: (name, shape,
+    context)}`` (None for the package's own plants).
+    """
+
+    def __init__(self, callback, params, n, source, shapes=None):
         self.callback = callback        # numba cfunc with PLANT_SIGNATURE
         self.params = np.ascontiguousarray(params, dtype=float)
         self.n = int(n)
         self.source = source            # how it was made (for the engine's reason)
+        self.shapes = shapes
 
     def __call__(self, t, x, u):
         """The compiled right-hand side from Python (for checks and tests)."""
         dx = np.empty(self.n)
         _call(self.callback, float(t), np.ascontiguousarray(x, dtype=float),
-              np.ascontiguousarray(u, dtype=float), self.params, dx)
+              np.ascontiguousarray(u, dtype=float), self.params.copy(), dx)
         return dx
+
+    def shape_fault(self, p, block):
+        """The :class:`~adaptive_nn_control._checks.ShapeError` recorded in ``p`` by a run
+        (a copy of :attr:`params`), or None."""
+        if not self.shapes or p[0] == 0.0:
+            return None
+        name, expected, context = self.shapes[int(p[0])]
+        received = (int(p[2]),) if p[3] < 0 else (int(p[2]), int(p[3]))
+        return ShapeError(name, expected, received, block, float(p[1]), context)
 
 
 @njit(cache=True)
@@ -150,6 +178,15 @@ def callback(name):
 
 # -- a user's plant ----------------------------------------------------------------------
 
+@njit(cache=True)
+def _shape_fault(p, dx, code, t, rows, cols):
+    """A wrong shape: the first one's record into ``p``, NaN into ``dx`` (the run stops)."""
+    if p[0] == 0.0:
+        p[0], p[1], p[2], p[3] = code, t, rows, cols
+    for i in range(dx.shape[0]):
+        dx[i] = np.nan
+
+
 def _first_line(exc):
     text = str(exc).strip().splitlines()
     return next((ln for ln in text if ln.strip()), type(exc).__name__)[:200]
@@ -162,36 +199,51 @@ def compile_user_plant(f, G, n, dynamics=None, order=1, T=None):
     ``order=2`` the plant is mechanical, ``x = (q, qdot)``: ``q' = qdot``,
     ``qdot' = f(x) + G(x) u``. ``T(x)``, if given, is an input transform in
     front of the plant: the block's input is v and the plant's u = T(x) v.
-    Raises :class:`NotCompilable` when numba cannot compile them.
+    Raises :class:`NotCompilable` when numba cannot compile them (numba
+    dispatchers, ``@njit`` already, are taken as they are).
     """
-    import numba
     if dynamics is not None and (T is not None or order != 1):
         raise NotCompilable("dynamics(x, u) compiles for a first-order plant without an input "
                             "transform; give f(x) and G(x)")
     nx = order * n                      # the states: x, or (q, qdot)
     try:
         if dynamics is not None:
-            dyn = numba.njit(dynamics)
+            dyn = _jitted(dynamics)
 
             @cfunc(PLANT_SIGNATURE)
             def rhs(t, xp, up, pp, dxp):
                 x, u, dx = carray(xp, n), carray(up, n), carray(dxp, n)
                 r = dyn(x, u)
+                if len(r) != n:                                   # (n,)
+                    _shape_fault(carray(pp, SHAPE_SLOTS), dx, 4.0, t, len(r), -1)
+                    return
                 for i in range(n):
                     dx[i] = r[i]
             source = "dynamics(x, u), compiled by numba"
         else:
-            fj, Gj = numba.njit(f), numba.njit(G)
-            Tj = numba.njit(T if T is not None else _no_transform)
+            fj, Gj = _jitted(f), _jitted(G)
+            Tj = _jitted(T if T is not None else _no_transform)
             transformed = T is not None
 
             @cfunc(PLANT_SIGNATURE)
             def rhs(t, xp, up, pp, dxp):
                 x, v, dx = carray(xp, nx), carray(up, n), carray(dxp, nx)
                 fx = fj(x)
+                if len(fx) != n:                                  # f: (n,)
+                    _shape_fault(carray(pp, SHAPE_SLOTS), dx, 1.0, t, len(fx), -1)
+                    return
                 Gx = np.asarray(Gj(x))
+                if Gx.shape[0] != n or Gx.shape[1] != n:          # G: (n, n)
+                    _shape_fault(carray(pp, SHAPE_SLOTS), dx, 2.0, t, Gx.shape[0],
+                                 Gx.shape[1])
+                    return
                 if transformed:
-                    Gx = Gx @ np.asarray(Tj(x))                   # G' = G T: u = T v
+                    Tx = np.asarray(Tj(x))
+                    if Tx.shape[0] != n or Tx.shape[1] != n:      # T: (n, n)
+                        _shape_fault(carray(pp, SHAPE_SLOTS), dx, 3.0, t, Tx.shape[0],
+                                     Tx.shape[1])
+                        return
+                    Gx = Gx @ Tx                                  # G' = G T: u = T v
                 off = nx - n                                      # 0, or n: qdot' rows
                 for i in range(off):
                     dx[i] = x[n + i]                              # q' = qdot
@@ -206,7 +258,18 @@ def compile_user_plant(f, G, n, dynamics=None, order=1, T=None):
     except Exception as exc:        # numba's typing errors are long: keep the first line
         raise NotCompilable(f"numba could not compile the plant's functions: "
                             f"{_first_line(exc)}") from None
-    return CompiledPlant(rhs, np.zeros(0), nx, source)
+    ctx = f" for n = {n}" + (" positions" if order == 2 else "")
+    mat = f" for {n} inputs" if T is not None else ctx         # as _TimesT words it
+    shapes = {1: ("f", (n,), ctx), 2: ("G", (n, n), mat), 3: ("T", (n, n), mat),
+              4: ("dynamics", (n,), ctx)}
+    return CompiledPlant(rhs, np.zeros(SHAPE_SLOTS), nx, source, shapes)
+
+
+def _jitted(fun):
+    """``fun`` compiled by numba; a numba dispatcher (``@njit`` already) as it is."""
+    import numba
+    from numba.extending import is_jitted
+    return fun if is_jitted(fun) else numba.njit(fun)
 
 
 def _no_transform(x):

@@ -10,22 +10,30 @@ Lambda e`` (see :class:`~adaptive_nn_control.NeuralSMCController`).
 
 import numpy as np
 
-from .._checks import checked_value, name_string
+from .._checks import checked_value, name_string, shaped, string_keys
 from ._portable import Portable
-from .affine import ControlAffinePlant, _labels, _normalize_callable, compile_recipe
+from .affine import (ControlAffinePlant, _labels, _normalize_callable, call_text,
+                     compile_recipe)
 
 __all__ = ["MechanicalPlant", "mechanical_plant"]
 
 
 class _MechanicalRHS(Portable):
-    """``(qdot, f + G u)``: the update function of a mechanical plant."""
+    """``(qdot, f + G u)``: the update function of a mechanical plant.
 
-    def __init__(self, f, G, n):
-        self.f, self.G, self.n = f, G, n
+    The shapes of f (n,) and G (n, n) are checked at every call
+    (:func:`~adaptive_nn_control._checks.shaped`); ``block`` names the plant.
+    """
+
+    def __init__(self, f, G, n, block):
+        self.f, self.G, self.n, self.block = f, G, n, block
 
     def __call__(self, t, x, u, params):
-        qddot = self.f(t, x, params) + self.G(t, x, params) @ u
-        return np.concatenate([x[self.n:], qddot])
+        n, b = self.n, self.block
+        qddot = (shaped(self.f(t, x, params), (n,), "f", b, t, f" for n = {n} positions")
+                 + shaped(self.G(t, x, params), (n, n), "G", b, t, f" for n = {n} positions")
+                 @ u)
+        return np.concatenate([x[n:], qddot])
 
 
 class MechanicalPlant(ControlAffinePlant):
@@ -42,13 +50,13 @@ class MechanicalPlant(ControlAffinePlant):
     def __init__(self, f, G, n, states, inputs, name, params, truth=None, _compile=None):
         self.n_positions = n
         super().__init__(f, G, 2 * n, states, inputs, name, params, truth,
-                         _updfcn=_MechanicalRHS(f, G, n), _compile=_compile)
+                         _updfcn=_MechanicalRHS(f, G, n, name), _compile=_compile)
 
     def model_rhs(self, x, u):
         """``(qdot, f(x) + G(x) u)`` from the model (t = 0, the plant's params)."""
-        n = self.n_positions
-        return np.concatenate([x[n:], self.f(0.0, x, self.params)
-                               + self.G(0.0, x, self.params) @ u])
+        n, b = self.n_positions, self.name
+        return np.concatenate([x[n:], shaped(self.f(0.0, x, self.params), (n,), "f", b)
+                               + shaped(self.G(0.0, x, self.params), (n, n), "G", b) @ u])
 
 
 def mechanical_plant(f, G, n, *, states=None, inputs=None, name="plant", params=None,
@@ -58,9 +66,9 @@ def mechanical_plant(f, G, n, *, states=None, inputs=None, name="plant", params=
     Parameters
     ----------
     f : callable
-        ``f(x)``, ``f(x, params)`` or ``f(t, x, params)`` with ``x = (q,
-        qdot)`` of length 2 n, returning the drift of the accelerations,
-        shape (n,).
+        ``f(x)``, ``f(x, params)`` or ``f(t, x, params)`` (which one is read
+        from its signature: see Notes) with ``x = (q, qdot)`` of length 2 n,
+        returning the drift of the accelerations, shape (n,).
     G : callable
         Same signatures, returning the input matrix of the accelerations,
         shape (n, n) (``M(q)^-1`` for an arm driven by its joint torques).
@@ -77,6 +85,33 @@ def mechanical_plant(f, G, n, *, states=None, inputs=None, name="plant", params=
     Returns
     -------
     MechanicalPlant
+
+    Notes
+    -----
+    How a function given here is called is read from its signature. Its
+    positional parameters count, with or without a default: one is called as
+    ``fun(x)``, two as ``fun(x, params)`` (so ``fun(x, p={...})`` receives the
+    plant's ``params``, not its default), three as ``fun(t, x, params)`` when
+    the first two have no default. ``*args`` is room for a second:
+    ``fun(*args)``, ``fun(x, *args)`` and a wrapper of ``(*args, **kwargs)``
+    (one without ``functools.wraps``) are called as ``fun(x, params)``.
+    Keyword-only parameters and ``**kwargs`` are never filled, nor are those a
+    ``functools.partial`` binds. A function with more positional parameters
+    than the form it can be read as (``fun(x, k=2.0, opts=None)``: not
+    ``fun(x, params)``, with ``opts`` left over, nor ``fun(t, x, params)``) is
+    not guessed: it is refused with a TypeError naming the argument; wrap it
+    (``lambda x, params: fun(x, params)``) or make the extra parameters
+    keyword-only (after a ``*``). Lambdas, bound methods, callable objects
+    (their ``__call__``), ``functools.partial`` and numba dispatchers are read
+    so; a numpy ufunc by its inputs (``np.negative`` is ``fun(x)``), through a
+    ``functools.partial`` too, less the inputs it binds
+    (``functools.partial(np.multiply, -1.0)`` is ``fun(x)``), an
+    ``np.vectorize`` by its Python function. A callable whose signature cannot
+    be read (``operator.itemgetter(0)``) is called as ``fun(x)``. One with no
+    positional parameter, or more than three required, is refused with a
+    TypeError naming the argument too. When the check at construction fails,
+    the message says the form the function was called as (``f: failed when
+    called as f(x, params) at x = ...``).
 
     Examples
     --------
@@ -100,7 +135,7 @@ def mechanical_plant(f, G, n, *, states=None, inputs=None, name="plant", params=
                         f"{type(truth).__name__}")
     if params is not None and not isinstance(params, dict):
         raise TypeError(f"params: expected a dict; received {type(params).__name__}")
-    params = dict(params or {})
+    params = dict(string_keys(params) if params else {})
     states = _labels(states, "states")
     inputs = _labels(inputs, "inputs")
     states = ([f"q[{i}]" for i in range(n)] + [f"qdot[{i}]" for i in range(n)]
@@ -120,7 +155,8 @@ def mechanical_plant(f, G, n, *, states=None, inputs=None, name="plant", params=
     if xp.shape != (2 * n,) or not np.all(np.isfinite(xp)):
         raise ValueError(f"x_probe: expected {2 * n} finite values (q, then qdot); received "
                          f"{xp.tolist()}")
-    for fun, nm, shape in ((fw, "f", (n,)), (Gw, "G", (n, n))):
-        checked_value(fun, (0.0, xp, params), xp, shape, nm, f" for n = {n} positions")
+    for fun, nm, shape, form in ((fw, "f", (n,), f_arity), (Gw, "G", (n, n), G_arity)):
+        checked_value(fun, (0.0, xp, params), xp, shape, nm, f" for n = {n} positions",
+                      form=call_text(nm, form))
     return MechanicalPlant(fw, Gw, n, states, inputs, name, params, truth,
                            _compile=compile_recipe(_compiled_rhs, f, G, f_arity, G_arity))

@@ -11,21 +11,26 @@ model's errors, not by the plant's coupling.
 
 import numpy as np
 
-from .._checks import checked_value, name_string
+from .._checks import checked_value, name_string, shaped
 from ._portable import Portable
-from .affine import ControlAffinePlant, _labels, _normalize_callable
+from .affine import ControlAffinePlant, _labels, _normalize_callable, call_text
 
 __all__ = ["input_transform"]
 
 
 class _TimesT(Portable):
-    """``G(t, x, params) @ T(x)``: the plant's input matrix seen through the transform."""
+    """``G(t, x, params) @ T(x)``: the plant's input matrix seen through the transform.
 
-    def __init__(self, G, T):
-        self.G, self.T = G, T
+    The shapes of G and T, (m, m), are checked at every call; ``block`` names the block.
+    """
+
+    def __init__(self, G, T, m, block):
+        self.G, self.T, self.m, self.block = G, T, m, block
 
     def __call__(self, t, x, params):
-        return self.G(t, x, params) @ self.T(t, x, params)
+        m, b = self.m, self.block
+        return (shaped(self.G(t, x, params), (m, m), "G", b, t, f" for {m} inputs")
+                @ shaped(self.T(t, x, params), (m, m), "T", b, t, f" for {m} inputs"))
 
 
 def input_transform(plant, T, *, inputs=None, name=None):
@@ -37,9 +42,10 @@ def input_transform(plant, T, *, inputs=None, name=None):
         From :func:`control_affine_plant` or :func:`mechanical_plant` (its
         ``G`` is known to the block). It is not changed.
     T : callable
-        ``T(x)``, ``T(x, params)`` or ``T(t, x, params)`` -> (n, n): the
-        known transform (``x`` the plant's whole state). It must be
-        invertible where the plant runs, or v loses authority.
+        ``T(x)``, ``T(x, params)`` or ``T(t, x, params)`` -> (n, n) (which
+        one is read from its signature: see Notes; ``params`` are the
+        plant's): the known transform (``x`` the plant's whole state). It
+        must be invertible where the plant runs, or v loses authority.
     inputs : list of str, optional
         Labels of v; default ``v[i]``.
     name : str, optional
@@ -53,6 +59,33 @@ def input_transform(plant, T, *, inputs=None, name=None):
         was built from plain ``f(x)``, ``G(x)`` and ``T`` is a plain
         ``T(x)`` (numba compiles all three); otherwise it runs on
         python-control.
+
+    Notes
+    -----
+    How a function given here is called is read from its signature. Its
+    positional parameters count, with or without a default: one is called as
+    ``fun(x)``, two as ``fun(x, params)`` (so ``fun(x, p={...})`` receives the
+    plant's ``params``, not its default), three as ``fun(t, x, params)`` when
+    the first two have no default. ``*args`` is room for a second:
+    ``fun(*args)``, ``fun(x, *args)`` and a wrapper of ``(*args, **kwargs)``
+    (one without ``functools.wraps``) are called as ``fun(x, params)``.
+    Keyword-only parameters and ``**kwargs`` are never filled, nor are those a
+    ``functools.partial`` binds. A function with more positional parameters
+    than the form it can be read as (``fun(x, k=2.0, opts=None)``: not
+    ``fun(x, params)``, with ``opts`` left over, nor ``fun(t, x, params)``) is
+    not guessed: it is refused with a TypeError naming the argument; wrap it
+    (``lambda x, params: fun(x, params)``) or make the extra parameters
+    keyword-only (after a ``*``). Lambdas, bound methods, callable objects
+    (their ``__call__``), ``functools.partial`` and numba dispatchers are read
+    so; a numpy ufunc by its inputs (``np.negative`` is ``fun(x)``), through a
+    ``functools.partial`` too, less the inputs it binds
+    (``functools.partial(np.multiply, -1.0)`` is ``fun(x)``), an
+    ``np.vectorize`` by its Python function. A callable whose signature cannot
+    be read (``operator.itemgetter(0)``) is called as ``fun(x)``. One with no
+    positional parameter, or more than three required, is refused with a
+    TypeError naming the argument too. When the check at construction fails,
+    the message says the form the function was called as (``f: failed when
+    called as f(x, params) at x = ...``).
 
     Examples
     --------
@@ -80,11 +113,12 @@ def input_transform(plant, T, *, inputs=None, name=None):
     name = plant.name if name is None else name
     name_string(name)
     xp = np.zeros(plant.nstates)
-    T0 = checked_value(Tw, (0.0, xp, plant.params), xp, (m, m), "T", f" for {m} inputs")
+    T0 = checked_value(Tw, (0.0, xp, plant.params), xp, (m, m), "T", f" for {m} inputs",
+                       form=call_text("T", arity))
     if np.linalg.matrix_rank(T0) < m:
         raise ValueError(f"T: expected an invertible matrix (u = T(x) v must reach every "
                          f"input); received the singular {T0.tolist()} at x = {xp.tolist()}")
-    G = _TimesT(plant.G, Tw)
+    G = _TimesT(plant.G, Tw, m, name)
     how = plant._compile
     if how[0] == "user" and how[3] is None and len(how) == 4 and arity == 1:
         how = how + (T,)                         # compiled as G(x) @ T(x)

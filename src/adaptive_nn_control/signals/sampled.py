@@ -9,6 +9,7 @@ interpolates ``U`` linearly between time points).
 
 import numpy as np
 
+from .._checks import flag
 from ._args import _check_n, _positive_channels, _real_array
 
 __all__ = [
@@ -192,8 +193,8 @@ def sample_reference(funcs, timepts, derivs=None, *, n=None, numeric=False, step
         raise ValueError("timepts: expected finite time points; received non-finite values")
     if t.size > 1 and not np.all(np.diff(t) > 0):
         raise ValueError("timepts: expected strictly increasing time points")
-    if vectorized not in (None, True, False):
-        raise TypeError(f"vectorized: expected None, True or False; received {vectorized!r}")
+    vectorized = flag(vectorized, "vectorized", none=True)
+    numeric = flag(numeric, "numeric")
 
     kind, f = _normalize_funcs(funcs, "funcs")
     nf = _count_channels(kind, f, float(t[0]), "funcs")

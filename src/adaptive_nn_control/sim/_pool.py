@@ -1,54 +1,33 @@
-"""A small pool of worker processes in which one run can fail without taking the others.
+"""The sweep's default worker pool: pebble's process pool, one run failing alone.
 
 :class:`concurrent.futures.ProcessPoolExecutor` cannot stop a run that has
 started, and when one of its workers dies it marks every pending run as
-broken, the culprit's and all the innocent ones alike. The sweep runner
-needs both things it cannot do, so it runs its default pool here: one
-:func:`multiprocessing.Pipe` per worker, one run in a worker at a time, so
-that the parent always knows which run a worker holds. A run over its
-wall-time budget has its worker killed; a worker that dies fails only the
-run it held; either way a fresh worker takes the next run.
+broken, the culprit's and all the innocent ones alike. pebble's
+:class:`~pebble.ProcessPool` does both things the sweep needs: a run over
+its wall-time budget has its worker killed (``schedule(..., timeout=)``),
+and a worker that dies fails only the run it held (``ProcessExpired``);
+either way a fresh worker takes the next run. This module turns what
+pebble reports into the sweep's outcomes, with the same words as every
+other failed run.
 """
 
+import concurrent.futures as cf
 import multiprocessing
+import pickle
 import signal
-import time
 import traceback
-from collections import deque
-from multiprocessing.connection import wait
+
+import pebble
+import pebble.pool.process
 
 __all__ = ["WorkerDiedError", "over_budget", "run_in_processes"]
 
-#: How long the parent waits for an idle worker to exit at the end, in seconds.
-_JOIN_S = 5.0
+#: The name pebble gives its worker processes.
+_WORKER_NAME = getattr(pebble.pool.process, "WORKERS_NAME", "pebble_pool_worker")
 
 
 class WorkerDiedError(RuntimeError):
     """The worker process that held a run died before sending its result back."""
-
-
-def _worker_main(conn):
-    """Serve ``(key, fn, args)`` tasks from ``conn`` until it sends None or closes.
-
-    Ctrl-C is the parent's to handle (it kills the workers), so a worker
-    ignores SIGINT instead of dying with a traceback of its own.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    while True:
-        try:
-            task = conn.recv()
-        except (EOFError, OSError):
-            return
-        if task is None:
-            return
-        key, fn, args = task
-        outcome = fn(*args)
-        try:
-            conn.send((key, outcome))
-        except Exception as exc:        # noqa: BLE001 - the result could not be pickled
-            conn.send((key, (False, (f"{type(exc).__name__}: the run's result could not be "
-                                     f"sent back from its worker process ({exc}); return "
-                                     f"plain values", traceback.format_exc(), None))))
 
 
 def over_budget(max_wall_s, took, consequence):
@@ -71,91 +50,53 @@ def _exit_cause(exitcode):
     return f"it exited with code {exitcode} (os._exit, sys.exit, or a crash in compiled code)"
 
 
-class _Worker:
-    """One worker process, its end of the pipe, and the run it holds (if any)."""
+def _ignore_sigint():
+    """A worker's initializer: Ctrl-C is the parent's to handle (it stops the pool)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-    def __init__(self, ctx):
-        self.conn, child = ctx.Pipe(duplex=True)
-        # not a daemon, so that a scenario may start processes of its own; the
-        # parent stops or kills every worker on every way out of the pool
-        self.proc = ctx.Process(target=_worker_main, args=(child,), name="sweep-worker")
-        self.proc.start()
-        child.close()                   # so that the parent sees EOF when the worker dies
-        self.key = None
-        self.started = None
 
-    def give(self, key, fn, args):
-        self.conn.send((key, fn, args))
-        self.key, self.started = key, time.monotonic()
+def _pickled_call(fn, args):
+    """``fn(*args)``'s outcome, pickled in the worker: a result that cannot be sent back is an
+    outcome too, not a worker that crashes."""
+    outcome = fn(*args)
+    try:
+        return pickle.dumps(outcome)
+    except Exception as exc:        # noqa: BLE001 - the result could not be pickled
+        return pickle.dumps((False, (f"{type(exc).__name__}: the run's result could not be "
+                                     f"sent back from its worker process ({exc}); return "
+                                     f"plain values", traceback.format_exc(), None)))
 
-    def take(self):
-        """The key and outcome of the run this worker holds, once its pipe or process is ready."""
-        key = self.key
-        try:
-            got_key, outcome = self.conn.recv()
-        except (EOFError, OSError):
-            return key, self._died()
-        except Exception as exc:        # noqa: BLE001 - the result could not be unpickled here
-            value = (f"{type(exc).__name__}: the run's result could not be unpickled in the "
-                     f"parent process ({exc})", traceback.format_exc(), None)
-            self.key = None
-            return key, (False, value)
-        assert got_key == key, (got_key, key)
-        self.key = None
-        return key, outcome
 
-    def _died(self):
-        self.proc.join(_JOIN_S)
+def _outcome(future, max_wall_s):
+    """The sweep's outcome of one finished pebble future."""
+    try:
+        return pickle.loads(future.result())
+    except TimeoutError:            # pebble killed the worker at the budget
+        return over_budget(max_wall_s, max_wall_s, "its worker process was killed; no other "
+                           "run was affected")
+    except pebble.ProcessExpired as exc:
         message = (f"WorkerDiedError: the worker process running this run died: "
-                   f"{_exit_cause(self.proc.exitcode)}; no other run was affected")
-        text = f"{message}\n(worker pid {self.proc.pid}, exit code {self.proc.exitcode})\n"
-        self.key = None
+                   f"{_exit_cause(exc.exitcode)}; no other run was affected")
+        text = f"{message}\n(worker pid {exc.pid}, exit code {exc.exitcode})\n"
         return False, (message, text, WorkerDiedError(message.split(": ", 1)[1]))
-
-    def kill(self):
-        if self.proc.is_alive():
-            self.proc.kill()
-        self.proc.join(_JOIN_S)
-        self.conn.close()
-
-    def stop(self):
-        """Ask an idle worker to exit; kill it if it does not within a few seconds."""
-        try:
-            self.conn.send(None)
-        except (OSError, ValueError):
-            pass
-        self.proc.join(_JOIN_S)
-        self.kill()
-
-
-def _give(worker, ctx, key, fn, args):
-    """Send a run to ``worker``, or to a fresh one if it is gone; return the worker that has it."""
-    if worker is not None and worker.proc.is_alive():
-        try:
-            worker.give(key, fn, args)
-            return worker
-        except OSError:                 # it died while idle
-            worker.kill()
-    worker = _Worker(ctx)
-    worker.give(key, fn, args)
-    return worker
-
-
-def _settle(worker, ready, max_wall_s):
-    """``(key, outcome)`` of a busy worker's run if it has ended or is over budget, else None."""
-    if worker.conn in ready or worker.proc.sentinel in ready:
-        key, outcome = worker.take()
-        if not worker.proc.is_alive():
-            worker.kill()               # reaped; a fresh worker takes its slot
-        return key, outcome
-    took = time.monotonic() - worker.started
-    if max_wall_s is not None and took > max_wall_s:
-        key = worker.key
-        worker.kill()
-        worker.key = None
-        return key, over_budget(max_wall_s, took, "its worker process was killed; no other "
-                                "run was affected")
-    return None
+    except pickle.UnpicklingError as exc:
+        return False, (f"{type(exc).__name__}: the run's result could not be unpickled in "
+                       f"the parent process ({exc})", traceback.format_exc(), None)
+    except BaseException as exc:    # noqa: BLE001 - raised in the worker, or while unpickling
+        if isinstance(exc, SystemExit):
+            # the worker survives a sys.exit (pebble catches it); the old pool's worker died
+            # of it: say the same, and fail this run alone
+            code = exc.code if isinstance(exc.code, int) else 1
+            message = (f"WorkerDiedError: the worker process running this run died: "
+                       f"{_exit_cause(code)}; no other run was affected")
+            return False, (message, message + "\n", WorkerDiedError(message.split(": ", 1)[1]))
+        if isinstance(exc, (KeyboardInterrupt, GeneratorExit)):
+            # raised by the run itself in its worker (workers ignore Ctrl-C): this run fails
+            message = (f"{type(exc).__name__}: raised by the run in its worker process; no "
+                       "other run was affected")
+            return False, (message, traceback.format_exc(), None)
+        return False, (f"{type(exc).__name__}: the run's result could not be unpickled in "
+                       f"the parent process ({exc})", traceback.format_exc(), None)
 
 
 def run_in_processes(fn, tasks, on_outcome, *, workers, max_wall_s=None, on_tick=None,
@@ -179,8 +120,8 @@ def run_in_processes(fn, tasks, on_outcome, *, workers, max_wall_s=None, on_tick
     workers : int
         Number of worker processes (at most one per task).
     max_wall_s : float, optional
-        Wall-time budget of one run, counted from the moment it is sent to
-        its worker; a run still going then has its worker killed.
+        Wall-time budget of one run, counted from the moment its worker
+        starts it; a run still going then has its worker killed.
     on_tick : callable, optional
         Called with no argument whenever the parent wakes up with nothing
         finished (at least every ``tick_s`` seconds).
@@ -188,40 +129,34 @@ def run_in_processes(fn, tasks, on_outcome, *, workers, max_wall_s=None, on_tick
         Default: :func:`multiprocessing.get_context` (the platform's start
         method).
     """
-    ctx = context or multiprocessing.get_context()
-    queue = deque(tasks)
-    pool = [None] * max(1, min(workers, len(queue)))
+    tasks = list(tasks)
+    before = set(multiprocessing.active_children())
+    pool = pebble.ProcessPool(max_workers=max(1, min(workers, len(tasks))),
+                              context=context or multiprocessing.get_context(),
+                              initializer=_ignore_sigint)
     try:
-        while True:
-            for slot, w in enumerate(pool):
-                if queue and (w is None or w.key is None):
-                    key, args = queue.popleft()
-                    pool[slot] = _give(w, ctx, key, fn, args)
-            busy = [w for w in pool if w is not None and w.key is not None]
-            if not busy:
-                break
-            timeout = tick_s
-            if max_wall_s is not None:
-                now = time.monotonic()
-                timeout = min(timeout, max(0.0, min(w.started + max_wall_s - now
-                                                    for w in busy)))
-            ready = set(wait([w.conn for w in busy] + [w.proc.sentinel for w in busy],
-                             timeout))
-            ended = [out for out in (_settle(w, ready, max_wall_s) for w in busy)
-                     if out is not None]
-            for key, outcome in ended:
-                on_outcome(key, outcome)
-            if not ended and on_tick is not None:
+        keys = {pool.schedule(_pickled_call, args=(fn, args), timeout=max_wall_s): key
+                for key, args in tasks}
+        pending = set(keys)
+        while pending:
+            done, pending = cf.wait(pending, timeout=tick_s, return_when=cf.FIRST_COMPLETED)
+            for future in done:
+                on_outcome(keys[future], _outcome(future, max_wall_s))
+            if not done and on_tick is not None:
                 on_tick()
     except BaseException:
-        for w in pool:
-            if w is not None:
-                w.kill()
+        pool.stop()                 # kills the workers
+        pool.join()
+        _reap(before)
         raise
-    for w in pool:
-        if w is not None:
-            if w.proc.is_alive():
-                w.stop()
-            else:
-                w.kill()
+    pool.close()
+    pool.join()
 
+
+def _reap(before):
+    """Kill this pool's workers that outlived its stop (a worker pebble started while it was
+    stopping, after a Ctrl-C): none is left behind in the user's session."""
+    for proc in set(multiprocessing.active_children()) - before:
+        if proc.name == _WORKER_NAME:
+            proc.kill()
+            proc.join(5.0)

@@ -5,7 +5,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .._checks import describe
+from .._checks import describe, string_keys
 
 from ._table import _ERROR
 
@@ -71,10 +71,7 @@ def _check_param_sets(param_sets):
         if not isinstance(p, Mapping):
             raise TypeError(f"param_sets[{i}]: expected a dict of parameter names to values; "
                             f"received {describe(p)}")
-        bad = [k for k in p if not isinstance(k, str)]
-        if bad:
-            raise TypeError(f"param_sets[{i}]: expected string keys (they become keyword "
-                            f"arguments); received {bad!r}")
+        string_keys(p, f"param_sets[{i}]", "string keys (they become keyword arguments)")
         if _ERROR in p:
             raise ValueError(f"param_sets[{i}]: the name {_ERROR!r} is reserved for the "
                              f"messages of failed runs; rename that parameter")

@@ -17,7 +17,7 @@ from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
-from .._checks import describe
+from .._checks import describe, flag
 
 from ._pool import over_budget, run_in_processes
 from ._sweep_errors import SweepError, _WorkerTraceback
@@ -201,9 +201,21 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
           applies, e.g. the right-hand-side evaluation budget of
           :func:`~adaptive_nn_control.paper_scenario` (``max_evaluations``).
 
+        There is no default budget, on purpose: a run's honest length
+        depends on the scenario, and a default would turn a long study's
+        legitimate runs into failures. A sweep that seems stuck shows its
+        progress (on a terminal, after 2 s) and stops on Ctrl-C without
+        losing what finished: see Raises.
+
     Returns
     -------
     SweepTable
+
+    Raises
+    ------
+    KeyboardInterrupt
+        On Ctrl-C, with ``exc.table``: the :class:`SweepTable` of the runs
+        that had finished (the worker processes are killed first).
 
     Examples
     --------
@@ -221,9 +233,9 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
     sets = _check_param_sets(param_sets)
     if errors not in ("record", "raise"):
         raise ValueError(f"errors: expected 'record' or 'raise'; received {errors!r}")
-    if not (progress is None or isinstance(progress, bool) or callable(progress)):
-        raise TypeError(f"progress: expected None, True, False or a callable "
-                        f"progress(done, total, elapsed_s); received {describe(progress)}")
+    if not callable(progress):
+        progress = flag(progress, "progress", none=True, what="None, True, False or a "
+                        "callable progress(done, total, elapsed_s)")
     serial = isinstance(executor, str) and executor == "serial"
     if not (executor is None or serial or isinstance(executor, cf.Executor)):
         raise TypeError(f"executor: expected None (worker processes), 'serial' or a "
@@ -294,6 +306,13 @@ def run_sweep(scenario, param_sets, *, executor=None, max_workers=None, progress
             if lost:
                 in_processes(lost, getattr(executor, "_max_workers", None) or   # its size
                              os.cpu_count() or 1)
+    except KeyboardInterrupt as exc:
+        # Ctrl-C (the workers are killed by then): the finished runs are not lost
+        exc.table = _table(sets, outcomes, failures, t0)
+        if hasattr(exc, "add_note"):        # Python >= 3.11
+            exc.add_note(f"run_sweep: interrupted after {len(exc.table)} of {total} runs; "
+                         "their table is attached as exc.table")
+        raise
     finally:
         if reporter is not None:
             reporter.close(total - outcomes.count(None), len(failures),

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.integrate import OdeSolver
 from scipy.sparse import issparse
 
-from .._checks import real_array, real_scalar
+from .._checks import real_array, real_scalar, string_keys
 from ..law.controller import NeuralSMCController
 
 __all__ = ["SimulationError", "DomainWarning", "SOLVE_IVP_METHODS", "SOLVER_OPTIONS",
@@ -300,9 +300,18 @@ def check_signals(sys, timepts, inputs, X0, params, solver):
                          f"shape {X.shape}")
     if not np.all(np.isfinite(X)):
         raise ValueError("X0: expected finite values")
+    # the params the run merges: the blocks' own (a key put in ctrl.params after
+    # construction too), before the run, the same on every engine; the innermost
+    # block that holds the key is named
+    for block in reversed(list(_blocks(sys))):
+        own = getattr(block, "params", None)
+        if isinstance(own, dict):
+            string_keys(own, "params", f"string keys (parameter names) in the params of "
+                                       f"block {getattr(block, 'name', '?')!r}")
     if params is not None:
         if not isinstance(params, dict):
             raise TypeError(f"params: expected a dict; received {type(params).__name__}")
+        string_keys(params)
         for block in _blocks(sys):          # a controller's own, more specific message
             law = getattr(block, "law", None)
             if law is not None and hasattr(law, "parse_params"):

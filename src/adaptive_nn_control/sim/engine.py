@@ -46,10 +46,14 @@ from . import rk
 from . import sampled as sampled_kernel
 from .fused import FusedClosedLoop
 
-__all__ = ["ENGINES", "EnginePlan", "plan", "check_solver", "make_loop", "run"]
+__all__ = ["ENGINES", "SHAPE_FAULT", "EnginePlan", "plan", "check_solver", "make_loop", "run"]
 
 #: The values of ``simulate(..., engine=...)``.
 ENGINES = ("auto", "compiled", "python-control")
+
+#: The status of a run stopped by a user's function returning a wrong shape (its
+#: fault: the :class:`~adaptive_nn_control._checks.ShapeError`).
+SHAPE_FAULT = -7
 
 _METHODS = {"RK23": rk.RK23, "RK45": rk.RK45}
 _OPTIONS = ("rtol", "atol", "max_step", "first_step")
@@ -215,7 +219,8 @@ def make_loop(p, T, U):
         output=np.ascontiguousarray(p.output), ctrl_links=ctrl_links, ctrl_gains=ctrl_gains,
         plant_links=plant_links, plant_gains=plant_gains, T=T,
         U=np.ascontiguousarray(U, dtype=float).reshape(-1, T.size),
-        plant_p=p.compiled.params, f_zero=np.zeros(n), G_zero=np.zeros((n, n)),
+        # a copy: a user plant's callback records a wrong shape in it (this run's own)
+        plant_p=p.compiled.params.copy(), f_zero=np.zeros(n), G_zero=np.zeros((n, n)),
         xi_none=np.zeros(0), held=False)
 
 
@@ -284,7 +289,9 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
 
     ``t_last``: the end of the last accepted step (where a failed run
     stopped); ``fault``: after a non-finite value (status -3), ``(t, X)``
-    of the first stage whose derivative was not finite, else None.
+    of the first stage whose derivative was not finite; after a user
+    function's wrong shape (status :data:`SHAPE_FAULT`), its
+    :class:`~adaptive_nn_control._checks.ShapeError`; else None.
 
     ``timepts``, ``U`` (inputs x time points), ``X0`` and ``t_eval`` are
     checked already (:func:`~adaptive_nn_control.sim.checks.check_signals`,
@@ -318,7 +325,17 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
                      Uo[:, :n_eval], status == 0, message)
     t_last = float(steps[-1]) if steps.size else float(T[0])
     fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
+    status, message, fault = _shape_fault(p, L, status, message, fault)
     return resp, int(nfev), status, message, t_last, fault
+
+
+def _shape_fault(p, L, status, message, fault):
+    """``(status, message, fault)``, or :data:`SHAPE_FAULT` and the ShapeError if the plant's
+    callback recorded one in its ``p`` (its NaN derivative stopped the run)."""
+    shape = p.compiled.shape_fault(L.plant_p, p.plant.name)
+    if shape is None:
+        return status, message, fault
+    return SHAPE_FAULT, str(shape), shape
 
 
 def _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token):
@@ -365,4 +382,5 @@ def _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token):
         within = ((t_last, Ts, X[o:o + n_plant, n_eval - 1].copy(), Uo[:, n_eval - 1].copy())
                   if float(t_fault) != t_last else None)
         fault = (float(t_fault), X_fault, within)
+    status, message, fault = _shape_fault(p, L, status, message, fault)
     return resp, int(periods), status, message, t_last, fault

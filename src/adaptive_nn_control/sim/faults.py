@@ -14,6 +14,8 @@ import copy
 
 import numpy as np
 
+from .._checks import ShapeError
+
 __all__ = ["BlockFault", "tree_copy", "watched_copy", "diagnose"]
 
 
@@ -31,6 +33,13 @@ class BlockFault(Exception):
         return f"block {self.block!r}, its {what}, at t = {self.t:.6g} s: {self.args[0]}"
 
 
+def _why(exc):
+    """What a block's exception says: a user function's wrong shape as it is, else raised ..."""
+    if isinstance(exc, ShapeError):     # the block and the time are the fault's own
+        return exc.detail
+    return f"raised {type(exc).__name__}: {exc}"
+
+
 def _watched(block, call, fn, size):
     def watched(t, x, u):
         try:
@@ -38,7 +47,7 @@ def _watched(block, call, fn, size):
         except BlockFault:
             raise
         except Exception as exc:
-            raise BlockFault(block, call, t, f"raised {type(exc).__name__}: {exc}") from exc
+            raise BlockFault(block, call, t, _why(exc)) from exc
         if np.shape(out) != (size,):
             raise BlockFault(block, call, t, f"returned shape {np.shape(out)}, expected "
                                              f"({size},)")
@@ -87,7 +96,7 @@ def _call(block, call, fn, *args):
     except BlockFault:
         raise
     except Exception as exc:
-        raise BlockFault(block, call, args[0], f"raised {type(exc).__name__}: {exc}") from exc
+        raise BlockFault(block, call, args[0], _why(exc)) from exc
 
 
 def _check(block, what, values, labels, size, t):

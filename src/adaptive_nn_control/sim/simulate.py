@@ -14,11 +14,11 @@ import warnings
 import control as ct
 import numpy as np
 
-from .._checks import integer, real_scalar
+from .._checks import flag, integer, real_scalar
 from ..plants.compiled import NotCompilable
 from .checks import (SOLVE_IVP_METHODS, DomainWarning, SimulationError, check_domain,
                      check_response, check_signals, check_solver, check_t_eval)
-from .faults import diagnose, tree_copy
+from .faults import BlockFault, diagnose, tree_copy
 from .progress import Watch, watching
 
 __all__ = ["DEFAULT_SOLVER", "SOLVE_IVP_METHODS", "SimulationError", "DomainWarning",
@@ -166,6 +166,13 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
         A budget of wall time, in seconds, checked every few steps: a run
         that takes longer stops with a :class:`SimulationError` saying how
         far it got.
+
+        Neither budget has a default, on purpose: ``simulate`` returns what
+        ``ct.input_output_response`` returns, which has none, and a default
+        would cut a legitimately long run short. A long run shows its
+        progress (on a terminal, after 2 s) and stops on Ctrl-C with its
+        finished part (see ``progress``); set a budget where a run's length
+        is known (the studies and the paper's sweep scenario do).
     progress : bool, optional
         A progress bar (tqdm) on stderr: True always, False never, None (the
         default) only when stderr is a terminal and the run lasts over 2 s.
@@ -201,8 +208,7 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
     if max_wall_s is not None:
         max_wall_s = real_scalar(max_wall_s, "max_wall_s", "None or a number of seconds > 0",
                                  low=0.0, strict=True)
-    if not (progress is None or isinstance(progress, bool)):
-        raise TypeError(f"progress: expected None, True or False; received {progress!r}")
+    progress = flag(progress, "progress", none=True)
     solver = check_solver(DEFAULT_SOLVER if solver is None else solver)
     T, U, X = check_signals(sys, timepts, inputs, X0, params, solver)
     t_eval = check_t_eval(sys, T, t_eval)
@@ -274,6 +280,11 @@ def _compiled_failure(plan, status, message, t_last, fault, U, T, params,
     """A :class:`SimulationError` for a compiled run that did not reach its end."""
     if status == 0:
         return
+    from .engine import SHAPE_FAULT
+    if status == SHAPE_FAULT:       # a user function's wrong shape, as python-control's says it
+        call = "step" if plan.plant.dt else "update"
+        raise SimulationError(str(BlockFault(fault.block, call, fault.t, fault.detail))) \
+            from fault
     if status == -3 and len(fault) == 3 and fault[2] is not None:   # a sampled plant's period
         t, _, (t_k, Ts, xp, _) = fault
         raise SimulationError(

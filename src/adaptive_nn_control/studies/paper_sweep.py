@@ -6,7 +6,7 @@ import numpy as np
 
 from ..plants import PAPER_A, paper_plant
 from ..sim import DEFAULT_SOLVER, fused_closed_loop, simulate
-from .._checks import describe
+from .._checks import describe, integer
 from ..sim.budget import evaluation_budget
 from ..evaluation.metrics.tracking import tracking_metrics
 from .paper import paper_controller, paper_reference
@@ -96,6 +96,7 @@ def paper_scenario(T=10.0, dt=0.01, seed=0, x0=(0.5, -0.5), x0_spread=0.0, A_sca
     for name, v in (("T", T), ("dt", dt)):
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
             raise TypeError(f"{name}: expected a number of seconds; received {describe(v)}")
+    seed = integer(seed, "seed", "an integer >= 0 (the seed of np.random.default_rng)", low=0)
     if not (np.isfinite(T) and T > 0):
         raise ValueError(f"T: expected a final time > 0; received {T!r}")
     if not (np.isfinite(dt) and 0 < dt <= T):

@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .._checks import final_time, real_scalar
+from .._checks import final_time, flag, real_scalar
 from ..law.loops import closed_loop_initial_state
 from ..sim.simulate import SimulationError, simulate
 from .paper import paper_example
@@ -72,9 +72,7 @@ class Case:
             if value is not None or name == "gamma_psi_scale":
                 real_scalar(value, name, what, low=0.0, strict=strict)
         for name in ("psi0_learned", "frozen"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise TypeError(f"{name}: expected True or False; received "
-                                f"{getattr(self, name)!r}")
+            flag(getattr(self, name), name)
         if self.sliding not in ("exact", "smooth"):
             raise ValueError(f"sliding: expected 'exact' or 'smooth'; received "
                              f"{self.sliding!r}")
@@ -197,8 +195,7 @@ def run_study(fast=False, T=60.0, echo=print):
         = last third's share / first window's, ``psi_end``; or ``success``
         False and ``error``); ``falls``, ``grows``, ``flat``: the case keys.
     """
-    if not isinstance(fast, (bool, np.bool_)):
-        raise TypeError(f"fast: expected True or False; received {fast!r}")
+    fast = flag(fast, "fast")
     if echo is not None and not callable(echo):
         raise TypeError(f"echo: expected a callable (e.g. print) or None; received {echo!r}")
     T = final_time(T)

@@ -17,7 +17,7 @@ actuators lose 30% at half time, the model exact) and ``wide-range``
 
 import numpy as np
 
-from ..._checks import real_array, real_scalar
+from ..._checks import flag, real_array, real_scalar
 from ...law.controller import NeuralSMCController
 from ...law.networks import Network
 from ...bases import HatBasis, TensorProductBasis
@@ -180,8 +180,7 @@ def two_link_arm_study(T=20.0, quick=False):
     effectiveness loss at ``T / 2``).
     """
     T = real_scalar(T, "T", "a final time > 0 (s)", low=0.0, strict=True)
-    if not isinstance(quick, bool):
-        raise TypeError(f"quick: expected True or False; received {quick!r}")
+    quick = flag(quick, "quick")
     levels = QUICK_LEVELS if quick else LEVELS
     return Study("two-link-arm", two_link_arm_scenarios(t_loss=T / 2),
                  two_link_arm_controller_specs(levels), ARM_REFERENCE.mechanical,

@@ -16,7 +16,7 @@ from ...plants import PAPER_A, paper_plant
 from ...plants.variants import scaled_model
 from ...evaluation.effort_matched import Study
 from ..paper import _check_margin, paper_controller, paper_reference
-from ..._checks import real_array, real_scalar
+from ..._checks import flag, real_array, real_scalar
 from ...signals.analytic import Sinusoid
 from .common import (LEVELS, QUICK_LEVELS, sched_points_1d, study_controllers,
                      study_scenarios)
@@ -101,8 +101,7 @@ def paper_study(T=60.0, quick=False):
     (the effectiveness loss at ``T / 2``).
     """
     T = real_scalar(T, "T", "a final time > 0 (s)", low=0.0, strict=True)
-    if not isinstance(quick, bool):
-        raise TypeError(f"quick: expected True or False; received {quick!r}")
+    quick = flag(quick, "quick")
     levels = QUICK_LEVELS if quick else LEVELS
     return Study("paper", paper_scenarios(t_loss=T / 2), paper_controller_specs(levels=levels),
                  paper_reference, (0.5, -0.5), T, extras={"domain": ((-8.0, -8.0), (8.0, 8.0))},

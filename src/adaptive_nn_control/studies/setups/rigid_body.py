@@ -29,7 +29,7 @@ from ...plants import RIGID_BODY_DOMAIN, rigid_body_bounds, rigid_body_plant
 from ...plants.demo import WIE_INERTIA
 from ...evaluation.effort_matched import Study
 from ..paper import _check_rate
-from ..._checks import real_array, real_scalar
+from ..._checks import flag, real_array, real_scalar
 from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pair,
                      _check_fraction, _check_lqr_weights, _check_neural_kwargs,
                      check_study_plant, study_controllers, study_scenarios)
@@ -283,8 +283,7 @@ def rigid_body_study(T=30.0, quick=False):
     omega = (0.2, -0.1, 0.1) rad/s.
     """
     T = real_scalar(T, "T", "a final time > 0 (s)", low=0.0, strict=True)
-    if not isinstance(quick, bool):
-        raise TypeError(f"quick: expected True or False; received {quick!r}")
+    quick = flag(quick, "quick")
     levels = QUICK_LEVELS if quick else LEVELS
     return Study("rigid-body", rigid_body_scenarios(t_loss=T / 2),
                  rigid_body_controller_specs(levels=levels), RIGID_BODY_REFERENCE,

@@ -29,7 +29,7 @@ from ...plants import SHORT_PERIOD_DOMAIN, short_period_bounds, short_period_pla
 from ...plants.demo import SHORT_PERIOD_DEFAULTS
 from ...evaluation.effort_matched import Study
 from ..paper import _check_rate
-from ..._checks import real_scalar, real_vector
+from ..._checks import flag, real_scalar, real_vector
 from .common import (LEVELS, QUICK_LEVELS, _check_bounds_hold, _check_bounds_pair,
                      _check_fraction, _check_lqr_weights, _check_neural_kwargs,
                      check_study_plant, sched_points_1d, study_controllers,
@@ -269,8 +269,7 @@ def short_period_study(T=30.0, quick=False):
     alpha = 0.05 rad, q = 0.
     """
     T = real_scalar(T, "T", "a final time > 0 (s)", low=0.0, strict=True)
-    if not isinstance(quick, bool):
-        raise TypeError(f"quick: expected True or False; received {quick!r}")
+    quick = flag(quick, "quick")
     levels = QUICK_LEVELS if quick else LEVELS
     return Study("short-period", short_period_scenarios(t_loss=T / 2),
                  short_period_controller_specs(levels=levels), SHORT_PERIOD_REFERENCE,
