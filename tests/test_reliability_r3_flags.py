@@ -387,3 +387,14 @@ def test_paper_scenario_takes_a_numpy_integer_seed():
     b = anc.paper_scenario(T=0.2, seed=np.int64(3), plant_spread=0.1,
                            max_evaluations=BUDGET)
     assert a == b
+
+
+def test_a_sampled_plants_name_follows_the_one_rule_for_names():
+    """``sampled_plant(name=...)`` refused an empty name with ValueError, every other builder
+    with TypeError; one rule now (``_checks.name_string``)."""
+    plant = anc.control_affine_plant(lambda x: -x, lambda x: np.eye(1), n=1)
+    for bad in ("", 3, None.__class__):
+        with pytest.raises(TypeError, match=r"^name: expected a non-empty string; received"):
+            anc.sampled_plant(plant, 0.1, name=bad)
+    assert anc.sampled_plant(plant, 0.1, name="held").name == "held"
+    assert anc.sampled_plant(plant, 0.1).name == plant.name

@@ -19,7 +19,7 @@ import control as ct
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .._checks import integer, real_array, sample_period
+from .._checks import integer, name_string, real_array, sample_period
 from ..plants._portable import Portable
 from .checks import check_solver
 
@@ -203,10 +203,7 @@ def sampled_plant(plant, dt, solver=None, name=None, *,
     dt = sample_period(dt, "dt", continuous=False)
     solver = check_period_solver(SAMPLED_SOLVER if solver is None else solver, dt,
                                  plant.nstates)
-    if name is None:
-        name = plant.name
-    elif not isinstance(name, str) or not name:
-        raise ValueError(f"name: expected a non-empty string; received {name!r}")
+    name = plant.name if name is None else name_string(name)
     budget = integer(max_period_evaluations, "max_period_evaluations",
                      "an integer >= 1 (evaluations of the plant per period)", low=1)
     return SampledPlant(plant, dt, solver, name, budget)
