@@ -36,12 +36,6 @@ class _BadState:
         return self.value
 
 
-def _with_own_state(value):
-    ex, ctrl, _ = _lqr_loop()
-    ctrl.initial_state = _BadState(value)
-    return anc.closed_loop_initial_state(anc.closed_loop(ex.plant, ctrl), [0.5, -0.5])
-
-
 class _Raising:
     def __init__(self, exc):
         self.exc = exc
@@ -50,20 +44,19 @@ class _Raising:
         raise self.exc
 
 
-def _with_raising_state(exc):
-    ex, ctrl, _ = _lqr_loop()
-    ctrl.initial_state = _Raising(exc)
-    return anc.closed_loop_initial_state(anc.closed_loop(ex.plant, ctrl), [0.5, -0.5])
-
-
 def _no_params():
     return np.zeros(2)
 
 
-def _with_no_params_state():
+def _start_with(initial_state):
+    """closed_loop_initial_state of an LQR loop whose block's initial_state is this one."""
     ex, ctrl, _ = _lqr_loop()
-    ctrl.initial_state = _no_params
+    ctrl.initial_state = initial_state
     return anc.closed_loop_initial_state(anc.closed_loop(ex.plant, ctrl), [0.5, -0.5])
+
+
+def _with_own_state(value):
+    return _start_with(_BadState(value))
 
 
 def _two_stateful_blocks():
@@ -92,9 +85,9 @@ CASES = [
     case("own-initial-state-strings", lambda: _with_own_state(["a", "b"]), VE,
          r"^clsys: block 'lqr''s initial_state\(params\) returned .*; expected 2 finite real",
          "clsys"),
-    case("own-initial-state-raises", lambda: _with_raising_state(RuntimeError("boom")), VE,
+    case("own-initial-state-raises", lambda: _start_with(_Raising(RuntimeError("boom"))), VE,
          r"^clsys: block 'lqr''s initial_state\(params\) failed: RuntimeError: boom", "clsys"),
-    case("own-initial-state-takes-no-params", _with_no_params_state, VE,
+    case("own-initial-state-takes-no-params", lambda: _start_with(_no_params), VE,
          r"^clsys: block 'lqr''s initial_state\(params\) failed: TypeError", "clsys"),
     case("two-blocks-without-initial-state", _two_stateful_blocks, VE,
          r"^clsys: more than one block with states that does not know its initial state",

@@ -244,29 +244,27 @@ _FLOAT = np.dtype(float)
 def shaped(value, shape, function, block=None, t=None, context=""):
     """``value``, what a user's function returned during a run, if its shape is ``shape``.
 
-    Values that are not real numbers (dtype kind not float, int or unsigned:
-    complex, bool) are a :class:`NotRealError` (a ShapeError): numpy would drop
-    the imaginary part or take True as 1.0.
     Cheap (a comparison of ``value.shape`` and of the dtype's kind) when it is
-    an array of that shape,
-    which is the case to be fast; a list or a number of that shape comes back
-    as an array. Otherwise a :class:`ShapeError` naming ``function``,
-    ``block``, the time ``t`` and both shapes: numpy would broadcast a wrong
-    shape (a scalar, a row) or the kernel read part of it, and the run would
-    go on with a wrong answer.
+    a real array of that shape, the case to be fast; a list or a number of
+    that shape comes back as an array. A value that is not real numbers
+    (complex, bool: numpy would drop the imaginary part or take True as 1.0)
+    is a :class:`NotRealError`; any other shape a :class:`ShapeError` naming
+    ``function``, ``block``, the time ``t`` and both shapes (numpy would
+    broadcast a scalar or a row, or the kernel read part of it, and the run
+    would go on with a wrong answer).
     """
     if (getattr(value, "shape", None) == shape
             and getattr(value, "dtype", _FLOAT).kind in "fiu"):
         return value
     try:
         arr = np.asarray(value)
-        kind = arr.dtype.kind
-        if kind not in "fiuO":          # complex, bool, ...: numpy would drop or cast them
-            raise NotRealError(function, shape, arr.dtype, block, t, context)
+    except (TypeError, ValueError):             # ragged
+        raise ShapeError(function, shape, describe(value), block, t, context) from None
+    if arr.dtype.kind not in "fiuO":
+        raise NotRealError(function, shape, arr.dtype, block, t, context)
+    try:
         arr = arr.astype(float, copy=False)
-    except (TypeError, ValueError) as exc:     # ragged, or not numbers
-        if isinstance(exc, NotRealError):
-            raise
+    except (TypeError, ValueError):             # objects that are not numbers
         raise ShapeError(function, shape, describe(value), block, t, context) from None
     if arr.shape != shape:
         raise ShapeError(function, shape, arr.shape, block, t, context)
