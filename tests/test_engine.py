@@ -34,7 +34,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import adaptive_nn_control as anc
-from adaptive_nn_control._numba import as_struct
+from adaptive_nn_control._numba import as_structs
 from adaptive_nn_control.plants.compiled import NotCompilable
 from adaptive_nn_control.sim import engine, loop, rk
 from adaptive_nn_control.commands.reproduce import summarize
@@ -283,22 +283,23 @@ def test_the_ported_integrator_takes_scipys_steps(method):
     F, S = law.feature_map, law.spec
     P = law.parse_params(ex.ctrl.params)["kernel"]
     L = engine.make_loop(p, ex.timepts, ex.inputs)
-    W = loop.loop_work(L, F, S)
     cb = p.compiled.callback
-    L, F, S, P = (as_struct(r) for r in (L, F, S, P))         # as the engine passes them
+    code = rk.RK23 if method == "RK23" else rk.RK45
+    L, F, S, P, W, R = as_structs(L, F, S, P, loop.loop_work(L, F, S),     # as the engine
+                                  rk.work(code, ex.X0.size))              # passes them
+    rhs_fn, law_fn = loop.pointers(L, F, S, P, cb, W)
 
     def fun(t, y):
         dy = np.empty(y.size)
-        loop.rhs_from_python(L, F, S, P, cb, W, t, np.ascontiguousarray(y), dy)
+        loop.rhs_from_python(L, F, S, P, cb, W, t, np.ascontiguousarray(y), dy, law_fn)
         return dy
 
     ref = solve_ivp(fun, (0.0, 3.0), ex.X0, method=method, rtol=1e-4, atol=1e-7)
-    code = rk.RK23 if method == "RK23" else rk.RK45
     t_eval = np.array([0.0, 3.0])
     X, Y, U = (np.zeros((m, 2)) for m in (ex.X0.size, ex.clsys.noutputs, ex.clsys.ninputs))
     status, states, _, _, n_eval, nfev, steps = rk.solve(
-        code, L, F, S, P, cb, W, as_struct(rk.work(code, ex.X0.size)), 0.0, 3.0, ex.X0.copy(),
-        t_eval, X, Y, U, 1e-4, np.full(ex.X0.size, 1e-7), np.inf, 0.0, 0)
+        L, F, S, P, cb, W, R, rhs_fn, law_fn, 0.0, 3.0, ex.X0.copy(),
+        t_eval, X, Y, U, 1e-4, np.full(ex.X0.size, 1e-7), np.inf, 0.0, 0, -1)
     assert status == 0
     assert nfev == ref.nfev and steps.size == ref.t.size - 1
     np.testing.assert_allclose(steps, ref.t[1:], rtol=1e-9, atol=0)

@@ -7,6 +7,8 @@ Python evaluation, ``np.linalg.solve`` and ``gains.sliding_control``), and
 compare.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 import pytest
 
@@ -208,6 +210,77 @@ def _reader(fields):
     scope = {}
     exec(src, scope)
     return njit(scope["read"])
+
+
+def test_structs_written_from_python_are_the_structs_compiled_code_makes(rng):
+    """_numba.as_structs writes a struct from Python as numba's data model lays it out; the
+    compiled constructor (_make_structs) is the reference: the same type, every field alike,
+    nested records and every record kind of an engine run included."""
+    from adaptive_nn_control._numba import _built, _fixed, _make_structs, as_structs
+    from adaptive_nn_control.sim import engine, loop, rk
+
+    ex = anc.paper_example(T=1.0)
+    p = engine.plan(ex.clsys)
+    law = ex.ctrl.law
+    L = engine.make_loop(p, ex.timepts, ex.inputs)
+    records = [L, law.feature_map, law.spec, law.parse_params(ex.ctrl.params)["kernel"],
+               loop.loop_work(L, law.feature_map, law.spec), rk.work(rk.RK45, 7)]
+    for kind in ("mixed", "product"):
+        other = _controller(3, kind, rng).law
+        records += [other.feature_map, other.spec]
+    # numbers of every kind a record holds, and arrays of other shapes and types
+    Odd = NamedTuple("Odd", [("i", int), ("x", float), ("b", bool), ("u8", np.ndarray),
+                             ("cube", np.ndarray), ("empty", np.ndarray), ("ints", np.ndarray)])
+    records.append(Odd(-3, 2.5, True, np.arange(4, dtype=np.uint8),
+                       rng.normal(size=(2, 3, 4)), np.zeros((0, 3)), np.arange(5)))
+    for record in records:
+        written = as_structs(record)[0]
+        fixed = _fixed(record)             # read-only arrays copied, as as_structs does;
+        compiled = _make_structs((fixed,))[0]          # kept alive: the struct borrows them
+        assert _built(record) is not None, type(record).__name__     # no fallback taken
+        assert written._type == compiled._type
+        read = _reader(record._fields)
+        for name, a, b, c in zip(record._fields, record, read(written), read(compiled)):
+            if isinstance(a, tuple):                                  # a nested record
+                inner = _reader(a._fields)
+                for sub, x, y, z in zip(a._fields, a, inner(b), inner(c)):
+                    np.testing.assert_array_equal(y, x, err_msg=f"{name}.{sub}")
+                    np.testing.assert_array_equal(y, z, err_msg=f"{name}.{sub}")
+                continue
+            assert np.shape(b) == np.shape(a) == np.shape(c), name
+            np.testing.assert_array_equal(b, a, err_msg=name)
+            np.testing.assert_array_equal(b, c, err_msg=name)
+
+
+def test_a_struct_outlives_the_names_of_its_record(rng):
+    """The struct keeps its record (and a nested record's struct) alive: nothing dangles."""
+    import gc
+    from adaptive_nn_control._numba import as_struct
+    from adaptive_nn_control.sim import engine, loop
+
+    ex = anc.paper_example(T=1.0)
+    F, S = ex.ctrl.law.feature_map, ex.ctrl.law.spec
+    L = engine.make_loop(engine.plan(ex.clsys), ex.timepts, ex.inputs)
+    st = as_struct(loop.loop_work(L, F, S))
+    expected = np.arange(st._record[0].law.xi.size, dtype=float)
+    st._record[0].law.xi[:] = expected
+    del F, S, L
+    gc.collect()
+    got = _reader(["law"])(st)[0]
+    np.testing.assert_array_equal(_reader(["xi"])(got)[0], expected)
+
+
+def test_a_field_of_another_kind_takes_the_compiled_constructor():
+    """A field that is neither a number, an array nor a record (a tuple) is not written from
+    Python: the compiled constructor makes that struct, with the same fields."""
+    from adaptive_nn_control._numba import _built, as_struct
+
+    Pair = NamedTuple("Pair", [("t", tuple), ("x", np.ndarray)])
+    record = Pair((1.0, 2.0), np.arange(3.0))
+    assert _built(record) is None
+    t, x = _reader(record._fields)(as_struct(record))
+    assert t == (1.0, 2.0)
+    np.testing.assert_array_equal(x, record.x)
 
 
 def test_structs_hold_every_field_of_their_records(rng):

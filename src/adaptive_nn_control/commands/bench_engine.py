@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from .._numba import as_struct
+from .._numba import as_structs
 from ..sim.loop import rhs as loop_rhs
 
 __all__ = ["numpy_closed_loop"]
@@ -147,18 +147,19 @@ def _compiled_rhs_us(sys, t, X, U, number, repeat):
     law = p.ctrl.law
     Pk = law.parse_params(p.ctrl.params)["kernel"]
     L = engine.make_loop(p, np.array([0.0, 1e9]), np.repeat(U[:, None], 2, axis=1))
-    W = loop.loop_work(L, law.feature_map, law.spec)
-    records = [as_struct(r) for r in (L, law.feature_map, law.spec, Pk)]
-    return _timed_loop(_loop_calls, (*records, p.compiled.callback, W, t, X), number * 10,
-                       repeat)
+    L, F, S, P, W = as_structs(L, law.feature_map, law.spec, Pk,
+                               loop.loop_work(L, law.feature_map, law.spec))
+    fn = p.compiled.callback
+    law_fn = loop.pointers(L, F, S, P, fn, W)[1]
+    return _timed_loop(_loop_calls, (L, F, S, P, fn, W, law_fn, t, X), number * 10, repeat)
 
 
 @njit
-def _loop_calls(L, F, S, P, fn, W, t, X, N):
-    """N evaluations of the loop, as the engine makes them."""
+def _loop_calls(L, F, S, P, fn, W, law, t, X, N):
+    """N evaluations of the loop, as the engine makes them (the law through its pointer)."""
     dX = np.empty(X.shape[0])
     for i in range(N):
-        loop_rhs(L, F, S, P, fn, W, t + 1e-9 * i, X, dX)
+        loop_rhs(L, F, S, P, fn, W, t + 1e-9 * i, X, dX, law)
 
 
 def _timed_loop(fn, args, number, repeat):

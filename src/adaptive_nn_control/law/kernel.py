@@ -35,7 +35,7 @@ import numpy as np
 from numba import njit
 from numba.extending import register_jitable
 
-from .._numba import internal, struct_from
+from .._numba import by_pointer, internal, struct_from
 
 from .features import (GAUSSIAN, HAT, NORMALIZED_GAUSSIAN, FeatureMap, features,
                        features_into)
@@ -170,7 +170,7 @@ def _dot(a, b):
     return out
 
 
-@internal
+@by_pointer
 def law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, W, dxc, y,
         trace):
     """One instant of the law: the controller state's derivative ``dxc`` and the outputs ``y``.
@@ -184,6 +184,9 @@ def law(F, S, P, xc, x, xd, xd_dot, adapt, f_nominal, G_nominal, xi_external, W,
     :func:`n_outputs` entries. ``trace``, if not empty (length
     ``2 n (n + 1)``), receives ``f_hat``, ``G_hat`` before clipping,
     ``G_hat`` clipped and ``e`` (for tests).
+
+    The engine's loop calls it through its address
+    (:func:`~adaptive_nn_control.sim.loop.pointers`), so that it is compiled once.
     """
     n = S.n
     nw = S.theta0.shape[0]

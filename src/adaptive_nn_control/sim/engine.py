@@ -37,7 +37,7 @@ from contextlib import contextmanager
 import control as ct
 import numpy as np
 
-from .._numba import as_struct
+from .._numba import as_structs
 from ..law.controller import NeuralSMCController
 from ..plants.compiled import NotCompilable
 from .sampled_plant import SampledPlant, period_budget_spent
@@ -314,12 +314,13 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     y0 = np.ascontiguousarray(X0, dtype=float)
     R = rk.work(method, y0.size)
     X, Y, Uo = _outputs(sys, L, t_eval.size)
+    Ls, Fs, Ss, Ps, Ws, Rs = as_structs(L, F, S, P, loop_kernel.loop_work(L, F, S), R)
+    plant_fn = p.compiled.callback
     with _partial_on_interrupt(sys, params, t_eval, X, Y, Uo, R.filled):
         status, X, Y, Uo, n_eval, nfev, steps = rk.solve(
-            method, *map(as_struct, (L, F, S, P)), p.compiled.callback,
-            loop_kernel.loop_work(L, F, S), as_struct(R), float(T[0]), float(T[-1]), y0,
-            t_eval, X, Y, Uo, rtol, atol, max_step, first_step, int(max_evaluations or 0),
-            token)
+            Ls, Fs, Ss, Ps, plant_fn, Ws, Rs, *loop_kernel.pointers(Ls, Fs, Ss, Ps, plant_fn, Ws),
+            float(T[0]), float(T[-1]), y0, t_eval, X, Y, Uo, rtol, atol, max_step, first_step,
+            int(max_evaluations or 0), token)
     message = None if status == 0 else rk.STATUS_MESSAGES[status]
     resp = _response(sys, params, t_eval[:n_eval], X[:, :n_eval], Y[:, :n_eval],
                      Uo[:, :n_eval], status == 0, message)
@@ -362,12 +363,15 @@ def _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token):
     R = rk.work(method, n_plant)
     X, Y, Uo = _outputs(sys, L, t_eval.size)
     filled = np.zeros(1, dtype=np.int64)
+    Ls, Hs, Fs, Ss, Ps, Ws, Rs = as_structs(L, held, F, S, P, loop_kernel.loop_work(L, F, S),
+                                            R)
+    plant_fn = p.compiled.callback
     with _partial_on_interrupt(sys, params, t_eval, X, Y, Uo, filled):
         status, X, Y, Uo, n_eval, periods, t_fault, X_fault = sampled_kernel.solve(
-            method, *map(as_struct, (L, held, F, S, P)), p.compiled.callback,
-            loop_kernel.loop_work(L, F, S), as_struct(R), t_eval, X, Y, Uo, filled,
-            np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol, max_step, first_step,
-            int(max_evaluations or 0), int(p.plant.max_period_evaluations), token)
+            Ls, Hs, Fs, Ss, Ps, plant_fn, Ws, Rs, *loop_kernel.pointers(Ls, Fs, Ss, Ps, plant_fn, Ws),
+            t_eval, X, Y, Uo, filled, np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol,
+            max_step, first_step, int(max_evaluations or 0),
+            int(p.plant.max_period_evaluations), token)
     message = (None if status == 0 else
                period_budget_spent(p.plant.max_period_evaluations)
                if status == sampled_kernel.PERIOD_SPENT else rk.STATUS_MESSAGES[status])

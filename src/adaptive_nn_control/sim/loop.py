@@ -18,14 +18,14 @@ pass evaluates the loop: plant outputs, controller inputs, controller
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, typeof
 
-from .._numba import as_struct, internal
+from .._numba import by_pointer, internal, pointer
 
 from ..law.kernel import law, work
 
 __all__ = ["Loop", "LoopWork", "links", "loop_work", "inputs_at", "rhs", "rhs_from_python",
-           "outputs_into"]
+           "outputs_into", "pointers"]
 
 
 class Loop(NamedTuple):
@@ -78,9 +78,22 @@ class LoopWork(NamedTuple):
 
 
 def loop_work(L, F, S):
-    """Fresh scratch for :func:`rhs`, as a struct (:func:`~adaptive_nn_control._numba.as_struct`)."""
-    return as_struct(LoopWork(np.zeros(L.U.shape[0]), np.zeros(L.n_y + L.U.shape[0]),
-                              np.empty(L.n_v), as_struct(work(F, S))))
+    """Fresh scratch for :func:`rhs` (compiled code takes it as a struct, its ``law`` too:
+    :func:`~adaptive_nn_control._numba.as_structs`)."""
+    return LoopWork(np.zeros(L.U.shape[0]), np.zeros(L.n_y + L.U.shape[0]), np.empty(L.n_v),
+                    work(F, S))
+
+
+def pointers(L, F, S, P, plant_fn, W):
+    """``(rhs, law)``: :func:`rhs` and the law for these structs, as function pointers.
+
+    The integrators receive both and call :func:`rhs` (which calls the law)
+    through its address, so that neither is compiled again inside its caller.
+    """
+    a1, a2 = np.empty(0), np.empty((0, 0))
+    law_fn = pointer(law, F, S, P, a1, a1, a1, a1, 0.0, a1, a2, a1,
+                     typeof(W).field_dict["law"], a1, a1, a1)
+    return pointer(rhs, L, F, S, P, plant_fn, W, 0.0, a1, a1, law_fn), law_fn
 
 
 @internal
@@ -109,9 +122,11 @@ def _links(links, gains, Z, V, lo, hi):
         V[links[k, 0]] += gains[k] * Z[links[k, 1]]
 
 
-@internal
-def rhs(L, F, S, P, plant_fn, W, t, X, dX):
+@by_pointer
+def rhs(L, F, S, P, plant_fn, W, t, X, dX, law):
     """dX/dt of the closed loop at (t, X), into ``dX``: one pass, filling ``W.Z`` (Y, u) and ``W.V``.
+
+    ``law``: the law, as a pointer (:func:`pointers`).
 
     With ``L.held`` (a sampled-data loop between two samples), ``X`` is the
     plant's state alone and its inputs are the ones in ``W.V``, held.
@@ -146,9 +161,9 @@ def rhs(L, F, S, P, plant_fn, W, t, X, dX):
 
 
 @njit(cache=True)
-def rhs_from_python(L, F, S, P, plant_fn, W, t, X, dX):
-    """:func:`rhs` called from Python (tests, checks); the integrators call :func:`rhs` itself."""
-    rhs(L, F, S, P, plant_fn, W, t, X, dX)
+def rhs_from_python(L, F, S, P, plant_fn, W, t, X, dX, law):
+    """:func:`rhs` called from Python (tests, checks); the integrators call it by its pointer."""
+    rhs(L, F, S, P, plant_fn, W, t, X, dX, law)
 
 
 @internal

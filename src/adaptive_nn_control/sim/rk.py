@@ -17,18 +17,22 @@ the right-hand-side count that ``simulate`` reports. The port is small, is
 compiled once for every loop, and matches scipy's choices exactly.
 
 The right-hand side is :func:`adaptive_nn_control.sim.loop.rhs`, called at
-every evaluation (the records arrive as structs, one pointer each:
-:func:`~adaptive_nn_control._numba.as_struct`).
+every evaluation through its address (the records arrive as structs, one
+pointer each: :func:`~adaptive_nn_control._numba.as_structs`; the functions
+as pointers: :func:`~adaptive_nn_control.sim.loop.pointers`). The
+integrator is therefore compiled without the law inside it, and the
+method's tableau comes in its scratch (:func:`work`), so that one compile
+serves RK23 and RK45.
 """
 
-from math import isfinite
+from math import inf, isfinite, nextafter, sqrt
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit, objmode
 
 from .._numba import internal
-from .loop import outputs_into, rhs
+from .loop import outputs_into
 from .progress import report
 
 __all__ = ["RK23", "RK45", "RKWork", "work", "solve", "STATUS_MESSAGES"]
@@ -100,7 +104,7 @@ def _rms(v, scale):
     total = 0.0
     for i in range(v.shape[0]):
         total += (v[i] / scale[i]) ** 2
-    return np.sqrt(total / v.shape[0])
+    return sqrt(total / v.shape[0])
 
 
 @internal
@@ -117,7 +121,7 @@ def _initial_step(h0, f0, f1, scale, interval, max_step, order):
     total = 0.0
     for i in range(f0.shape[0]):
         total += ((f1[i] - f0[i]) / scale[i]) ** 2
-    d2 = np.sqrt(total / f0.shape[0]) / h0
+    d2 = sqrt(total / f0.shape[0]) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
@@ -150,8 +154,19 @@ def _locate_fault(K, A, C, y, y_new, t, h, n_stages, R):
         return
 
 
+@internal
+def report_to_python(token, t, nfev):
+    """The progress report of :func:`~adaptive_nn_control.sim.progress.report`, from compiled
+    code (in numba's object mode: a function of its own, so that its caller compiles
+    without the object-mode machinery)."""
+    with objmode(stop="int64"):
+        stop = report(token, t, nfev)
+    return stop
+
+
 class RKWork(NamedTuple):
-    """Scratch of one integration (made by :func:`work`, owned by the caller)."""
+    """Scratch of one integration, and the method's tableau (made by :func:`work`, owned by
+    the caller)."""
 
     K: np.ndarray                  # the stages; K[-1] = f(t_new, y_new)
     y: np.ndarray
@@ -164,23 +179,35 @@ class RKWork(NamedTuple):
     fault: np.ndarray              # (1,): after status -3, the time of the first non-finite
                                    # stage, whose state is then in y_stage
     filled: np.ndarray             # (1,) int: the output columns filled so far
+    A: np.ndarray                  # the tableau: y_s = y + h sum_j A[s, j] K[j]
+    B: np.ndarray                  # y_new = y + h sum_j B[j] K[j]
+    C: np.ndarray                  # stage times t + C[s] h
+    E: np.ndarray                  # error estimate h sum_j E[j] K[j]
+    Pd: np.ndarray                 # dense output: y + h K^T Pd (x, x^2, ...)
+    order: int                     # the error estimator's order (the step-size exponent)
 
 
 def work(method, n):
-    """Fresh :class:`RKWork` for ``n`` states (made in Python: nothing to compile)."""
-    n_stages = 3 if method == RK23 else 6
+    """Fresh :class:`RKWork` for ``n`` states and ``method`` (RK23 or RK45), with the method's
+    tableau (copies: writable arrays type alike, so one compile serves both methods)."""
+    A, B, C, E, Pd, order = ((A23, B23, C23, E23, P23, 2) if method == RK23
+                             else (A45, B45, C45, E45, P45, 4))
+    n_stages = B.shape[0]
     return RKWork(np.empty((n_stages + 1, n)), np.empty(n), np.empty(n), np.empty(n),
                   np.empty(n), np.empty(n_stages + 1), np.empty(n), np.empty(n),
-                  np.full(1, np.nan), np.zeros(1, dtype=np.int64))
+                  np.full(1, np.nan), np.zeros(1, dtype=np.int64), A.copy(), B.copy(),
+                  C.copy(), E.copy(), Pd.copy(), order)
 
 
 @njit(cache=True, error_model="numpy")
-def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, rtol, atol,
-          max_step, first_step, max_evaluations, token=-1):
+def solve(L, F, S, P, plant_fn, W, R, rhs, law, t0, t_bound, y0, t_eval, X, Y, U, rtol, atol,
+          max_step, first_step, max_evaluations, token):
     """Integrate the loop from ``t0`` to ``t_bound``; states, outputs and inputs at every ``t_eval``.
 
     ``W``: the loop's scratch (:func:`~adaptive_nn_control.sim.loop.loop_work`),
-    ``R``: the integrator's (:func:`work`), both owned by the caller. ``X``,
+    ``R``: the integrator's and its method's tableau (:func:`work`), both
+    owned by the caller; ``rhs`` and ``law``: the loop's right-hand side
+    and the law, as pointers (:func:`~adaptive_nn_control.sim.loop.pointers`). ``X``,
     ``Y`` (zeros), ``U``: the caller's arrays for the states, the loop's
     outputs and its external inputs, one column per time of ``t_eval``,
     filled in place; ``R.filled[0]`` counts the columns filled, so that a
@@ -189,7 +216,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
     ``atol``: one per state. ``first_step`` <= 0: chosen as scipy does.
     ``max_evaluations`` <= 0: no budget. ``token`` >= 0: every
     :data:`REPORT_EVERY` accepted steps, the time is reported to
-    :func:`~adaptive_nn_control.sim.progress.report` (in object mode), which
+    :func:`~adaptive_nn_control.sim.progress.report` (:func:`report_to_python`), which
     may end the run (status -4: its wall-time budget is spent; -6: Ctrl-C). A
     stage with a non-finite value ends the run (status -3), where scipy would
     shrink the step and try again (python-control, through its NaN check,
@@ -200,10 +227,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
     evaluations (the outputs' passes not counted, as python-control does not
     count them); and the end of every accepted step.
     """
-    if method == RK23:
-        A, B, C, E, Pd, order = A23, B23, C23, E23, P23, 2
-    else:
-        A, B, C, E, Pd, order = A45, B45, C45, E45, P45, 4
+    A, B, C, E, Pd, order = R.A, R.B, R.C, R.E, R.Pd, R.order
     n_stages = B.shape[0]
     n = y0.shape[0]
     exponent = -1.0 / (order + 1)
@@ -213,7 +237,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
     K, y, y_new, y_stage, dy, bx, x_out = R.K, R.y, R.y_new, R.y_stage, R.dy, R.bx, R.x_out
     _copy(y0, y)
     t = t0
-    rhs(L, F, S, P, plant_fn, W, t, y, K[0])     # f = fun(t0, y0)
+    rhs(L, F, S, P, plant_fn, W, t, y, K[0], law)     # f = fun(t0, y0)
     nfev = 1
     if first_step > 0.0:
         h_abs = first_step
@@ -226,7 +250,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
         h0 = min(_initial_guess(y, K[0], dy), interval)
         for i in range(n):
             y_stage[i] = y[i] + h0 * K[0][i]
-        rhs(L, F, S, P, plant_fn, W, t0 + h0, y_stage, K[1])
+        rhs(L, F, S, P, plant_fn, W, t0 + h0, y_stage, K[1], law)
         h_abs = _initial_step(h0, K[0], K[1], dy, interval, max_step, order)
         nfev += 1
     i_eval = 0
@@ -236,7 +260,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
             status = 0
             break
         # -- one step, scipy's RungeKutta._step_impl --
-        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        min_step = 10.0 * abs(nextafter(t, inf) - t)
         h_abs = min(max(h_abs, min_step), max_step)
         accepted, rejected = False, False
         t_new, h = t, 0.0
@@ -262,7 +286,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
                         y_new[i] = y[i] + h * dy[i]
                         y_stage[i] = y_new[i]
                     t_stage = t + h
-                rhs(L, F, S, P, plant_fn, W, t_stage, y_stage, K[s])
+                rhs(L, F, S, P, plant_fn, W, t_stage, y_stage, K[s], law)
             nfev += n_stages
             # error estimate h E^T K, RMS over atol + rtol max(|y|, |y_new|)
             _combine(K, E, n_stages + 1, dy)
@@ -271,8 +295,8 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
             total = 0.0
             for i in range(n):
                 total += dy[i] * dy[i]
-            error_norm = np.sqrt(total / n)
-            if not np.isfinite(error_norm):      # a non-finite stage: python-control
+            error_norm = sqrt(total / n)
+            if not isfinite(error_norm):      # a non-finite stage: python-control
                 status = -3                      # stops there too (its NaN check)
                 _locate_fault(K, A, C, y, y_new, t, h, n_stages, R)
                 break
@@ -303,7 +327,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
             for i in range(n):
                 x_out[i] = h * dy[i] + y[i]
                 X[i, i_eval] = x_out[i]
-            rhs(L, F, S, P, plant_fn, W, t_eval[i_eval], x_out, R.dx_out)
+            rhs(L, F, S, P, plant_fn, W, t_eval[i_eval], x_out, R.dx_out, law)
             outputs_into(L, W, Y[:, i_eval])
             for i in range(W.u.shape[0]):
                 U[i, i_eval] = W.u[i]
@@ -316,8 +340,7 @@ def solve(method, L, F, S, P, plant_fn, W, R, t0, t_bound, y0, t_eval, X, Y, U, 
         steps[n_steps] = t_new
         n_steps += 1
         if token >= 0 and n_steps % REPORT_EVERY == 0:
-            with objmode(stop="int64"):
-                stop = report(token, t_new, nfev)
+            stop = report_to_python(token, t_new, nfev)
             if stop:
                 status = stop                    # -4 (wall time) or -6 (Ctrl-C)
         t = t_new

@@ -17,13 +17,12 @@ a :func:`~adaptive_nn_control.sampled_plant` and a controller built with
 """
 
 import numpy as np
-from numba import njit, objmode
+from numba import njit
 
 from ..law.kernel import sampled_update
 from . import rk
-from .loop import outputs_into, rhs
-from .rk import _copy
-from .progress import report
+from .loop import outputs_into
+from .rk import _copy, report_to_python
 
 __all__ = ["solve", "PERIOD_SPENT"]
 
@@ -33,9 +32,12 @@ PERIOD_SPENT = -5
 
 
 @njit(cache=True, error_model="numpy")
-def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, X, Y, U, filled, y0, Ts, rtol,
-          atol, max_step, first_step, max_evaluations, period_budget, token=-1):
+def solve(L, held, F, S, P, plant_fn, W, R, rhs, law, t_eval, X, Y, U, filled, y0, Ts, rtol,
+          atol, max_step, first_step, max_evaluations, period_budget, token):
     """The sampled-data loop at the samples ``t_eval``; ``held``: ``L`` for the plant alone.
+
+    ``rhs``, ``law``: the loop's right-hand side and the law, as pointers
+    (:func:`~adaptive_nn_control.sim.loop.pointers`; ``held`` has the types of ``L``).
 
     ``X``, ``Y`` (zeros), ``U``: the caller's arrays for the states, outputs
     and inputs at the samples, filled in place; ``filled[0]`` counts the
@@ -67,7 +69,7 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, X, Y, U, filled, y0,
     for k in range(N):
         t = t_eval[k]
         # 1. the signals at the sample, and the law once
-        rhs(L, F, S, P, plant_fn, W, t, x, dX)
+        rhs(L, F, S, P, plant_fn, W, t, x, dX, law)
         for i in range(n_x):
             X[i, k] = x[i]
         outputs_into(L, W, Y[:, k])
@@ -95,7 +97,7 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, X, Y, U, filled, y0,
             break
         # 3. the plant over the period, u* held in W.V
         _copy(x[plant], xp)
-        st = rk.solve(method, held, F, S, P, plant_fn, W, R, t, t + Ts, xp, none, nothing,
+        st = rk.solve(held, F, S, P, plant_fn, W, R, rhs, law, t, t + Ts, xp, none, nothing,
                       nothing, nothing, rtol, atol, max_step, first_step, period_budget,
                       np.int64(-1))[0]           # (typed as the engine's token: one compile)
         if st != 0:
@@ -108,8 +110,7 @@ def solve(method, L, held, F, S, P, plant_fn, W, R, t_eval, X, Y, U, filled, y0,
         _copy(R.y, x[plant])
         _copy(xc_next, x[ctrl])
         if token >= 0 and periods % rk.REPORT_EVERY == 0:
-            with objmode(stop="int64"):
-                stop = report(token, t + Ts, periods)
+            stop = report_to_python(token, t + Ts, periods)
             if stop:
                 status = stop                    # -4 (wall time) or -6 (Ctrl-C)
                 break
