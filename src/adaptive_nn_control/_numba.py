@@ -24,6 +24,7 @@ integrator). Called through its address, each is compiled once.
 import ctypes
 import functools
 import struct
+import threading
 
 import numpy as np
 from numba import njit, typeof, types
@@ -323,19 +324,30 @@ class FunctionPointer(types.WrapperAddressProtocol):
 
     Passed as an argument, it types as numba's first-class function type
     of that signature; the callee's code is not linked into the caller's.
-    Made by :func:`pointer`; valid in this process (and its forks).
+    Made by :func:`pointer`; compiled (or loaded from numba's cache) when
+    its address is first needed, or by :meth:`compile`; valid in this
+    process (and its forks).
     """
 
     def __init__(self, dispatcher, signature):
+        self._dispatcher = dispatcher
         self._signature = signature
         self.name = dispatcher.py_func.__qualname__
-        dispatcher.compile(signature.args)        # from numba's cache on disk if it is there
-        cres = dispatcher.overloads[signature.args]
-        self._address = cres.library.get_pointer_to_function(
-            cres.fndesc.llvm_cfunc_wrapper_name)
+        self._address = None
+        self._lock = threading.Lock()
+
+    def compile(self):
+        """Compile the function (from numba's cache on disk if it is there); its address."""
+        with self._lock:
+            if self._address is None:
+                self._dispatcher.compile(self._signature.args)
+                cres = self._dispatcher.overloads[self._signature.args]
+                self._address = cres.library.get_pointer_to_function(
+                    cres.fndesc.llvm_cfunc_wrapper_name)
+        return self._address
 
     def __wrapper_address__(self):
-        return self._address
+        return self.compile()
 
     def signature(self):
         return self._signature
@@ -348,6 +360,7 @@ class FunctionPointer(types.WrapperAddressProtocol):
 
 
 _POINTERS = {}
+_POINTERS_LOCK = threading.Lock()
 
 
 def pointer(dispatcher, *args):
@@ -355,10 +368,11 @@ def pointer(dispatcher, *args):
     arguments like ``args`` (values, whose numba types make the signature, or numba types;
     the function returns nothing).
 
-    One per dispatcher and signature, compiled on first use.
+    One per dispatcher and signature; nothing is compiled until its address is needed.
     """
     sig = types.none(*(a if isinstance(a, types.Type) else typeof(a) for a in args))
     key = (dispatcher, sig)
-    if key not in _POINTERS:
-        _POINTERS[key] = FunctionPointer(dispatcher, sig)
-    return _POINTERS[key]
+    with _POINTERS_LOCK:
+        if key not in _POINTERS:
+            _POINTERS[key] = FunctionPointer(dispatcher, sig)
+        return _POINTERS[key]

@@ -13,12 +13,15 @@ other failed run.
 
 import concurrent.futures as cf
 import multiprocessing
+import os
 import pickle
 import signal
 import traceback
 
 import pebble
 import pebble.pool.process
+
+from ._parallel_compile import ENV
 
 __all__ = ["WorkerDiedError", "over_budget", "run_in_processes"]
 
@@ -51,8 +54,11 @@ def _exit_cause(exitcode):
 
 
 def _ignore_sigint():
-    """A worker's initializer: Ctrl-C is the parent's to handle (it stops the pool)."""
+    """A worker's initializer: Ctrl-C is the parent's to handle (it stops the pool); the
+    workers already use every core, so a cold start compiles without a helper process
+    (:mod:`~adaptive_nn_control.sim._parallel_compile`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.environ[ENV] = "0"
 
 
 def _pickled_call(fn, args):

@@ -41,6 +41,7 @@ from .._numba import as_structs
 from ..law.controller import NeuralSMCController
 from ..plants.compiled import NotCompilable
 from .sampled_plant import SampledPlant, period_budget_spent
+from ._parallel_compile import beside
 from . import loop as loop_kernel
 from . import rk
 from . import sampled as sampled_kernel
@@ -316,11 +317,13 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     X, Y, Uo = _outputs(sys, L, t_eval.size)
     Ls, Fs, Ss, Ps, Ws, Rs = as_structs(L, F, S, P, loop_kernel.loop_work(L, F, S), R)
     plant_fn = p.compiled.callback
+    rhs_fn, law_fn = loop_kernel.pointers(Ls, Fs, Ss, Ps, plant_fn, Ws)
+    args = (Ls, Fs, Ss, Ps, plant_fn, Ws, Rs, rhs_fn, law_fn, float(T[0]), float(T[-1]), y0,
+            t_eval, X, Y, Uo, rtol, atol, max_step, first_step, int(max_evaluations or 0),
+            token)
+    _compile(rk.solve, args, rhs_fn, law_fn)
     with _partial_on_interrupt(sys, params, t_eval, X, Y, Uo, R.filled):
-        status, X, Y, Uo, n_eval, nfev, steps = rk.solve(
-            Ls, Fs, Ss, Ps, plant_fn, Ws, Rs, *loop_kernel.pointers(Ls, Fs, Ss, Ps, plant_fn, Ws),
-            float(T[0]), float(T[-1]), y0, t_eval, X, Y, Uo, rtol, atol, max_step, first_step,
-            int(max_evaluations or 0), token)
+        status, X, Y, Uo, n_eval, nfev, steps = rk.solve(*args)
     message = None if status == 0 else rk.STATUS_MESSAGES[status]
     resp = _response(sys, params, t_eval[:n_eval], X[:, :n_eval], Y[:, :n_eval],
                      Uo[:, :n_eval], status == 0, message)
@@ -328,6 +331,15 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
     status, message, fault = _shape_fault(p, L, status, message, fault)
     return resp, int(nfev), status, message, t_last, fault
+
+
+def _compile(integrator, args, *pointers):
+    """The integrator for ``args`` and the functions it calls through ``pointers``, compiled:
+    on a cold start, the integrator in a helper process beside the others
+    (:mod:`~adaptive_nn_control.sim._parallel_compile`)."""
+    with beside(integrator, args):
+        for fn in pointers:
+            fn.compile()
 
 
 def _shape_fault(p, L, status, message, fault):
@@ -366,12 +378,13 @@ def _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token):
     Ls, Hs, Fs, Ss, Ps, Ws, Rs = as_structs(L, held, F, S, P, loop_kernel.loop_work(L, F, S),
                                             R)
     plant_fn = p.compiled.callback
+    rhs_fn, law_fn = loop_kernel.pointers(Ls, Fs, Ss, Ps, plant_fn, Ws)
+    args = (Ls, Hs, Fs, Ss, Ps, plant_fn, Ws, Rs, rhs_fn, law_fn, t_eval, X, Y, Uo, filled,
+            np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol, max_step, first_step,
+            int(max_evaluations or 0), int(p.plant.max_period_evaluations), token)
+    _compile(sampled_kernel.solve, args, rhs_fn, law_fn)
     with _partial_on_interrupt(sys, params, t_eval, X, Y, Uo, filled):
-        status, X, Y, Uo, n_eval, periods, t_fault, X_fault = sampled_kernel.solve(
-            Ls, Hs, Fs, Ss, Ps, plant_fn, Ws, Rs, *loop_kernel.pointers(Ls, Fs, Ss, Ps, plant_fn, Ws),
-            t_eval, X, Y, Uo, filled, np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol,
-            max_step, first_step, int(max_evaluations or 0),
-            int(p.plant.max_period_evaluations), token)
+        status, X, Y, Uo, n_eval, periods, t_fault, X_fault = sampled_kernel.solve(*args)
     message = (None if status == 0 else
                period_budget_spent(p.plant.max_period_evaluations)
                if status == sampled_kernel.PERIOD_SPENT else rk.STATUS_MESSAGES[status])

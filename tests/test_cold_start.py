@@ -1,0 +1,110 @@
+"""The cold start on two cores (sim/_parallel_compile.py): the integrator compiled in a
+helper process while this one compiles the law, with the same compiled code and results;
+a helper that fails, hangs or is interrupted leaves the compile to this process."""
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+import adaptive_nn_control as anc
+from adaptive_nn_control.sim import _parallel_compile, rk
+
+_SCRIPT = """
+import json, sys
+import adaptive_nn_control as anc
+from adaptive_nn_control.sim import _parallel_compile
+if len(sys.argv) > 1:
+    _parallel_compile._CHILD = sys.argv[1]          # a helper of another kind
+ex = anc.paper_example(T=2.0)
+resp, info = anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+print(json.dumps({"last": _parallel_compile.last, "engine": info["engine"],
+                  "states": [v.hex() for v in resp.states[:, -1].tolist()]}))
+"""
+
+
+def _reference():
+    ex = anc.paper_example(T=2.0)
+    resp, _ = anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
+    return [v.hex() for v in resp.states[:, -1].tolist()]
+
+
+def _cold_run(cache, *args, **env):
+    """The script in a new process with an empty numba cache: what it printed."""
+    run_env = {k: v for k, v in os.environ.items() if k != "ANC_PARALLEL_COMPILE"}
+    run_env.update(NUMBA_CACHE_DIR=str(cache), **env)
+    out = subprocess.run([sys.executable, "-c", _SCRIPT, *args], env=run_env,
+                         capture_output=True, text=True, timeout=240)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.skipif(_parallel_compile._cores() < 2, reason="the helper needs a second core")
+def test_a_cold_start_compiles_the_integrator_in_a_helper_with_the_same_results(tmp_path):
+    got = _cold_run(tmp_path / "cache")
+    assert got["engine"] == "compiled"
+    assert got["last"]["started"] and got["last"]["returncode"] == 0
+    assert got["last"]["loaded"]                    # the helper's compile, from the cache
+    assert got["states"] == _reference()            # bit for bit: the same machine code
+
+
+def test_without_the_helper_the_same_run_compiles_here(tmp_path):
+    got = _cold_run(tmp_path / "cache", ANC_PARALLEL_COMPILE="0")
+    assert not got["last"]["started"]
+    assert got["states"] == _reference()
+
+
+@pytest.mark.skipif(_parallel_compile._cores() < 2, reason="the helper needs a second core")
+def test_a_helper_that_fails_leaves_the_compile_to_this_process(tmp_path):
+    got = _cold_run(tmp_path / "cache", "import sys; sys.exit(3)")
+    assert got["last"]["started"] and got["last"]["returncode"] == 3
+    assert not got["last"]["loaded"]
+    assert got["states"] == _reference()
+
+
+def _gone(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+@pytest.fixture
+def sleeping_helper(monkeypatch):
+    """A helper that never finishes, for an integrator that is not compiled yet."""
+    monkeypatch.setattr(_parallel_compile, "_CHILD", "import time; time.sleep(120)")
+    monkeypatch.setattr(_parallel_compile, "_cores", lambda: 2)
+    monkeypatch.setattr(_parallel_compile, "_in_memory_or_cache", lambda d, s: False)
+    monkeypatch.delenv("ANC_PARALLEL_COMPILE", raising=False)
+
+
+def test_ctrl_c_while_the_helper_compiles_stops_it(sleeping_helper):
+    with pytest.raises(KeyboardInterrupt):
+        with _parallel_compile.beside(rk.solve, (1.0,)):
+            raise KeyboardInterrupt
+    assert _parallel_compile.last["started"]
+    assert _gone(_parallel_compile.last["pid"])
+
+
+def test_a_helper_over_its_time_is_stopped_and_the_compile_left_here(sleeping_helper,
+                                                                     monkeypatch):
+    monkeypatch.setattr(_parallel_compile, "TIMEOUT_S", 0.5)
+    t0 = time.perf_counter()
+    with _parallel_compile.beside(rk.solve, (1.0,)):
+        pass
+    assert time.perf_counter() - t0 < 30
+    assert _parallel_compile.last["started"] and not _parallel_compile.last["loaded"]
+    assert _gone(_parallel_compile.last["pid"])
+
+
+@pytest.mark.parametrize("env", ["0", " 0 "])
+def test_the_switch_turns_the_helper_off(env, monkeypatch):
+    monkeypatch.setenv("ANC_PARALLEL_COMPILE", env)
+    monkeypatch.setattr(_parallel_compile, "_in_memory_or_cache", lambda d, s: False)
+    with _parallel_compile.beside(rk.solve, (1.0,)):
+        pass
+    assert not _parallel_compile.last["started"]
