@@ -32,11 +32,13 @@ def _reference():
     return [v.hex() for v in resp.states[:, -1].tolist()]
 
 
-def _cold_run(cache, *args, **env):
-    """The script in a new process with an empty numba cache: what it printed."""
+def _cold_run(cache, *args, cwd=None, **env):
+    """The script, from a file, in a new process with an empty numba cache: what it printed."""
     run_env = {k: v for k, v in os.environ.items() if k != "ANC_PARALLEL_COMPILE"}
     run_env.update(NUMBA_CACHE_DIR=str(cache), **env)
-    out = subprocess.run([sys.executable, "-c", _SCRIPT, *args], env=run_env,
+    script = cache.parent / "run.py"
+    script.write_text(_SCRIPT)
+    out = subprocess.run([sys.executable, str(script), *args], env=run_env, cwd=cwd,
                          capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-3000:]
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -108,3 +110,55 @@ def test_the_switch_turns_the_helper_off(env, monkeypatch):
     with _parallel_compile.beside(rk.solve, (1.0,)):
         pass
     assert not _parallel_compile.last["started"]
+
+
+def test_ctrl_c_noted_while_waiting_stops_the_helper(sleeping_helper):
+    """Ctrl-C during a compiled run is a flag the run's watch keeps (progress.watching);
+    waiting for the helper, the run sees it, stops the helper and raises."""
+    with pytest.raises(KeyboardInterrupt):
+        with _parallel_compile.beside(rk.solve, (1.0,), stopped=lambda: True):
+            pass
+    assert _parallel_compile.last["started"] and not _parallel_compile.last["loaded"]
+    assert _gone(_parallel_compile.last["pid"])
+
+
+def _cgroup(tmp_path, files):
+    for name, text in files.items():
+        path = tmp_path / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    return str(tmp_path)
+
+
+@pytest.mark.parametrize("files, cores", [
+    ({"cpu.max": "max 100000\n"}, None),                                # v2, no limit
+    ({"cpu.max": "150000 100000\n"}, 1.5),                              # --cpus=1.5
+    ({"cpu/cpu.cfs_quota_us": "-1\n", "cpu/cpu.cfs_period_us": "100000\n"}, None),   # v1
+    ({"cpu/cpu.cfs_quota_us": "100000\n", "cpu/cpu.cfs_period_us": "100000\n"}, 1.0),
+    ({}, None),                                                         # no cgroup files
+    ({"cpu.max": "garbage\n"}, None),
+])
+def test_the_cgroups_cpu_quota_is_read(tmp_path, files, cores):
+    assert _parallel_compile._quota(_cgroup(tmp_path, files)) == cores
+
+
+def test_a_quota_of_one_core_means_no_helper(monkeypatch):
+    monkeypatch.setattr(_parallel_compile, "_quota", lambda: 1.0)
+    assert _parallel_compile._cores() == 1
+    monkeypatch.setattr(_parallel_compile, "_in_memory_or_cache", lambda d, s: False)
+    monkeypatch.delenv("ANC_PARALLEL_COMPILE", raising=False)
+    with _parallel_compile.beside(rk.solve, (1.0,)):
+        pass
+    assert not _parallel_compile.last["started"]
+
+
+def test_the_helper_does_not_import_from_the_working_directory(tmp_path):
+    """A user's control.py in the working directory must not shadow python-control in the
+    helper (the helper would fail, and the run wait for it for nothing)."""
+    work = tmp_path / "work"                 # the user's folder; the script lives elsewhere
+    work.mkdir()
+    (work / "control.py").write_text("raise SystemExit(7)\n")
+    got = _cold_run(tmp_path / "cache", cwd=work)
+    if _parallel_compile._cores() >= 2:
+        assert got["last"]["started"] and got["last"]["returncode"] == 0
+    assert got["states"] == _reference()

@@ -216,7 +216,9 @@ def test_structs_written_from_python_are_the_structs_compiled_code_makes(rng):
     """_numba.as_structs writes a struct from Python as numba's data model lays it out; the
     compiled constructor (_make_structs) is the reference: the same type, every field alike,
     nested records and every record kind of an engine run included."""
-    from adaptive_nn_control._numba import _built, _fixed, _make_structs, as_structs
+    from adaptive_nn_control._numba import as_structs
+    from adaptive_nn_control._numba.structs import _fixed, _make_structs
+    from adaptive_nn_control._numba.written import built as _built
     from adaptive_nn_control.sim import engine, loop, rk
 
     ex = anc.paper_example(T=1.0)
@@ -262,18 +264,60 @@ def test_a_struct_outlives_the_names_of_its_record(rng):
     F, S = ex.ctrl.law.feature_map, ex.ctrl.law.spec
     L = engine.make_loop(engine.plan(ex.clsys), ex.timepts, ex.inputs)
     st = as_struct(loop.loop_work(L, F, S))
-    expected = np.arange(st._record[0].law.xi.size, dtype=float)
-    st._record[0].law.xi[:] = expected
+    expected = np.arange(st._record.law.xi.size, dtype=float)
+    st._record.law.xi[:] = expected
     del F, S, L
     gc.collect()
     got = _reader(["law"])(st)[0]
     np.testing.assert_array_equal(_reader(["xi"])(got)[0], expected)
 
 
+def test_compiled_code_that_assigns_a_field_of_a_struct_written_from_python_is_safe():
+    """A struct written from Python owns what its fields hold as the compiled constructor's
+    does: assigning a nested struct or an array field in compiled code releases the old
+    value and keeps the new one alive as long as the struct (and no longer)."""
+    import gc
+    from numba import njit
+    from adaptive_nn_control._numba import as_struct
+
+    Inner = NamedTuple("Inner", [("z", np.ndarray), ("k", int)])
+    Outer = NamedTuple("Outer", [("inner", Inner), ("x", np.ndarray)])
+
+    @njit
+    def put(st, inner, x):
+        st.inner = inner
+        st.x = x
+
+    @njit
+    def read(st):
+        return st.inner.k, st.inner.z.sum(), st.x.sum()
+
+    @njit
+    def inner_of(st):
+        return st.inner
+
+    st = as_struct(Outer(Inner(np.arange(3.0), 1), np.zeros(2)))
+    old = inner_of(st)                       # a handle on the nested struct being replaced
+    before = old._meminfo.refcount
+    new = inner_of(as_struct(Outer(Inner(np.arange(4.0), 2), np.zeros(1))))
+    put(st, new, np.ones(5))                 # an owned array into a borrowed field
+    assert old._meminfo.refcount == before - 1          # the struct let go of the old one
+    del new, old
+    gc.collect()
+    _ = [np.full(64, 7.0) for _ in range(200)]          # reuse freed memory, if any was
+    assert read(st) == (2, 6.0, 5.0)
+    held = inner_of(st)
+    count = held._meminfo.refcount
+    del st
+    gc.collect()
+    assert held._meminfo.refcount == count - 1          # the struct's own reference, released
+
+
 def test_a_field_of_another_kind_takes_the_compiled_constructor():
     """A field that is neither a number, an array nor a record (a tuple) is not written from
     Python: the compiled constructor makes that struct, with the same fields."""
-    from adaptive_nn_control._numba import _built, as_struct
+    from adaptive_nn_control._numba import as_struct
+    from adaptive_nn_control._numba.written import built as _built
 
     Pair = NamedTuple("Pair", [("t", tuple), ("x", np.ndarray)])
     record = Pair((1.0, 2.0), np.arange(3.0))

@@ -12,12 +12,18 @@ the right-hand side meanwhile, and then loads the helper's result from the
 cache. The first compiled run takes the longer of the two instead of their
 sum.
 
-It is used only where it can help and cannot hurt: a second core is there,
-the process can start ``sys.executable``, the dispatcher caches on disk.
-If the helper fails, is killed or takes longer than :data:`TIMEOUT_S`, this
-process compiles the integrator itself, as it would have without it; the
-results are the same either way (the same compiled code). Set the
-environment variable ``ANC_PARALLEL_COMPILE=0`` to turn it off.
+It is used only where it can help and cannot hurt: this process has
+something to compile meanwhile, a second core is there (by the CPU
+affinity and the cgroup's CPU quota), the process can start
+``sys.executable``, the dispatcher caches on disk. The helper imports the
+package from where this process did, never from the working directory (a
+user's ``control.py`` there must not shadow python-control), and runs in a
+session of its own, so that a terminal's Ctrl-C reaches this process only,
+which then stops the helper. If the helper fails, is killed or takes longer
+than :data:`TIMEOUT_S`, this process compiles the integrator itself, as it
+would have without it; the results are the same either way (the same
+compiled code). Set the environment variable ``ANC_PARALLEL_COMPILE=0`` to
+turn it off.
 """
 
 import importlib
@@ -25,6 +31,7 @@ import os
 import pickle
 import subprocess
 import sys
+import time
 from contextlib import contextmanager
 
 import numba
@@ -38,7 +45,9 @@ ENV = "ANC_PARALLEL_COMPILE"
 #: How long to wait for the helper before compiling here instead (seconds).
 TIMEOUT_S = 300.0
 
-_CHILD = "from adaptive_nn_control.sim._parallel_compile import _child; _child()"
+# the working directory off sys.path first ("-c" puts it there), then the helper
+_CHILD = ("import sys; sys.path[:] = [p for p in sys.path if p not in ('', '.')]; "
+          "from adaptive_nn_control.sim._parallel_compile import _child; _child()")
 
 #: What the last :func:`beside` did (for tests and the bench): whether it started a
 #: helper, the helper's exit code, and whether its compile was loaded from the cache.
@@ -58,28 +67,54 @@ def _in_memory_or_cache(dispatcher, sig):
     return True
 
 
+def _quota(root="/sys/fs/cgroup"):
+    """The cgroup's CPU quota in cores (a container's ``--cpus``), or None if there is none."""
+    def read(*parts):
+        with open(os.path.join(root, *parts)) as fh:
+            return fh.read().split()
+
+    for parts in (("cpu.max",), ("cpu", "cpu.cfs_quota_us")):       # cgroup v2, v1
+        try:
+            words = read(*parts)
+            quota, period = (words[:2] if len(parts) == 1
+                             else (words[0], read("cpu", "cpu.cfs_period_us")[0]))
+            if quota in ("max", "-1"):
+                return None
+            return int(quota) / int(period)
+        except (OSError, ValueError, IndexError, ZeroDivisionError):
+            continue
+    return None
+
+
 def _cores():
+    """The cores this process may use: its CPU affinity, within the cgroup's quota."""
     try:
-        return len(os.sched_getaffinity(0))
+        cores = len(os.sched_getaffinity(0))
     except AttributeError:                          # not on Linux
-        return os.cpu_count() or 1
+        cores = os.cpu_count() or 1
+    quota = _quota()
+    return cores if quota is None else min(cores, int(quota))
 
 
 def _start(dispatcher, sig):
     """The helper process compiling ``dispatcher`` for ``sig``, or None where it cannot help."""
     if (os.environ.get(ENV, "1").strip() == "0" or _cores() < 2 or not sys.executable
+            or getattr(sys, "frozen", False)        # an app's executable is not Python's
             or type(dispatcher._cache).__name__ == "NullCache"
             or _in_memory_or_cache(dispatcher, sig)):
         return None
     env = dict(os.environ, **{ENV: "0"})            # the helper compiles alone
     if numba.config.CACHE_DIR:                      # numba's settings as this process has them
         env["NUMBA_CACHE_DIR"] = numba.config.CACHE_DIR
+    # the package from where this process imported it, whatever the helper's sys.path
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in [env.get("PYTHONPATH")] if p])
     try:
         payload = pickle.dumps((dispatcher.py_func.__module__,
                                 dispatcher.py_func.__qualname__, sig))
         proc = subprocess.Popen([sys.executable, "-c", _CHILD], stdin=subprocess.PIPE,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                env=env)
+                                env=env, start_new_session=True)
     except Exception:                               # no process, or a type that won't pickle
         return None
     try:
@@ -92,12 +127,18 @@ def _start(dispatcher, sig):
     return proc
 
 
+def _stop(proc):
+    proc.kill()
+    proc.wait()
+
+
 @contextmanager
-def beside(dispatcher, args):
+def beside(dispatcher, args, stopped=lambda: False):
     """Compile ``dispatcher`` for the types of ``args`` in a helper process (into numba's
     cache) while the ``with`` body compiles other functions here; at the end of the body,
     wait for the helper and load its result. Without a helper, nothing happens: the call
-    of ``dispatcher`` compiles it, as usual."""
+    of ``dispatcher`` compiles it, as usual. ``stopped()`` True while waiting (Ctrl-C
+    noted by the run's watch) stops the helper and raises ``KeyboardInterrupt``."""
     sig = tuple(typeof(a) for a in args)
     proc = _start(dispatcher, sig)
     last.update(started=proc is not None, pid=getattr(proc, "pid", None), returncode=None,
@@ -106,19 +147,24 @@ def beside(dispatcher, args):
         yield
     except BaseException:
         if proc is not None:
-            proc.kill()
-            proc.wait()
+            _stop(proc)
         raise
     if proc is None:
         return
+    deadline = time.monotonic() + TIMEOUT_S
     try:
-        proc.wait(TIMEOUT_S)
-    except subprocess.TimeoutExpired:               # compiled here instead
-        proc.kill()
-        proc.wait()
+        while proc.poll() is None:
+            if stopped():
+                raise KeyboardInterrupt("interrupted while the integrator was compiling")
+            if time.monotonic() > deadline:         # compiled here instead
+                _stop(proc)
+                break
+            try:
+                proc.wait(0.05)
+            except subprocess.TimeoutExpired:
+                pass
     except BaseException:                           # Ctrl-C
-        proc.kill()
-        proc.wait()
+        _stop(proc)
         raise
     last["returncode"] = proc.returncode
     if proc.returncode == 0:

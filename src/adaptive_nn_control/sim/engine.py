@@ -42,6 +42,7 @@ from ..law.controller import NeuralSMCController
 from ..plants.compiled import NotCompilable
 from .sampled_plant import SampledPlant, period_budget_spent
 from ._parallel_compile import beside
+from . import progress
 from . import loop as loop_kernel
 from . import rk
 from . import sampled as sampled_kernel
@@ -321,8 +322,8 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     args = (Ls, Fs, Ss, Ps, plant_fn, Ws, Rs, rhs_fn, law_fn, float(T[0]), float(T[-1]), y0,
             t_eval, X, Y, Uo, rtol, atol, max_step, first_step, int(max_evaluations or 0),
             token)
-    _compile(rk.solve, args, rhs_fn, law_fn)
     with _partial_on_interrupt(sys, params, t_eval, X, Y, Uo, R.filled):
+        _compile(rk.solve, args, (rhs_fn, law_fn), token)
         status, X, Y, Uo, n_eval, nfev, steps = rk.solve(*args)
     message = None if status == 0 else rk.STATUS_MESSAGES[status]
     resp = _response(sys, params, t_eval[:n_eval], X[:, :n_eval], Y[:, :n_eval],
@@ -333,11 +334,15 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     return resp, int(nfev), status, message, t_last, fault
 
 
-def _compile(integrator, args, *pointers):
+def _compile(integrator, args, pointers, token):
     """The integrator for ``args`` and the functions it calls through ``pointers``, compiled:
     on a cold start, the integrator in a helper process beside the others
-    (:mod:`~adaptive_nn_control.sim._parallel_compile`)."""
-    with beside(integrator, args):
+    (:mod:`~adaptive_nn_control.sim._parallel_compile`), unless they are compiled already
+    (then the integrator is compiled here, by its call). Ctrl-C noted by the run's watch
+    (``token``) stops the helper."""
+    if all(fn.compiled for fn in pointers):
+        return
+    with beside(integrator, args, stopped=lambda: progress.interrupted(token)):
         for fn in pointers:
             fn.compile()
 
@@ -382,8 +387,8 @@ def _run_sampled(p, timepts, U, X0, params, t_eval, max_evaluations, token):
     args = (Ls, Hs, Fs, Ss, Ps, plant_fn, Ws, Rs, rhs_fn, law_fn, t_eval, X, Y, Uo, filled,
             np.ascontiguousarray(X0, dtype=float), Ts, rtol, atol, max_step, first_step,
             int(max_evaluations or 0), int(p.plant.max_period_evaluations), token)
-    _compile(sampled_kernel.solve, args, rhs_fn, law_fn)
     with _partial_on_interrupt(sys, params, t_eval, X, Y, Uo, filled):
+        _compile(sampled_kernel.solve, args, (rhs_fn, law_fn), token)
         status, X, Y, Uo, n_eval, periods, t_fault, X_fault = sampled_kernel.solve(*args)
     message = (None if status == 0 else
                period_budget_spent(p.plant.max_period_evaluations)

@@ -30,7 +30,7 @@ if importlib.util.find_spec("ipywidgets") is not None:
 else:
     from tqdm.std import tqdm
 
-__all__ = ["Watch", "watching", "report", "GO_ON", "SPENT", "INTERRUPTED"]
+__all__ = ["Watch", "watching", "report", "interrupted", "GO_ON", "SPENT", "INTERRUPTED"]
 
 _WATCHES = {}
 _TOKENS = itertools.count()
@@ -99,6 +99,12 @@ def watching(watch, sigint=False):
             signal.signal(signal.SIGINT, previous)
         del _WATCHES[token]
         watch.close()
+
+
+def interrupted(token):
+    """Whether Ctrl-C was pressed during the run of ``token`` (see :func:`watching`)."""
+    watch = _WATCHES.get(token)
+    return watch is not None and watch.interrupted
 
 
 #: What :func:`report` returns: go on, the wall-time budget is spent, Ctrl-C was pressed
