@@ -103,7 +103,7 @@ def test_a_helper_over_its_time_is_stopped_and_the_compile_left_here(sleeping_he
     assert _gone(_parallel_compile.last["pid"])
 
 
-@pytest.mark.parametrize("env", ["0", " 0 "])
+@pytest.mark.parametrize("env", ["0", " 0 ", "false", "Off", "no"])
 def test_the_switch_turns_the_helper_off(env, monkeypatch):
     monkeypatch.setenv("ANC_PARALLEL_COMPILE", env)
     monkeypatch.setattr(_parallel_compile, "_in_memory_or_cache", lambda d, s: False)
@@ -161,4 +161,29 @@ def test_the_helper_does_not_import_from_the_working_directory(tmp_path):
     got = _cold_run(tmp_path / "cache", cwd=work)
     if _parallel_compile._cores() >= 2:
         assert got["last"]["started"] and got["last"]["returncode"] == 0
+    assert got["states"] == _reference()
+
+
+@pytest.mark.skipif(_parallel_compile._cores() < 2, reason="the helper needs a second core")
+def test_the_helper_imports_the_package_this_process_imported(tmp_path):
+    """A script that puts a copy of the package first on sys.path itself (a checkout beside
+    an installed one): the helper, which does not run the script, compiles that copy too,
+    so that the run finds the helper's work in the cache (keyed by the source file)."""
+    import shutil
+    import adaptive_nn_control
+    checkout = tmp_path / "checkout"
+    shutil.copytree(os.path.dirname(adaptive_nn_control.__file__),
+                    checkout / "adaptive_nn_control",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    script = tmp_path / "run.py"
+    script.write_text(f"import sys; sys.path.insert(0, {str(checkout)!r})\n" + _SCRIPT
+                      + "\nassert anc.__file__.startswith(" + repr(str(checkout)) + ")\n")
+    env = {k: v for k, v in os.environ.items() if k != "ANC_PARALLEL_COMPILE"}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")
+    out = subprocess.run([sys.executable, str(script)], env=env, cwd=tmp_path,
+                         capture_output=True, text=True, timeout=240)
+    assert out.returncode == 0, out.stderr[-3000:]
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["last"]["started"] and got["last"]["returncode"] == 0
+    assert got["last"]["loaded"]
     assert got["states"] == _reference()

@@ -37,17 +37,23 @@ from contextlib import contextmanager
 import numba
 from numba import typeof
 
-__all__ = ["beside", "ENV", "TIMEOUT_S"]
+__all__ = ["beside", "ENV", "OFF", "TIMEOUT_S"]
 
-#: ``ANC_PARALLEL_COMPILE=0``: compile everything in this process.
+#: ``ANC_PARALLEL_COMPILE=0`` (or false, no, off): compile everything in this process.
 ENV = "ANC_PARALLEL_COMPILE"
 
 #: How long to wait for the helper before compiling here instead (seconds).
 TIMEOUT_S = 300.0
 
-# the working directory off sys.path first ("-c" puts it there), then the helper
+# the helper's first statement: the working directory off sys.path ("-c" puts it there),
+# and the folder this process imported the package from (argv[1]) first, unless it is on
+# the path already (site-packages must not come before the standard library)
 _CHILD = ("import sys; sys.path[:] = [p for p in sys.path if p not in ('', '.')]; "
+          "sys.argv[1] in sys.path or sys.path.insert(0, sys.argv[1]); "
           "from adaptive_nn_control.sim._parallel_compile import _child; _child()")
+
+#: The values of :data:`ENV` that turn the helper off.
+OFF = ("0", "false", "no", "off")
 
 #: What the last :func:`beside` did (for tests and the bench): whether it started a
 #: helper, the helper's exit code, and whether its compile was loaded from the cache.
@@ -98,7 +104,7 @@ def _cores():
 
 def _start(dispatcher, sig):
     """The helper process compiling ``dispatcher`` for ``sig``, or None where it cannot help."""
-    if (os.environ.get(ENV, "1").strip() == "0" or _cores() < 2 or not sys.executable
+    if (os.environ.get(ENV, "1").strip().lower() in OFF or _cores() < 2 or not sys.executable
             or getattr(sys, "frozen", False)        # an app's executable is not Python's
             or type(dispatcher._cache).__name__ == "NullCache"
             or _in_memory_or_cache(dispatcher, sig)):
@@ -106,13 +112,12 @@ def _start(dispatcher, sig):
     env = dict(os.environ, **{ENV: "0"})            # the helper compiles alone
     if numba.config.CACHE_DIR:                      # numba's settings as this process has them
         env["NUMBA_CACHE_DIR"] = numba.config.CACHE_DIR
-    # the package from where this process imported it, whatever the helper's sys.path
+    # the package from where this process imported it
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in [env.get("PYTHONPATH")] if p])
     try:
         payload = pickle.dumps((dispatcher.py_func.__module__,
                                 dispatcher.py_func.__qualname__, sig))
-        proc = subprocess.Popen([sys.executable, "-c", _CHILD], stdin=subprocess.PIPE,
+        proc = subprocess.Popen([sys.executable, "-c", _CHILD, root], stdin=subprocess.PIPE,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 env=env, start_new_session=True)
     except Exception:                               # no process, or a type that won't pickle
