@@ -66,5 +66,6 @@ def test_benchmark_parts_can_be_skipped():
 def test_startup_is_measured_in_fresh_processes():
     st = _startup(echo=lambda *a: None)
     assert st["cold_compile_s"] > st["cached_first_result_s"] > 0
+    assert st["cold_one_core_compile_s"] > st["cached_first_result_s"]
     assert st["cold_with_import_s"] > st["cold_compile_s"]
     assert st["user_mechanical_plant_compile_s"] > 0

@@ -306,30 +306,39 @@ print(time.perf_counter() - t0)
 """
 
 
+def _first_run(env):
+    """The startup script in a new process: its times (s)."""
+    t0 = time.perf_counter()
+    res = subprocess.run([sys.executable, "-c", _STARTUP_SCRIPT], env=env,
+                         capture_output=True, text=True, check=True)
+    first, with_import = map(float, res.stdout.strip().splitlines()[-1].split())
+    return {"process_s": time.perf_counter() - t0, "first_result_s": first,
+            "with_import_s": with_import}
+
+
 def _startup(echo):
     """The first compiled 60 s paper run in a new process: with an empty cache (cold), and
-    with the cache on disk; then a user's plant compiled with the package's cache warm."""
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        out = []
-        for _ in range(2):
-            t0 = time.perf_counter()
-            res = subprocess.run([sys.executable, "-c", _STARTUP_SCRIPT], env=env,
-                                 capture_output=True, text=True, check=True)
-            first, with_import = map(float, res.stdout.strip().splitlines()[-1].split())
-            out.append({"process_s": time.perf_counter() - t0, "first_result_s": first,
-                        "with_import_s": with_import})
+    with the cache on disk; cold again with the integrator compiled in this process, not in
+    a helper on the second core; then a user's plant compiled with the package's cache warm."""
+    from ..sim._parallel_compile import ENV
+    base = {k: v for k, v in os.environ.items() if k != ENV}
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as alone:
+        env = dict(base, NUMBA_CACHE_DIR=cache)
+        out = [_first_run(env), _first_run(env),
+               _first_run(dict(base, NUMBA_CACHE_DIR=alone, **{ENV: "0"}))]
         res = subprocess.run([sys.executable, "-c", _USER_PLANT_SCRIPT], env=env,
                              capture_output=True, text=True, check=True)
         user_plant = float(res.stdout.strip().splitlines()[-1])
     st = {"cold_compile_s": out[0]["first_result_s"],
           "cold_with_import_s": out[0]["with_import_s"],
           "cached_first_result_s": out[1]["first_result_s"],
+          "cold_one_core_compile_s": out[2]["first_result_s"],
           "cold_process_s": out[0]["process_s"], "cached_process_s": out[1]["process_s"],
           "user_mechanical_plant_compile_s": user_plant}
     echo(f"\nstart-up: a new process with an empty cache reaches its first compiled 60 s paper "
          f"run in {st['cold_compile_s']:.1f} s after the import ({st['cold_with_import_s']:.1f} "
-         f"s with it); a second process, with the cache on disk, in "
+         f"s with it; {st['cold_one_core_compile_s']:.1f} s compiling on one core, {ENV}=0); "
+         f"a second process, with the cache on disk, in "
          f"{st['cached_first_result_s']:.2f} s; a user's 2-DOF mechanical plant compiles in "
          f"{user_plant:.2f} s")
     return st

@@ -83,6 +83,9 @@ def performance_table(now, before=None):
         out.append(f"| first compiled 60 s paper run in a new process: empty cache / cache on "
                    f"disk (s, after the import) | - | "
                    f"{st['cold_compile_s']:.1f} / {st['cached_first_result_s']:.2f} |")
+        if "cold_one_core_compile_s" in st:
+            out.append(f"| the same, empty cache, compiled on one core (`ANC_PARALLEL_COMPILE=0`"
+                       f"; s) | - | {st['cold_one_core_compile_s']:.1f} |")
         if "user_mechanical_plant_compile_s" in st:
             out.append(f"| a user's 2-DOF mechanical plant compiled, the package's cache warm "
                        f"(s) | - | {st['user_mechanical_plant_compile_s']:.2f} |")
