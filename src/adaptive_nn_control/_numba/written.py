@@ -10,13 +10,13 @@ from .recordtype import Record, RecordStruct, record_type
 
 __all__ = ["built"]
 
-#
 # Compiling the constructor of a struct costs 0.2-0.8 s per record type, most of it in
 # unboxing the record's arrays; a run has six. The struct is plain memory laid out as
 # numba's data model says, so it is written here with the numbers compiled code would
 # write: each array's data pointer, sizes and strides (no meminfo: borrowed), each
 # number, each nested struct's meminfo. A field of any other kind takes the compiled
 # constructor (structs._make_structs). A test holds the two to the same fields.
+
 
 def _offsets(llty, td):
     """The byte offset of each element of the LLVM struct type ``llty`` (C layout), or None
@@ -105,7 +105,10 @@ class _Memory:
         self.held = held                # offsets of the meminfo pointers the struct owns
 
     def __del__(self):
-        release = _runtime()[2]
+        try:
+            release = _runtime()[2]
+        except Exception:               # the interpreter is shutting down: nothing to free
+            return
         for at in self.held:
             address = ctypes.c_void_p.from_buffer(self.buf, at).value
             if address:
