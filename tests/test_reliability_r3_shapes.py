@@ -130,6 +130,13 @@ AFFINE = [  # (id, f, G, function, expected, received, compiles)
 def test_control_affine_plant_shape_change_mid_run(f, G, function, expected, received,
                                                     compiles, engine, crossing):
     plant = anc.control_affine_plant(f, G, n=1, name=NAME)
+    _assert_shape_change_fails(plant, engine, compiles, function, expected, received,
+                               crossing["affine"])
+
+
+def _assert_shape_change_fails(plant, engine, compiles, function, expected, received, at):
+    """The run of ``plant`` fails with the shape error, on ``engine``, or on 'auto' where the
+    compiled engine refuses a plant that numba cannot compile."""
     if engine == "compiled" and not compiles:
         # numba types a function statically: one returning an array here and a number
         # there (or a 2-d and a 1-d array) does not compile, so the compiled engine
@@ -139,7 +146,8 @@ def test_control_affine_plant_shape_change_mid_run(f, G, function, expected, rec
         engine = "auto"
     with pytest.raises(anc.SimulationError) as info:
         _run(plant, engine)
-    _assert_shape_error(info.value, function, expected, received, crossing["affine"])
+    _assert_shape_error(info.value, function, expected, received, at)
+    return info.value
 
 
 MECHANICAL = [
@@ -155,14 +163,9 @@ MECHANICAL = [
 def test_mechanical_plant_shape_change_mid_run(f, G, function, expected, received, compiles,
                                                engine, crossing):
     plant = anc.mechanical_plant(f, G, 1, name=NAME)
-    if engine == "compiled" and not compiles:
-        with pytest.raises(ValueError, match=r"cannot run .*numba could not compile"):
-            _run(plant, "compiled")
-        engine = "auto"
-    with pytest.raises(anc.SimulationError) as info:
-        _run(plant, engine)
-    _assert_shape_error(info.value, function, expected, received, crossing["mechanical"])
-    assert "positions" in str(info.value)
+    error = _assert_shape_change_fails(plant, engine, compiles, function, expected, received,
+                                       crossing["mechanical"])
+    assert "positions" in str(error)
 
 
 @pytest.mark.parametrize("engine", ENGINES)

@@ -1,16 +1,53 @@
 """How a user's plant function is called, read from its signature: the one rule.
 
 :func:`_call_form` is used by :func:`~.control_affine_plant`,
-:func:`~.mechanical_plant` and :func:`~.input_transform` (their docstrings, Notes,
-state it in the same words); :func:`call_text` shows a form in a message.
+:func:`~.mechanical_plant` and :func:`~.input_transform` (their docstrings' Notes
+state it: :data:`CALL_FORM_RULE`, put there by :func:`states_the_rule`);
+:func:`call_text` shows a form in a message.
 """
 
 import functools
 import inspect
+import textwrap
 
 import numpy as np
 
-__all__ = ["call_text"]
+__all__ = ["call_text", "CALL_FORM_RULE", "states_the_rule"]
+
+#: The rule of :func:`_call_form`, in words: the Notes of each builder's docstring.
+CALL_FORM_RULE = """\
+How a function given here is called is read from its signature. Its
+positional parameters count, with or without a default: one is called as
+``fun(x)``, two as ``fun(x, params)`` (so ``fun(x, p={...})`` receives the
+plant's ``params``, not its default), three as ``fun(t, x, params)`` when
+the first two have no default. ``*args`` is room for a second:
+``fun(*args)``, ``fun(x, *args)`` and a wrapper of ``(*args, **kwargs)``
+(one without ``functools.wraps``) are called as ``fun(x, params)``.
+Keyword-only parameters and ``**kwargs`` are never filled, nor are those a
+``functools.partial`` binds. A function with more positional parameters
+than the form it can be read as (``fun(x, k=2.0, opts=None)``: not
+``fun(x, params)``, with ``opts`` left over, nor ``fun(t, x, params)``) is
+not guessed: it is refused with a TypeError naming the argument; wrap it
+(``lambda x, params: fun(x, params)``) or make the extra parameters
+keyword-only (after a ``*``). Lambdas, bound methods, callable objects
+(their ``__call__``), ``functools.partial`` and numba dispatchers are read
+so; a numpy ufunc by its inputs (``np.negative`` is ``fun(x)``), through a
+``functools.partial`` too, less the inputs it binds
+(``functools.partial(np.multiply, -1.0)`` is ``fun(x)``), an
+``np.vectorize`` by its Python function. A callable whose signature cannot
+be read (``operator.itemgetter(0)``) is called as ``fun(x)``. One with no
+positional parameter, or more than three required, is refused with a
+TypeError naming the argument too. When the check at construction fails,
+the message says the form the function was called as (``f: failed when
+called as f(x, params) at x = ...``)."""
+
+
+def states_the_rule(fun):
+    """``fun`` with :data:`CALL_FORM_RULE` in its docstring, where it says ``{call_form_rule}``."""
+    if fun.__doc__:                                 # (none under python -OO)
+        fun.__doc__ = fun.__doc__.replace(
+            "{call_form_rule}", textwrap.indent(CALL_FORM_RULE, "    ").strip())
+    return fun
 
 
 def _call_form(fun, name):

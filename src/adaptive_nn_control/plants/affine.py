@@ -5,7 +5,7 @@ import numpy as np
 
 from .._checks import checked_value, name_string, shaped, string_keys
 from ._portable import Portable
-from ._signature import _call_form, call_text
+from ._signature import _call_form, call_text, states_the_rule
 
 __all__ = ["ControlAffinePlant", "control_affine_plant", "compile_recipe"]
 
@@ -232,6 +232,7 @@ class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
         return f"plant {self.name!r}"
 
 
+@states_the_rule
 def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant",
                          params=None, x_probe=None, truth=None, dynamics=None,
                          _compiled_rhs=None):
@@ -275,30 +276,7 @@ def control_affine_plant(f, G, n=None, *, states=None, inputs=None, name="plant"
 
     Notes
     -----
-    How a function given here is called is read from its signature. Its
-    positional parameters count, with or without a default: one is called as
-    ``fun(x)``, two as ``fun(x, params)`` (so ``fun(x, p={...})`` receives the
-    plant's ``params``, not its default), three as ``fun(t, x, params)`` when
-    the first two have no default. ``*args`` is room for a second:
-    ``fun(*args)``, ``fun(x, *args)`` and a wrapper of ``(*args, **kwargs)``
-    (one without ``functools.wraps``) are called as ``fun(x, params)``.
-    Keyword-only parameters and ``**kwargs`` are never filled, nor are those a
-    ``functools.partial`` binds. A function with more positional parameters
-    than the form it can be read as (``fun(x, k=2.0, opts=None)``: not
-    ``fun(x, params)``, with ``opts`` left over, nor ``fun(t, x, params)``) is
-    not guessed: it is refused with a TypeError naming the argument; wrap it
-    (``lambda x, params: fun(x, params)``) or make the extra parameters
-    keyword-only (after a ``*``). Lambdas, bound methods, callable objects
-    (their ``__call__``), ``functools.partial`` and numba dispatchers are read
-    so; a numpy ufunc by its inputs (``np.negative`` is ``fun(x)``), through a
-    ``functools.partial`` too, less the inputs it binds
-    (``functools.partial(np.multiply, -1.0)`` is ``fun(x)``), an
-    ``np.vectorize`` by its Python function. A callable whose signature cannot
-    be read (``operator.itemgetter(0)``) is called as ``fun(x)``. One with no
-    positional parameter, or more than three required, is refused with a
-    TypeError naming the argument too. When the check at construction fails,
-    the message says the form the function was called as (``f: failed when
-    called as f(x, params) at x = ...``).
+    {call_form_rule}
 
     Examples
     --------

@@ -12,6 +12,7 @@ import numpy as np
 
 from .._checks import checked_value, name_string, shaped, string_keys
 from ._portable import Portable
+from ._signature import states_the_rule
 from .affine import (ControlAffinePlant, _labels, _normalize_callable, call_text,
                      compile_recipe)
 
@@ -59,6 +60,7 @@ class MechanicalPlant(ControlAffinePlant):
                                + shaped(self.G(0.0, x, self.params), (n, n), "G", b) @ u])
 
 
+@states_the_rule
 def mechanical_plant(f, G, n, *, states=None, inputs=None, name="plant", params=None,
                      x_probe=None, truth=None, _compiled_rhs=None):
     """A mechanical plant block: ``q' = qdot``, ``qdot' = f(x) + G(x) u``, ``x = (q, qdot)``.
@@ -88,30 +90,7 @@ def mechanical_plant(f, G, n, *, states=None, inputs=None, name="plant", params=
 
     Notes
     -----
-    How a function given here is called is read from its signature. Its
-    positional parameters count, with or without a default: one is called as
-    ``fun(x)``, two as ``fun(x, params)`` (so ``fun(x, p={...})`` receives the
-    plant's ``params``, not its default), three as ``fun(t, x, params)`` when
-    the first two have no default. ``*args`` is room for a second:
-    ``fun(*args)``, ``fun(x, *args)`` and a wrapper of ``(*args, **kwargs)``
-    (one without ``functools.wraps``) are called as ``fun(x, params)``.
-    Keyword-only parameters and ``**kwargs`` are never filled, nor are those a
-    ``functools.partial`` binds. A function with more positional parameters
-    than the form it can be read as (``fun(x, k=2.0, opts=None)``: not
-    ``fun(x, params)``, with ``opts`` left over, nor ``fun(t, x, params)``) is
-    not guessed: it is refused with a TypeError naming the argument; wrap it
-    (``lambda x, params: fun(x, params)``) or make the extra parameters
-    keyword-only (after a ``*``). Lambdas, bound methods, callable objects
-    (their ``__call__``), ``functools.partial`` and numba dispatchers are read
-    so; a numpy ufunc by its inputs (``np.negative`` is ``fun(x)``), through a
-    ``functools.partial`` too, less the inputs it binds
-    (``functools.partial(np.multiply, -1.0)`` is ``fun(x)``), an
-    ``np.vectorize`` by its Python function. A callable whose signature cannot
-    be read (``operator.itemgetter(0)``) is called as ``fun(x)``. One with no
-    positional parameter, or more than three required, is refused with a
-    TypeError naming the argument too. When the check at construction fails,
-    the message says the form the function was called as (``f: failed when
-    called as f(x, params) at x = ...``).
+    {call_form_rule}
 
     Examples
     --------
