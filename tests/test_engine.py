@@ -238,14 +238,16 @@ def test_what_the_engine_cannot_run_falls_back_with_the_reason(case):
         sys = ct.interconnect([ex.plant, ex.ctrl, sensor], inplist=ex.clsys.input_labels,
                               inputs=ex.clsys.input_labels, outlist=["x", "z"],
                               outputs=["x", "z"], check_unused=False)
-        expect = "the blocks"
+        expect = "block 'sensor' (NonlinearIOSystem): no compiled form"
     elif case == "stiff-solver":
         solver, expect = {"method": "BDF", "rtol": 1e-3}, "'BDF'"
     elif case == "solver-option":
         solver, expect = dict(anc.DEFAULT_SOLVER, dense_output=False), "dense_output"
     elif case == "nominal-model":
+        # a nominal model in Python (fixed_smc_baseline's, the networks at their priors,
+        # runs compiled: test_graph.py)
         plant = anc.paper_plant()
-        nominal = anc.fixed_smc_baseline(anc.paper_controller(plant), 0.1)
+        nominal = anc.paper_controller(plant, f0=lambda x: -x, G0=lambda x: np.eye(2))
         sys = anc.closed_loop(plant, nominal)
         X0 = anc.closed_loop_initial_state(sys, [0.5, -0.5])
         expect = "f0/G0 is Python code"

@@ -31,6 +31,7 @@ from .decorators import by_pointer, internal
 from .pointers import FunctionPointer, pointer
 from .recordtype import Record, RecordStruct
 from .structs import as_struct, as_structs, struct_from
+from .written import StructAddress
 
-__all__ = ["Record", "RecordStruct", "as_struct", "as_structs", "struct_from", "internal",
+__all__ = ["Record", "RecordStruct", "StructAddress", "as_struct", "as_structs", "struct_from", "internal",
            "by_pointer", "FunctionPointer", "pointer"]

@@ -8,7 +8,7 @@ from numba import typeof, types
 
 from .recordtype import Record, RecordStruct, record_type
 
-__all__ = ["built"]
+__all__ = ["built", "StructAddress"]
 
 # Compiling the constructor of a struct costs 0.2-0.8 s per record type, most of it in
 # unboxing the record's arrays; a run has six. The struct is plain memory laid out as
@@ -150,3 +150,25 @@ def built(record):
     st = RecordStruct._numba_box_(inst_type, mi)
     st._record = record
     return st
+
+
+class StructAddress:
+    """The address of a struct's meminfo, with a reference of its own to the struct, released
+    when this object goes: compiled code that receives the address (as an int64) rebuilds the
+    struct from it (``sim.blocks._call.struct_at``) while this object lives."""
+
+    __slots__ = ("address", "struct")
+
+    def __init__(self, st):
+        self.struct = st
+        self.address = int(_runtime()[1](st._meminfo))
+
+    def __del__(self):
+        try:
+            release = _runtime()[2]
+        except Exception:               # the interpreter is shutting down: nothing to free
+            return
+        release(self.address)
+
+    def __reduce__(self):
+        raise TypeError("a StructAddress is an address in this process; it does not pickle")

@@ -13,6 +13,10 @@ runs, all measured in one run on this machine (medians of repeats):
   on the interconnection and on the fused loop, the compiled engine on
   both), with wall time, evaluations, microseconds per evaluation and the
   ratio of each to the fused python-control path;
+- ``loops``: the loop shapes a python-control user builds around the
+  package's blocks (a baseline, a reference model, a fault, a nominal
+  model, two controllers, the arm), each on python-control and on the
+  compiled engine (:mod:`~adaptive_nn_control.commands.bench_loops`);
 - ``startup``: the engine's cold compile (a new process, an empty cache)
   and a second process's time to its first result (the cache on disk);
 - ``solvers``: evaluations and accuracy of candidate solver settings
@@ -48,6 +52,7 @@ import scipy
 
 from .._checks import flag
 from . import readme as _readme
+from .bench_loops import loop_section
 from .bench_engine import _paper_runs, _report_cost, _rhs_section, _sampled_run, _startup
 from .bench_scaling import _memory_section, _scaling_section, _solver_section, _sweep_section
 from .output import atomic_write_text, check_output_file
@@ -80,6 +85,7 @@ def run_benchmark(quick=False, echo=print, solvers=True, sweep=True, startup=Tru
     res["paper_run"] = _paper_runs(T, "exact", echo) + _paper_runs(T, "smooth", echo)
     res["sampled"] = _sampled_run(T, 0.01, echo)
     res["reports"] = _report_cost(T, echo)
+    res["loops"] = loop_section(quick, echo)
     if startup:
         res["startup"] = _startup(echo)
     if solvers:

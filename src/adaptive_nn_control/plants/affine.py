@@ -184,6 +184,15 @@ class ControlAffinePlant(Portable, ct.NonlinearIOSystem):
         if kind == "callback":
             _, name, constants = self._compile
             cp = comp.CompiledPlant(comp.callback(name), constants, n, f"{name} (cached)")
+        elif kind == "derived":                # a variant of another plant (.variants)
+            from . import derived
+            _, base, mode, data = self._compile
+            try:
+                base_cp = base.compiled()
+            except comp.NotCompilable as exc:
+                raise comp.NotCompilable(f"plant {self.name!r}, derived from {base.name!r}: "
+                                         f"{exc}") from None
+            cp = derived.derived(base_cp, mode, data, self.ninputs)
         else:
             _, f, G, dynamics, *transform = self._compile     # (T,) after input_transform
             try:

@@ -11,6 +11,7 @@ from .._checks import real_array, real_scalar
 
 from ._portable import Portable
 from .affine import control_affine_plant
+from .derived import LOSS, SCALED
 
 __all__ = ["with_effectiveness_loss", "scaled_model"]
 
@@ -79,14 +80,24 @@ def with_effectiveness_loss(plant, t_loss, factor, name=None):
 
     if getattr(plant, "order", 1) == 2:
         from .mechanical import mechanical_plant
-        return mechanical_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor), plant.ninputs,
-                                states=plant.state_labels, inputs=plant.input_labels,
-                                name=name or plant.name, params=dict(plant.params),
-                                truth=plant.truth)
-    return control_affine_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor), plant.nstates,
-                                states=plant.state_labels, inputs=plant.input_labels,
-                                name=name or plant.name, params=dict(plant.params),
-                                truth=plant.truth)
+        lossy = mechanical_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor), plant.ninputs,
+                                 states=plant.state_labels, inputs=plant.input_labels,
+                                 name=name or plant.name, params=dict(plant.params),
+                                 truth=plant.truth)
+    else:
+        lossy = control_affine_plant(plant.f, _ScaledFrom(plant.G, t_loss, factor),
+                                     plant.nstates, states=plant.state_labels,
+                                     inputs=plant.input_labels, name=name or plant.name,
+                                     params=dict(plant.params), truth=plant.truth)
+    return _derived_from(lossy, plant, LOSS, (t_loss, factor))
+
+
+def _derived_from(variant, plant, mode, data):
+    """``variant`` compiled from ``plant``'s compiled form (:mod:`.derived`), when ``plant``
+    has one and its f and G are what the variant's read (the package's plants)."""
+    if hasattr(plant, "compiled") and getattr(plant, "_compile", ("no",))[0] != "no":
+        variant._compile = ("derived", plant, mode, data)
+    return variant
 
 
 def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
@@ -114,6 +125,7 @@ def scaled_model(plant, f_scale=None, G_scale=None, A=None, name=None):
         f = _LinearF(A)
     else:
         f = _Scaled(plant.f, fs)
-    return control_affine_plant(f, _Scaled(plant.G, Gs), n, states=plant.state_labels,
-                                inputs=plant.input_labels, name=name or f"{plant.name}_model",
-                                params=dict(plant.params))
+    model = control_affine_plant(f, _Scaled(plant.G, Gs), n, states=plant.state_labels,
+                                 inputs=plant.input_labels, name=name or f"{plant.name}_model",
+                                 params=dict(plant.params))
+    return _derived_from(model, plant, SCALED, (fs, A, Gs))

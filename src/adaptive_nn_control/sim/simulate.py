@@ -282,7 +282,7 @@ def _compiled_failure(plan, status, message, t_last, fault, U, T, params,
         return
     from .engine import SHAPE_FAULT
     if status == SHAPE_FAULT:       # a user function's wrong shape, as python-control's says it
-        call = "step" if plan.plant.dt else "update"
+        call = "step" if plan.sys.dt else "update"
         raise SimulationError(str(BlockFault(fault.block, call, fault.t, fault.detail))) \
             from fault
     if status == -3 and len(fault) == 3 and fault[2] is not None:   # a sampled plant's period

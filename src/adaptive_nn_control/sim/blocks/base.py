@@ -1,0 +1,157 @@
+"""The contract of a block that the compiled engine can run: :class:`CompiledBlock`.
+
+A python-control system in a loop is a block with states ``x``, inputs
+``u`` and outputs ``y``: ``xdot = f(t, x, u)`` (or ``x[k+1] = f(t, x, u)``
+in discrete time) and ``y = h(t, x, u)``. The compiled engine runs a loop
+of such blocks without Python when every block has a *compiled form*,
+which says
+
+- its sizes: ``nstates``, ``ninputs``, ``noutputs``;
+- whether an output depends on the inputs directly (``feedthrough``):
+  the engine evaluates the blocks' outputs in an order that respects it,
+  and refuses an algebraic loop;
+- its constants, as two flat arrays: ``c`` (float64) and ``k`` (int64);
+- its compiled output and state functions, as addresses of C functions of
+  one signature, :data:`BLOCK_SIGNATURE`::
+
+      void h(double t, double *x, double *u, double *c, long long *k, double *y)
+      void f(double t, double *x, double *u, double *c, long long *k, double *dx)
+
+  (the plants' callbacks, ``rhs(t, x, u, p, dx)`` with
+  :data:`~adaptive_nn_control.plants.compiled.PLANT_SIGNATURE`, are taken as
+  they are: kind :data:`PLANT`, outputs = states).
+
+Because every block is called through an address of that one signature,
+one compiled right-hand side (:mod:`~adaptive_nn_control.sim.graph_rhs`)
+runs every loop: a new block, a new wiring or a new loop size is new
+*data* for it, never new code. A block kind's functions are compiled when
+a loop first uses the kind, and numba caches them on disk.
+
+Where the compiled form comes from: :func:`compiled_block` asks, in
+order, the block itself (a method ``compiled_block(params)`` returning a
+:class:`CompiledBlock`: the way for a user's own block class), then the
+compilers of :mod:`.linear`, :mod:`.plant`, :mod:`.neural` and
+:mod:`.model_based`. A block none of them can compile
+raises :class:`~adaptive_nn_control.plants.compiled.NotCompilable`
+naming the block and the reason, and the engine falls back to
+python-control.
+
+The output function is called before the state function at every
+evaluation, with the same ``t``, ``x`` and ``u``: a block whose output and
+state come from one computation (the neural law) computes both in the
+output call and keeps the state's part for the state call.
+"""
+
+import numpy as np
+from numba import types
+
+from ...plants.compiled import NotCompilable
+
+__all__ = ["BLOCK_SIGNATURE", "BLOCK", "PLANT", "CompiledBlock", "compiled_block",
+           "register", "NotCompilable"]
+
+_f8p = types.CPointer(types.float64)
+
+#: ``void fn(double t, double *x, double *u, double *c, int64_t *k, double *out)``.
+BLOCK_SIGNATURE = types.void(types.float64, _f8p, _f8p, _f8p, types.CPointer(types.int64),
+                             _f8p)
+
+#: The kinds of call: a block's functions of :data:`BLOCK_SIGNATURE`; a plant's callback
+#: (``rhs(t, x, u, p, dx)``, its outputs its states, no output function).
+BLOCK, PLANT = 0, 1
+
+
+class CompiledBlock:
+    """A block's compiled form (see the module's docstring).
+
+    ``output`` and ``update``: the addresses of its output and state
+    functions (0 where it has none: no states, or a plant's outputs).
+    ``discrete``: its state function gives ``x[k+1]``, not ``xdot``.
+    ``keep``: what must live as long as the addresses are used (the
+    compiled functions, the structs whose addresses are in ``k``).
+    ``source``: a few words on how it was compiled, for the engine's
+    reason. ``fault(c, k)``: after a failed run, a
+    :class:`~adaptive_nn_control._checks.ShapeError` the block recorded in
+    its constants, or None.
+    """
+
+    __slots__ = ("name", "nstates", "ninputs", "noutputs", "feedthrough", "c", "k", "kind",
+                 "output", "update", "discrete", "keep", "source", "fault")
+
+    def __init__(self, name, nstates, ninputs, noutputs, *, feedthrough, c=(), k=(),
+                 kind=BLOCK, output=0, update=0, discrete=False, keep=(), source="",
+                 fault=None):
+        self.name = str(name)
+        self.nstates, self.ninputs, self.noutputs = int(nstates), int(ninputs), int(noutputs)
+        self.feedthrough, self.discrete = bool(feedthrough), bool(discrete)
+        self.c = np.ascontiguousarray(c, dtype=np.float64).ravel()
+        self.k = np.ascontiguousarray(k, dtype=np.int64).ravel()
+        self.kind, self.output, self.update = int(kind), int(output), int(update)
+        self.keep, self.source, self.fault = keep, source, fault
+        if self.kind not in (BLOCK, PLANT):
+            raise ValueError(f"block {self.name!r}: kind {kind!r} is neither BLOCK nor PLANT")
+        if self.kind == BLOCK and self.noutputs and not self.output:
+            raise ValueError(f"block {self.name!r}: {self.noutputs} outputs but no output "
+                             "function")
+        if self.nstates and not self.update:
+            raise ValueError(f"block {self.name!r}: {self.nstates} states but no state "
+                             "function")
+        if self.kind == PLANT and self.noutputs != self.nstates:
+            raise ValueError(f"block {self.name!r}: a plant's outputs are its states")
+
+    def __repr__(self):
+        return (f"<CompiledBlock {self.name!r}: {self.nstates} states, {self.ninputs} inputs, "
+                f"{self.noutputs} outputs{', feedthrough' if self.feedthrough else ''}; "
+                f"{self.source}>")
+
+
+#: The compilers, in the order asked: ``fn(sys, params) -> CompiledBlock`` or None (not
+#: its kind); a compiler that knows the kind but cannot compile it raises NotCompilable.
+_COMPILERS = []
+
+
+def register(compiler):
+    """Add ``compiler(sys, params)`` to those :func:`compiled_block` asks (a decorator)."""
+    _COMPILERS.append(compiler)
+    return compiler
+
+
+def compiled_block(sys, params):
+    """The :class:`CompiledBlock` of the python-control system ``sys`` with ``params`` (its
+    own merged with the loop's, as python-control merges them), or NotCompilable."""
+    own = getattr(sys, "compiled_block", None)
+    if callable(own):
+        block = own(params)
+        if not isinstance(block, CompiledBlock):
+            raise TypeError(f"block {sys.name!r}: compiled_block(params) returned "
+                            f"{type(block).__name__}, not a CompiledBlock")
+        _check_sizes(sys, block)
+        return block
+    from . import linear, model_based, neural, plant    # noqa: F401  (they register)
+    for compiler in _COMPILERS:
+        block = compiler(sys, params)
+        if block is not None:
+            _check_sizes(sys, block)
+            return block
+    raise NotCompilable(f"block {sys.name!r} ({type(sys).__name__}): no compiled form")
+
+
+def _check_sizes(sys, block):
+    got = (block.nstates, block.ninputs, block.noutputs)
+    want = (sys.nstates, sys.ninputs, sys.noutputs)
+    if got != want:
+        raise ValueError(f"block {sys.name!r}: its compiled form has (states, inputs, outputs) "
+                         f"{got}, the system {want}")
+
+
+_CFUNCS = {}
+
+
+def address(py_func):
+    """The address of ``py_func`` compiled as a C function of :data:`BLOCK_SIGNATURE` (on
+    first use, not at import; numba caches it on disk), and the cfunc (to keep)."""
+    if py_func not in _CFUNCS:
+        from numba import cfunc
+        _CFUNCS[py_func] = cfunc(BLOCK_SIGNATURE, cache=True, error_model="numpy")(py_func)
+    fn = _CFUNCS[py_func]
+    return fn.address, fn

@@ -1,0 +1,234 @@
+r"""The baselines on a designer's model, as blocks: the model feedforward, LQR and
+gain-scheduled LQR with integral action, computed torque.
+
+Each evaluates the model through its compiled callback
+(:meth:`~adaptive_nn_control.ControlAffinePlant.compiled`): at a state
+``x``, ``f(x)`` is the callback's acceleration (or derivative) rows with
+``u = 0``, and column j of ``G(x)`` the same rows with ``u = e_j``, less
+``f(x)`` (the model is control-affine), ``m + 1`` calls. Then, with the
+rows of the model ``r = nx - m`` onwards (0, or m for a mechanical model):
+
+- feedforward: ``u_d = G(x_d)^-1 (target - f(x_d))``, ``target = xdot_d``
+  (or ``qddot_d``);
+- LQR: ``u = u_d - K(x) [x - x_d; eta]``, ``eta' = x - x_d`` (positions'
+  errors for a mechanical model), K fixed or interpolated on one
+  scheduled state as :class:`~adaptive_nn_control.baselines._lqr_law.ScheduledGain`
+  does (clamped outside the points);
+- computed torque: ``u = G(x)^-1 (qddot_d - K_d (qdot - qdot_d) - K_p (q -
+  q_d) - f(x))`` at the measured state.
+
+The linear solve is Gaussian elimination with partial pivoting (LAPACK's
+``getrf``, which ``np.linalg.solve`` calls, pivots the same way). A singular
+``G`` gives NaN, which ends the run; the engine then names the time and
+the block, as python-control's run would.
+
+Constants: ``c = [model's p, gain data, scratch]``, ``k = [kind, m, nx,
+len p, address of the model's callback, gain layout...]``.
+"""
+
+import numpy as np
+from numba import carray
+
+from ..._numba import internal
+from ...baselines._lqr_law import Feedforward, FixedGain, IntegralLQR, ScheduledGain, \
+    TrackingError
+from ...baselines.computed_torque import _ComputedTorque
+from ..._numba.calls import call_plant
+from .base import CompiledBlock, NotCompilable, address, register
+
+__all__ = ["model_block"]
+
+FEEDFORWARD, LQR_FIXED, LQR_SCHEDULED, COMPUTED_TORQUE = 0, 1, 2, 3
+# k: kind, m, nx, len p, model address, n_nodes (scheduled), sched index, len c
+_K = 8
+
+
+@internal
+def _model(addr, t, x, p, m, nx, xz, uz, dx, f, G):
+    """f(x) (m,) and G(x) (m by m, row-major in G) of the model's rows nx - m onwards: m + 1
+    callback calls."""
+    r = nx - m
+    for i in range(nx):
+        xz[i] = x[i]
+    for j in range(m):
+        uz[j] = 0.0
+    call_plant(addr, t, xz, uz, p, dx)
+    for i in range(m):
+        f[i] = dx[r + i]
+    for j in range(m):
+        uz[j] = 1.0
+        call_plant(addr, t, xz, uz, p, dx)
+        uz[j] = 0.0
+        for i in range(m):
+            G[i * m + j] = dx[r + i] - f[i]
+
+
+@internal
+def _solve(M, b, out):
+    """out = M^-1 b by Gaussian elimination with partial pivoting (M: m by m, row-major; M and
+    b overwritten); NaN if M is singular."""
+    m = b.shape[0]
+    for col in range(m):
+        piv, best = col, abs(M[col * m + col])
+        for i in range(col + 1, m):
+            if abs(M[i * m + col]) > best:
+                piv, best = i, abs(M[i * m + col])
+        if not best > 0.0:                       # singular (or NaN)
+            for i in range(m):
+                out[i] = np.nan
+            return
+        if piv != col:
+            for j in range(m):
+                M[col * m + j], M[piv * m + j] = M[piv * m + j], M[col * m + j]
+            b[col], b[piv] = b[piv], b[col]
+        for i in range(col + 1, m):
+            w = M[i * m + col] / M[col * m + col]
+            for j in range(col, m):
+                M[i * m + j] -= w * M[col * m + j]
+            b[i] -= w * b[col]
+    for i in range(m - 1, -1, -1):
+        acc = b[i]
+        for j in range(i + 1, m):
+            acc -= M[i * m + j] * out[j]
+        out[i] = acc / M[i * m + i]
+
+
+def _output(t, xp, up, cp, kp, yp):
+    """The law of the block's kind (see the module's docstring)."""
+    ks = carray(kp, _K)
+    kind, m, nx, n_p = ks[0], ks[1], ks[2], ks[3]
+    addr, n_nodes, sched, n_c = ks[4], ks[5], ks[6], ks[7]
+    c = carray(cp, n_c)
+    y = carray(yp, m)
+    p = c[:n_p]
+    nK = m * (nx + m)
+    g0 = n_p                                     # the gain data
+    if kind == FEEDFORWARD or kind == COMPUTED_TORQUE:
+        n_gain = 2 * m if kind == COMPUTED_TORQUE else 0
+    elif kind == LQR_FIXED:
+        n_gain = nK
+    else:
+        n_gain = n_nodes + n_nodes * nK + max(n_nodes - 1, 0) * nK
+    s0 = g0 + n_gain                             # the scratch
+    xz, uz, dx = c[s0:s0 + nx], c[s0 + nx:s0 + nx + m], c[s0 + nx + m:s0 + 2 * nx + m]
+    w0 = s0 + 2 * nx + m
+    f, a = c[w0:w0 + m], c[w0 + m:w0 + 2 * m]
+    G = c[w0 + 2 * m:w0 + 2 * m + m * m]                 # m by m, row-major
+    K = c[w0 + 2 * m + m * m:w0 + 2 * m + m * m + nK]    # m by nx + m, row-major
+    if kind == FEEDFORWARD:                      # inputs [x_d (nx), target (m)]
+        u = carray(up, nx + m)
+        _model(addr, t, u[:nx], p, m, nx, xz, uz, dx, f, G)
+        for i in range(m):
+            a[i] = u[nx + i] - f[i]
+        _solve(G, a, y)
+        return
+    if kind == COMPUTED_TORQUE:                  # inputs [x (2m), q_d, qdot_d, qddot_d]
+        u = carray(up, 5 * m)
+        Kp, Kd = c[g0:g0 + m], c[g0 + m:g0 + 2 * m]
+        _model(addr, t, u[:2 * m], p, m, nx, xz, uz, dx, f, G)
+        for i in range(m):
+            a[i] = (u[4 * m + i] - Kd[i] * (u[m + i] - u[3 * m + i])
+                    - Kp[i] * (u[i] - u[2 * m + i]) - f[i])
+        _solve(G, a, y)
+        return
+    # LQR: inputs [x (nx), x_d (nx), target (m)], state eta (m)
+    u = carray(up, 2 * nx + m)
+    eta = carray(xp, m)
+    _model(addr, t, u[nx:2 * nx], p, m, nx, xz, uz, dx, f, G)
+    for i in range(m):
+        a[i] = u[2 * nx + i] - f[i]
+    _solve(G, a, y)                              # u_d
+    if kind == LQR_FIXED:
+        for i in range(nK):
+            K[i] = c[g0 + i]
+    else:                                        # K at s = x[sched], as ScheduledGain._at_1d
+        s = u[sched]
+        nodes = c[g0:g0 + n_nodes]
+        gains = c[g0 + n_nodes:g0 + n_nodes + n_nodes * nK]
+        slopes = c[g0 + n_nodes + n_nodes * nK:g0 + n_gain]
+        if s < nodes[0] or n_nodes == 1:
+            for i in range(nK):
+                K[i] = gains[i]
+        elif s > nodes[n_nodes - 1]:
+            for i in range(nK):
+                K[i] = gains[(n_nodes - 1) * nK + i]
+        else:
+            lo, hi = 0, n_nodes                  # bisect_left(nodes, s)
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if nodes[mid] < s:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            j = min(max(lo, 1), n_nodes - 1) - 1
+            for i in range(nK):
+                K[i] = slopes[j * nK + i] * (s - nodes[j]) + gains[j * nK + i]
+    for i in range(m):                           # u = u_d - K [x - x_d; eta]
+        acc = y[i]
+        for j in range(nx):
+            acc -= K[i * (nx + m) + j] * (u[j] - u[nx + j])
+        for j in range(m):
+            acc -= K[i * (nx + m) + nx + j] * eta[j]
+        y[i] = acc
+
+
+def _update(t, xp, up, cp, kp, dxp):
+    """The LQR's integrators: eta' = x - x_d (the positions' errors for a mechanical model)."""
+    ks = carray(kp, _K)
+    m, nx = ks[1], ks[2]
+    u, dx = carray(up, 2 * nx + m), carray(dxp, m)
+    for i in range(m):
+        dx[i] = u[i] - u[nx + i]
+
+
+def _compiled_model(model, block):
+    if not hasattr(model, "compiled"):
+        raise NotCompilable(f"block {block!r}: its model {model.name!r} "
+                            f"({type(model).__name__}) has no compiled right-hand side")
+    try:
+        return model.compiled()
+    except NotCompilable as exc:
+        raise NotCompilable(f"block {block!r}: its model: {exc}") from None
+
+
+@register
+def model_block(sys, params):
+    """The compiled form of a baseline on a designer's model, or None for another kind."""
+    out, upd = getattr(sys, "outfcn", None), getattr(sys, "updfcn", None)
+    if isinstance(out, IntegralLQR) and isinstance(upd, TrackingError):
+        model, gain = out.feedforward.model, out.gain
+        if isinstance(gain, FixedGain):
+            kind, data, n_nodes, sched = LQR_FIXED, gain.K.ravel(), 0, 0
+        elif isinstance(gain, ScheduledGain) and gain.interp is None:
+            kind, n_nodes, sched = LQR_SCHEDULED, len(gain.nodes), int(gain.sched[0])
+            data = np.concatenate([np.asarray(gain.nodes, dtype=float), gain.gains.ravel(),
+                                   gain.slopes.ravel()])
+        else:
+            raise NotCompilable(f"block {sys.name!r}: a gain schedule on several states "
+                                "(scipy's LinearNDInterpolator) runs in Python")
+    elif isinstance(out, Feedforward) and sys.nstates == 0:
+        model, kind, data, n_nodes, sched = out.model, FEEDFORWARD, np.zeros(0), 0, 0
+        if out.order != 1:
+            raise NotCompilable(f"block {sys.name!r}: a feedforward of order {out.order}")
+    elif isinstance(out, _ComputedTorque) and sys.nstates == 0:
+        model, kind, n_nodes, sched = out.model, COMPUTED_TORQUE, 0, 0
+        data = np.concatenate([out.Kp, out.Kd]).astype(float)
+    else:
+        return None
+    cp = _compiled_model(model, sys.name)
+    m, nx = model.ninputs, model.nstates
+    scratch = np.zeros(2 * nx + m + 2 * m + m * m + m * (nx + m))
+    c = np.concatenate([cp.params, data, scratch])
+    out_addr, out_fn = address(_output)
+    upd_addr, upd_fn = address(_update) if kind in (LQR_FIXED, LQR_SCHEDULED) else (0, None)
+    names = {FEEDFORWARD: "model feedforward", LQR_FIXED: "LQR",
+             LQR_SCHEDULED: "gain-scheduled LQR", COMPUTED_TORQUE: "computed torque"}
+
+    def fault(c, k, cp=cp, name=f"{sys.name!r}'s model {model.name!r}"):
+        return cp.shape_fault(c[:cp.params.size], name)
+    return CompiledBlock(sys.name, sys.nstates, sys.ninputs, sys.noutputs, feedthrough=True,
+                         c=c, k=(kind, m, nx, cp.params.size, cp.callback.address, n_nodes,
+                                 sched, c.size),
+                         output=out_addr, update=upd_addr, keep=(cp, out_fn, upd_fn),
+                         source=f"{names[kind]} on the model {model.name!r} ({cp.source})",
+                         fault=fault)

@@ -1,0 +1,180 @@
+"""The compiled engine for any loop: a ``ct.interconnect`` of blocks that all have a compiled form.
+
+:func:`plan` takes python-control's description of the interconnection
+(its ``syslist``, ``connect_map``, ``input_map``, ``output_map`` and
+offsets), asks each block for its compiled form
+(:func:`~adaptive_nn_control.sim.blocks.base.compiled_block`: linear
+systems, the package's plants, the neural controller, the baselines, and a
+block class of the user's own that provides one), and orders the blocks' outputs
+so that each block with feedthrough comes after the blocks it reads. An
+algebraic loop (a cycle of blocks with feedthrough) is refused with its
+blocks named. :func:`run` fills the tables (:class:`~.graph_rhs.Graph`)
+and integrates :func:`~.graph_rhs.rhs` with the compiled RK23/RK45
+(:mod:`.rk`): the same code for every loop, compiled once.
+"""
+
+import control as ct
+import numpy as np
+
+from .._numba import as_structs, pointer
+from .blocks.base import compiled_block
+from ..plants.compiled import NotCompilable
+from ._runs import (SHAPE_FAULT, check_solver, compile_beside, outputs, partial_on_interrupt, response,
+                    tolerances)
+from . import graph_rhs
+from . import rk
+
+__all__ = ["GraphPlan", "plan", "run", "feedthrough_order"]
+
+
+class GraphPlan:
+    """A loop the graph engine can run (made by :func:`plan`)."""
+
+    sampled = None                  # (the two-block engine's sampled-data field)
+    plant = None
+
+    def __init__(self, sys, order, reason):
+        self.sys, self.order, self.reason = sys, order, reason
+
+    def blocks(self, params):
+        """Each block's compiled form with the run's params, as python-control merges them."""
+        sys = self.sys
+        return [compiled_block(b, {**b.params, **sys.params, **(params or {})})
+                for b in sys.syslist]
+
+
+def _depends(sys, feedthrough):
+    """``deps[b]``: the blocks with feedthrough whose outputs block b's inputs read."""
+    C = np.asarray(sys.connect_map)
+    deps = []
+    for b, blk in enumerate(sys.syslist):
+        v0 = sys.input_offset[b]
+        rows = C[v0:v0 + blk.ninputs]
+        used = set()
+        for a, other in enumerate(sys.syslist):
+            y0 = sys.output_offset[a]
+            if feedthrough[a] and np.any(rows[:, y0:y0 + other.noutputs]):
+                used.add(a)
+        deps.append(used)
+    return deps
+
+
+def feedthrough_order(sys, feedthrough):
+    """The blocks in an order of evaluation: those without feedthrough first, then each block
+    with feedthrough after the ones it reads; NotCompilable naming an algebraic loop."""
+    names = [b.name for b in sys.syslist]
+    deps = _depends(sys, feedthrough)
+    order = [b for b in range(len(names)) if not feedthrough[b]]
+    done = set(order)
+    pending = [b for b in range(len(names)) if feedthrough[b]]
+    while pending:
+        ready = [b for b in pending if deps[b] <= done]
+        if not ready:
+            cycle = _cycle(pending, deps)
+            raise NotCompilable(
+                f"system {sys.name!r}: an algebraic loop through the blocks "
+                f"{', '.join(repr(names[b]) for b in cycle)} (each one's output depends "
+                "directly on its input, around the loop)")
+        for b in ready:
+            order.append(b)
+            done.add(b)
+        pending = [b for b in pending if b not in done]
+    return order
+
+
+def _cycle(pending, deps):
+    """A cycle among the blocks ``pending`` (each has a dependency among them)."""
+    b, seen = pending[0], []
+    while b not in seen:
+        seen.append(b)
+        b = min(d for d in deps[b] if d in pending)
+    return seen[seen.index(b):] + [b]
+
+
+def plan(sys):
+    """A :class:`GraphPlan` for the interconnection ``sys``, or NotCompilable saying why not."""
+    if not isinstance(sys, ct.InterconnectedSystem):
+        raise NotCompilable(f"system {getattr(sys, 'name', sys)!r} ({type(sys).__name__}) is "
+                            "not an interconnection of blocks")
+    if sys.isdtime(strict=True):
+        raise NotCompilable(f"system {sys.name!r}: a discrete-time loop runs compiled when it "
+                            "is a sampled_plant and a NeuralSMCController with the same dt")
+    for b in sys.syslist:
+        if b.isdtime(strict=True):
+            raise NotCompilable(f"block {b.name!r}: a discrete-time block (dt = {b.dt}) in a "
+                                "continuous-time loop")
+    blocks = GraphPlan(sys, None, "").blocks(None)
+    order = feedthrough_order(sys, [b.feedthrough for b in blocks])
+    kinds = ", ".join(f"{b.name!r} ({b.source})" for b in blocks)
+    return GraphPlan(sys, order, f"graph of {len(blocks)} compiled blocks: {kinds}")
+
+
+def tables(p, blocks, T, U):
+    """The :class:`~.graph_rhs.Graph` of the plan's loop with these compiled blocks."""
+    sys = p.sys
+    connect = np.asarray(sys.connect_map, dtype=float)
+    feed = np.asarray(sys.input_map, dtype=float)
+    M = np.hstack([connect, feed])                 # V = M @ [Y, u]
+    dst, src = np.nonzero(M)                       # row-major: sorted by destination
+    links = np.stack([dst, src], axis=1).astype(np.int64).reshape(-1, 2)
+    gains = M[dst, src].astype(float)
+    rows, c_parts, k_parts = [], [], []
+    c0 = k0 = 0
+    for b, blk in enumerate(blocks):
+        v0 = sys.input_offset[b]
+        link0, link1 = np.searchsorted(dst, [v0, v0 + blk.ninputs])
+        rows.append((blk.kind, sys.state_offset[b], blk.nstates, v0, blk.ninputs,
+                     sys.output_offset[b], blk.noutputs, c0, blk.c.size, k0, blk.k.size,
+                     blk.output, blk.update, int(blk.feedthrough), link0, link1))
+        c_parts.append(blk.c)
+        k_parts.append(blk.k)
+        c0 += blk.c.size
+        k0 += blk.k.size
+    T = np.ascontiguousarray(T, dtype=float)
+    return graph_rhs.Graph(
+        np.array(rows, dtype=np.int64).reshape(-1, len(graph_rhs.BLOCK_FIELDS)),
+        np.asarray(p.order, dtype=np.int64), links, gains,
+        np.concatenate(c_parts + [np.zeros(0)]),
+        np.concatenate(k_parts + [np.zeros(0, dtype=np.int64)]).astype(np.int64),
+        connect.shape[1], np.ascontiguousarray(sys.output_map, dtype=float), T,
+        np.ascontiguousarray(U, dtype=float).reshape(-1, T.size))
+
+
+def pointer_of(Gs, Ws):
+    """The graph's right-hand side as a pointer, for these structs."""
+    a1 = np.empty(0)
+    return pointer(graph_rhs.rhs, Gs, 0, 0, 0, 0, Ws, 0.0, a1, a1, 0)
+
+
+def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-1):
+    """Integrate the plan's loop: as :func:`~adaptive_nn_control.sim.engine.run`."""
+    sys = p.sys
+    method, opts = check_solver(solver)
+    rtol, atol, max_step, first_step = tolerances(
+        opts, sys.nstates, float(timepts[-1]) - float(timepts[0]))
+    T = np.ascontiguousarray(timepts, dtype=float)
+    t_eval = T if t_eval is None else np.ascontiguousarray(t_eval, dtype=float)
+    blocks = p.blocks(params)
+    G = tables(p, blocks, T, U)
+    y0 = np.ascontiguousarray(X0, dtype=float)
+    R = rk.work(method, y0.size)
+    X, Y, Uo = outputs(sys, G, t_eval.size)
+    Gs, Ws, Rs = as_structs(G, graph_rhs.graph_work(G, np.shape(sys.connect_map)[0]), R)
+    rhs_fn = pointer_of(Gs, Ws)
+    args = (Gs, 0, 0, 0, 0, Ws, Rs, rhs_fn, 0, float(T[0]), float(T[-1]), y0, t_eval, X, Y,
+            Uo, rtol, atol, max_step, first_step, int(max_evaluations or 0), token)
+    with partial_on_interrupt(sys, params, t_eval, X, Y, Uo, R.filled):
+        compile_beside(rk.solve, args, (rhs_fn,), token)
+        status, X, Y, Uo, n_eval, nfev, steps = rk.solve(*args)
+    message = None if status == 0 else rk.STATUS_MESSAGES[status]
+    resp = response(sys, params, t_eval[:n_eval], X[:, :n_eval], Y[:, :n_eval],
+                    Uo[:, :n_eval], status == 0, message)
+    t_last = float(steps[-1]) if steps.size else float(T[0])
+    fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
+    for b, blk in enumerate(blocks):
+        if blk.fault is not None:
+            row = G.blocks[b]
+            shape = blk.fault(G.c[row[7]:row[7] + row[8]], G.k[row[9]:row[9] + row[10]])
+            if shape is not None:
+                return resp, int(nfev), SHAPE_FAULT, str(shape), t_last, shape
+    return resp, int(nfev), status, message, t_last, fault
