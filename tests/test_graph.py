@@ -21,7 +21,8 @@ from adaptive_nn_control._numba.calls import call_block, call_plant
 from adaptive_nn_control.plants.paper import PAPER_A
 from adaptive_nn_control.plants.variants import scaled_model, with_effectiveness_loss
 from adaptive_nn_control.sim import graph, graph_rhs, rk
-from adaptive_nn_control.sim.blocks.base import PLANT, CompiledBlock, compiled_block
+from adaptive_nn_control.sim.blocks.base import PLANT, CompiledBlock
+from adaptive_nn_control.sim.blocks.registry import compiled_block
 from adaptive_nn_control.studies.setups.paper import PAPER_MISMATCH
 
 TIGHT = {"method": "RK45", "rtol": 1e-10, "atol": 1e-12}
@@ -318,3 +319,37 @@ def test_a_block_of_the_users_own_with_a_compiled_form():
     cl = ct.interconnect([plant, Lag(), zero], inplist=[], outlist=["x", "z"], name="own")
     _, info = _both(cl, T, np.zeros((0, T.size)), np.r_[0.3, -0.2, 0.0])
     assert "'lag' (the user's own)" in info["engine_reason"]
+
+
+def test_a_nominal_model_that_numba_compiles_runs_compiled():
+    plant, _, T, U, X0 = _paper(3.0)
+    ctrl = anc.paper_controller(plant, f0=lambda x: -0.5 * x,
+                                G0=lambda x: np.array([[1.0 + 0.1 * x[0], 0.0], [0.0, 1.0]]),
+                                sliding="smooth")
+    blk = _same_as_python(ctrl, [(0.0, ctrl.initial_state(), u) for _, _, u in
+                                 _points(ctrl, n=3)], rtol=1e-9, atol=1e-9)
+    assert "nominal model f0, G0 compiled by numba" in blk.source
+    _both(anc.closed_loop(plant, ctrl), T, U, np.r_[X0[:2], ctrl.initial_state()])
+    # one numba cannot compile: the fall-back names it
+    odd = anc.paper_controller(plant, f0=lambda x: np.array(x.tolist()))
+    _, info = anc.simulate(anc.closed_loop(plant, odd), T, U, np.r_[X0[:2], odd.initial_state()],
+                           max_evaluations=BUDGET, domain="ignore")
+    assert info["engine"] == "python-control"
+    assert "nominal model f0/G0: numba could not compile" in info["engine_reason"]
+
+
+def test_a_gain_schedule_on_several_states_matches_scipys_interpolation():
+    plant = anc.rigid_body_plant()
+    corners = np.array([[a, b, c] for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)]) * 0.6
+    gs = anc.gainsched_lqr_baseline(plant, np.vstack([np.zeros(3), corners]),
+                                    sched_states=(0, 1, 2))
+    rng = np.random.default_rng(7)
+    pts = []
+    for scale in (0.3, 0.6, 1.5):        # inside the hull, near its faces, outside (nearest)
+        for _ in range(4):
+            x = scale * rng.uniform(-1, 1, 3)
+            pts.append((0.0, rng.standard_normal(gs.nstates),
+                        np.r_[x, 0.2 * rng.standard_normal(gs.ninputs - 3)]))
+    pts.append((0.0, np.zeros(gs.nstates), np.r_[0.6, 0.0, -0.6, np.zeros(gs.ninputs - 3)]))
+    blk = _same_as_python(gs, pts, rtol=1e-9, atol=1e-9)
+    assert "gain-scheduled LQR" in blk.source

@@ -3,7 +3,7 @@
 :func:`plan` takes python-control's description of the interconnection
 (its ``syslist``, ``connect_map``, ``input_map``, ``output_map`` and
 offsets), asks each block for its compiled form
-(:func:`~adaptive_nn_control.sim.blocks.base.compiled_block`: linear
+(:func:`~adaptive_nn_control.sim.blocks.registry.compiled_block`: linear
 systems, the package's plants, the neural controller, the baselines, and a
 block class of the user's own that provides one), and orders the blocks' outputs
 so that each block with feedthrough comes after the blocks it reads. An
@@ -17,7 +17,7 @@ import control as ct
 import numpy as np
 
 from .._numba import as_structs, pointer
-from .blocks.base import compiled_block
+from .blocks.registry import compiled_block
 from ..plants.compiled import NotCompilable
 from ._runs import (SHAPE_FAULT, check_solver, compile_beside, outputs, partial_on_interrupt, response,
                     tolerances)
@@ -37,10 +37,15 @@ class GraphPlan:
         self.sys, self.order, self.reason = sys, order, reason
 
     def blocks(self, params):
-        """Each block's compiled form with the run's params, as python-control merges them."""
-        sys = self.sys
-        return [compiled_block(b, {**b.params, **sys.params, **(params or {})})
-                for b in sys.syslist]
+        """Each block's compiled form with the run's params."""
+        return _blocks(self.sys, params)
+
+
+def _blocks(sys, params):
+    """Each block's compiled form, with the params python-control gives it (its own, then
+    the loop's, then the run's)."""
+    return [compiled_block(b, {**b.params, **sys.params, **(params or {})})
+            for b in sys.syslist]
 
 
 def _depends(sys, feedthrough):
@@ -103,7 +108,7 @@ def plan(sys):
         if b.isdtime(strict=True):
             raise NotCompilable(f"block {b.name!r}: a discrete-time block (dt = {b.dt}) in a "
                                 "continuous-time loop")
-    blocks = GraphPlan(sys, None, "").blocks(None)
+    blocks = _blocks(sys, None)
     order = feedthrough_order(sys, [b.feedthrough for b in blocks])
     kinds = ", ".join(f"{b.name!r} ({b.source})" for b in blocks)
     return GraphPlan(sys, order, f"graph of {len(blocks)} compiled blocks: {kinds}")
@@ -173,8 +178,9 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
     for b, blk in enumerate(blocks):
         if blk.fault is not None:
-            row = G.blocks[b]
-            shape = blk.fault(G.c[row[7]:row[7] + row[8]], G.k[row[9]:row[9] + row[10]])
+            c0, nc, k0, nk = (G.blocks[b, j] for j in (graph_rhs.C0, graph_rhs.NC,
+                                                         graph_rhs.K0, graph_rhs.NK))
+            shape = blk.fault(G.c[c0:c0 + nc], G.k[k0:k0 + nk])
             if shape is not None:
                 return resp, int(nfev), SHAPE_FAULT, str(shape), t_last, shape
     return resp, int(nfev), status, message, t_last, fault

@@ -27,8 +27,8 @@ runs every loop: a new block, a new wiring or a new loop size is new
 *data* for it, never new code. A block kind's functions are compiled when
 a loop first uses the kind, and numba caches them on disk.
 
-Where the compiled form comes from: :func:`compiled_block` asks, in
-order, the block itself (a method ``compiled_block(params)`` returning a
+Where the compiled form comes from: :func:`~.registry.compiled_block` asks,
+in order, the block itself (a method ``compiled_block(params)`` returning a
 :class:`CompiledBlock`: the way for a user's own block class), then the
 compilers of :mod:`.linear`, :mod:`.plant`, :mod:`.neural` and
 :mod:`.model_based`. A block none of them can compile
@@ -47,8 +47,8 @@ from numba import types
 
 from ...plants.compiled import NotCompilable
 
-__all__ = ["BLOCK_SIGNATURE", "BLOCK", "PLANT", "CompiledBlock", "compiled_block",
-           "register", "NotCompilable"]
+__all__ = ["BLOCK_SIGNATURE", "BLOCK", "PLANT", "CompiledBlock", "check_sizes", "address",
+           "NotCompilable"]
 
 _f8p = types.CPointer(types.float64)
 
@@ -105,45 +105,6 @@ class CompiledBlock:
                 f"{self.source}>")
 
 
-#: The compilers, in the order asked: ``fn(sys, params) -> CompiledBlock`` or None (not
-#: its kind); a compiler that knows the kind but cannot compile it raises NotCompilable.
-_COMPILERS = []
-
-
-def register(compiler):
-    """Add ``compiler(sys, params)`` to those :func:`compiled_block` asks (a decorator)."""
-    _COMPILERS.append(compiler)
-    return compiler
-
-
-def compiled_block(sys, params):
-    """The :class:`CompiledBlock` of the python-control system ``sys`` with ``params`` (its
-    own merged with the loop's, as python-control merges them), or NotCompilable."""
-    own = getattr(sys, "compiled_block", None)
-    if callable(own):
-        block = own(params)
-        if not isinstance(block, CompiledBlock):
-            raise TypeError(f"block {sys.name!r}: compiled_block(params) returned "
-                            f"{type(block).__name__}, not a CompiledBlock")
-        _check_sizes(sys, block)
-        return block
-    from . import linear, model_based, neural, plant    # noqa: F401  (they register)
-    for compiler in _COMPILERS:
-        block = compiler(sys, params)
-        if block is not None:
-            _check_sizes(sys, block)
-            return block
-    raise NotCompilable(f"block {sys.name!r} ({type(sys).__name__}): no compiled form")
-
-
-def _check_sizes(sys, block):
-    got = (block.nstates, block.ninputs, block.noutputs)
-    want = (sys.nstates, sys.ninputs, sys.noutputs)
-    if got != want:
-        raise ValueError(f"block {sys.name!r}: its compiled form has (states, inputs, outputs) "
-                         f"{got}, the system {want}")
-
-
 _CFUNCS = {}
 
 
@@ -155,3 +116,13 @@ def address(py_func):
         _CFUNCS[py_func] = cfunc(BLOCK_SIGNATURE, cache=True, error_model="numpy")(py_func)
     fn = _CFUNCS[py_func]
     return fn.address, fn
+
+
+def check_sizes(sys, block):
+    """ValueError unless the compiled form has the system's numbers of states, inputs and
+    outputs."""
+    got = (block.nstates, block.ninputs, block.noutputs)
+    want = (sys.nstates, sys.ninputs, sys.noutputs)
+    if got != want:
+        raise ValueError(f"block {sys.name!r}: its compiled form has (states, inputs, outputs) "
+                         f"{got}, the system {want}")

@@ -8,7 +8,7 @@ import control as ct
 import numpy as np
 from numba import carray
 
-from .base import CompiledBlock, address, register
+from .base import CompiledBlock, address
 
 __all__ = ["linear_block"]
 
@@ -46,7 +46,6 @@ def _update(t, xp, up, cp, kp, dxp):
         dx[i] = acc
 
 
-@register
 def linear_block(sys, params):
     """The compiled form of a ``ct.StateSpace``, or None for another kind of block."""
     if not isinstance(sys, ct.StateSpace):

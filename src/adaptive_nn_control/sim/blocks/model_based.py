@@ -34,12 +34,14 @@ from ...baselines._lqr_law import Feedforward, FixedGain, IntegralLQR, Scheduled
     TrackingError
 from ...baselines.computed_torque import _ComputedTorque
 from ..._numba.calls import call_plant
-from .base import CompiledBlock, NotCompilable, address, register
+from .base import CompiledBlock, NotCompilable, address
 
 __all__ = ["model_block"]
 
-FEEDFORWARD, LQR_FIXED, LQR_SCHEDULED, COMPUTED_TORQUE = 0, 1, 2, 3
-# k: kind, m, nx, len p, model address, n_nodes (scheduled), sched index, len c
+FEEDFORWARD, LQR_FIXED, LQR_SCHEDULED, COMPUTED_TORQUE, LQR_SCHEDULED_ND = 0, 1, 2, 3, 4
+# k: kind, m, nx, len p, model address, n_nodes (scheduled), sched index, len c, then for
+# a schedule on d states: d, the simplices' count, the scheduled states (d), the
+# simplices' vertices (d + 1 each), whether each has a facet on the hull
 _K = 8
 
 
@@ -93,6 +95,85 @@ def _solve(M, b, out):
         out[i] = acc / M[i * m + i]
 
 
+@internal
+def _gain_nd(ks, g, x, nK, K):
+    """K at mu = x[sched] on d scheduled states, as ScheduledGain.at does it with scipy:
+    LinearNDInterpolator (linear on the Delaunay simplex that holds mu, by its barycentric
+    coordinates; scipy's find_simplex tolerances), NearestNDInterpolator where mu is outside
+    the hull, NaN if mu is."""
+    d, ns = ks[_K], ks[_K + 1]
+    sched = ks[_K + 2:_K + 2 + d]
+    vert = ks[_K + 2 + d:_K + 2 + d + ns * (d + 1)]
+    on_hull = ks[_K + 2 + d + ns * (d + 1):_K + 2 + d + ns * (d + 2)]
+    n_pts = (g.shape[0] - 2 * d - ns * (d + 1) * d - (d + 1)) // (d + nK)
+    lo, hi = g[:d], g[d:2 * d]
+    tr = g[2 * d:2 * d + ns * (d + 1) * d]                 # scipy's Delaunay.transform
+    pts = g[2 * d + ns * (d + 1) * d:2 * d + ns * (d + 1) * d + n_pts * d]
+    vals = g[2 * d + ns * (d + 1) * d + n_pts * d:2 * d + ns * (d + 1) * d + n_pts * (d + nK)]
+    bary = g[g.shape[0] - (d + 1):]                        # scratch: the coordinates
+    finite = True
+    for j in range(d):
+        if not np.isfinite(x[sched[j]]):
+            finite = False
+    if not finite:
+        for i in range(nK):
+            K[i] = np.nan
+        return
+    found = -1
+    outside = False
+    for j in range(d):                                     # scipy: outside the bounding box
+        if x[sched[j]] < lo[j] - 100 * _EPS or x[sched[j]] > hi[j] + 100 * _EPS:
+            outside = True
+    if not outside:
+        for phase in range(2):                             # eps, then eps_broad on the hull
+            eps = 100 * _EPS if phase == 0 else np.sqrt(_EPS)
+            for sx in range(ns):
+                if phase == 1 and on_hull[sx] == 0:
+                    continue
+                if _inside(tr, sx, d, x, sched, eps, bary):
+                    found = sx
+                    break
+            if found >= 0:
+                break
+    if found >= 0:
+        for i in range(nK):
+            acc = 0.0
+            for j in range(d + 1):
+                acc += bary[j] * vals[vert[found * (d + 1) + j] * nK + i]
+            K[i] = acc
+        return
+    best, best_r = 0, np.inf                               # the nearest point's gain
+    for q in range(n_pts):
+        r = 0.0
+        for j in range(d):
+            r += (x[sched[j]] - pts[q * d + j]) ** 2
+        if r < best_r:
+            best, best_r = q, r
+    for i in range(nK):
+        K[i] = vals[best * nK + i]
+
+
+_EPS = np.finfo(np.float64).eps
+
+
+@internal
+def _inside(tr, sx, d, x, sched, eps, bary):
+    """Whether mu lies in simplex sx (barycentric coordinates in [-eps, 1 + eps], into bary)."""
+    base = sx * (d + 1) * d
+    last = 1.0
+    for i in range(d):
+        acc = 0.0
+        for j in range(d):
+            acc += tr[base + i * d + j] * (x[sched[j]] - tr[base + d * d + j])
+        bary[i] = acc
+        last -= acc
+    bary[d] = last
+    for i in range(d + 1):
+        if not (bary[i] >= -eps and bary[i] <= 1.0 + eps):
+            return False
+    return True
+
+
 def _output(t, xp, up, cp, kp, yp):
     """The law of the block's kind (see the module's docstring)."""
     ks = carray(kp, _K)
@@ -107,8 +188,12 @@ def _output(t, xp, up, cp, kp, yp):
         n_gain = 2 * m if kind == COMPUTED_TORQUE else 0
     elif kind == LQR_FIXED:
         n_gain = nK
-    else:
+    elif kind == LQR_SCHEDULED:
         n_gain = n_nodes + n_nodes * nK + max(n_nodes - 1, 0) * nK
+    else:
+        kd = carray(kp, _K + 2)
+        d, ns = kd[_K], kd[_K + 1]
+        n_gain = 2 * d + ns * (d + 1) * d + n_nodes * d + n_nodes * nK + (d + 1)
     s0 = g0 + n_gain                             # the scratch
     xz, uz, dx = c[s0:s0 + nx], c[s0 + nx:s0 + nx + m], c[s0 + nx + m:s0 + 2 * nx + m]
     w0 = s0 + 2 * nx + m
@@ -141,6 +226,10 @@ def _output(t, xp, up, cp, kp, yp):
     if kind == LQR_FIXED:
         for i in range(nK):
             K[i] = c[g0 + i]
+    elif kind == LQR_SCHEDULED_ND:
+        kd = carray(kp, _K + 2)
+        _gain_nd(carray(kp, _K + 2 + kd[_K] + kd[_K + 1] * (kd[_K] + 2)), c[g0:g0 + n_gain],
+                 u, nK, K)
     else:                                        # K at s = x[sched], as ScheduledGain._at_1d
         s = u[sched]
         nodes = c[g0:g0 + n_nodes]
@@ -181,6 +270,23 @@ def _update(t, xp, up, cp, kp, dxp):
         dx[i] = u[i] - u[nx + i]
 
 
+def _schedule_nd(gain, name):
+    """``(float data, int data, points)`` of a schedule on several states: the Delaunay
+    triangulation scipy's LinearNDInterpolator made (its bounds, transforms, simplices and
+    which touch the hull), the points and their gains, and scratch."""
+    tri = gain.interp.tri
+    d, ns = tri.ndim, tri.nsimplex
+    pts = np.asarray(tri.points, dtype=float)
+    vals = np.asarray(gain.interp.values, dtype=float).reshape(pts.shape[0], -1)
+    if getattr(gain.interp, "scale", None) is not None:
+        raise NotCompilable(f"block {name!r}: a rescaled LinearNDInterpolator")
+    data = np.concatenate([tri.min_bound, tri.max_bound, tri.transform.ravel(), pts.ravel(),
+                           vals.ravel(), np.zeros(d + 1)])
+    extra = np.concatenate([[d, ns], np.asarray(gain.sched, dtype=np.int64),
+                            tri.simplices.ravel(), np.any(tri.neighbors < 0, axis=1)])
+    return data, extra, pts.shape[0]
+
+
 def _compiled_model(model, block):
     if not hasattr(model, "compiled"):
         raise NotCompilable(f"block {block!r}: its model {model.name!r} "
@@ -191,27 +297,29 @@ def _compiled_model(model, block):
         raise NotCompilable(f"block {block!r}: its model: {exc}") from None
 
 
-@register
 def model_block(sys, params):
     """The compiled form of a baseline on a designer's model, or None for another kind."""
     out, upd = getattr(sys, "outfcn", None), getattr(sys, "updfcn", None)
     if isinstance(out, IntegralLQR) and isinstance(upd, TrackingError):
         model, gain = out.feedforward.model, out.gain
+        extra = ()
         if isinstance(gain, FixedGain):
             kind, data, n_nodes, sched = LQR_FIXED, gain.K.ravel(), 0, 0
         elif isinstance(gain, ScheduledGain) and gain.interp is None:
             kind, n_nodes, sched = LQR_SCHEDULED, len(gain.nodes), int(gain.sched[0])
             data = np.concatenate([np.asarray(gain.nodes, dtype=float), gain.gains.ravel(),
                                    gain.slopes.ravel()])
+        elif isinstance(gain, ScheduledGain):
+            kind, sched = LQR_SCHEDULED_ND, 0
+            data, extra, n_nodes = _schedule_nd(gain, sys.name)
         else:
-            raise NotCompilable(f"block {sys.name!r}: a gain schedule on several states "
-                                "(scipy's LinearNDInterpolator) runs in Python")
+            raise NotCompilable(f"block {sys.name!r}: a gain of kind {type(gain).__name__}")
     elif isinstance(out, Feedforward) and sys.nstates == 0:
-        model, kind, data, n_nodes, sched = out.model, FEEDFORWARD, np.zeros(0), 0, 0
+        model, kind, data, n_nodes, sched, extra = out.model, FEEDFORWARD, np.zeros(0), 0, 0, ()
         if out.order != 1:
             raise NotCompilable(f"block {sys.name!r}: a feedforward of order {out.order}")
     elif isinstance(out, _ComputedTorque) and sys.nstates == 0:
-        model, kind, n_nodes, sched = out.model, COMPUTED_TORQUE, 0, 0
+        model, kind, n_nodes, sched, extra = out.model, COMPUTED_TORQUE, 0, 0, ()
         data = np.concatenate([out.Kp, out.Kd]).astype(float)
     else:
         return None
@@ -220,15 +328,19 @@ def model_block(sys, params):
     scratch = np.zeros(2 * nx + m + 2 * m + m * m + m * (nx + m))
     c = np.concatenate([cp.params, data, scratch])
     out_addr, out_fn = address(_output)
-    upd_addr, upd_fn = address(_update) if kind in (LQR_FIXED, LQR_SCHEDULED) else (0, None)
+    upd_addr, upd_fn = address(_update) if kind in (LQR_FIXED, LQR_SCHEDULED,
+                                                    LQR_SCHEDULED_ND) else (0, None)
     names = {FEEDFORWARD: "model feedforward", LQR_FIXED: "LQR",
-             LQR_SCHEDULED: "gain-scheduled LQR", COMPUTED_TORQUE: "computed torque"}
+             LQR_SCHEDULED: "gain-scheduled LQR", COMPUTED_TORQUE: "computed torque",
+             LQR_SCHEDULED_ND: "gain-scheduled LQR on several states"}
 
     def fault(c, k, cp=cp, name=f"{sys.name!r}'s model {model.name!r}"):
         return cp.shape_fault(c[:cp.params.size], name)
     return CompiledBlock(sys.name, sys.nstates, sys.ninputs, sys.noutputs, feedthrough=True,
-                         c=c, k=(kind, m, nx, cp.params.size, cp.callback.address, n_nodes,
-                                 sched, c.size),
+                         c=c, k=np.r_[np.array([kind, m, nx, cp.params.size,
+                                                cp.callback.address, n_nodes, sched, c.size],
+                                               dtype=np.int64),
+                                      np.asarray(extra, dtype=np.int64)],
                          output=out_addr, update=upd_addr, keep=(cp, out_fn, upd_fn),
                          source=f"{names[kind]} on the model {model.name!r} ({cp.source})",
                          fault=fault)

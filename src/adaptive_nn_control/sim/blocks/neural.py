@@ -11,6 +11,7 @@ mechanical plant), then the references ``(x_d, xdot_d)`` or ``(q_d,
 qdot_d, qddot_d)``, then ``adapt`` if the law reads it.
 """
 
+import weakref
 from typing import NamedTuple
 
 import numpy as np
@@ -21,9 +22,10 @@ from ..._numba.recordtype import record_type
 from ...law.ablations import _PriorEstimate
 from ...law.controller import NeuralSMCController
 from ...law.features import features_into
+from ...plants.compiled import compile_user_plant
 from ...law.kernel import FeatureMap, LawSpec, Tunables, Work, law, work
-from ..._numba.calls import struct_at
-from .base import CompiledBlock, NotCompilable, address, register
+from ..._numba.calls import call_plant, struct_at
+from .base import CompiledBlock, NotCompilable, address
 
 __all__ = ["NeuralBlock", "neural_block"]
 
@@ -44,6 +46,10 @@ class NeuralBlock(NamedTuple):
     S0: LawSpec                    # its prior weights and its scratch (else F, S, (0,), W)
     theta0: np.ndarray
     W0: Work
+    nominal: int                   # a nominal model f0(x), G0(x) of the user's that numba
+    nominal_p: np.ndarray          # compiles: the address of its callback (dx = f0 + G0 u;
+    nominal_u: np.ndarray          # 0: none), its constants and scratch (n), (nx)
+    nominal_d: np.ndarray
 
 
 #: The struct type of :class:`NeuralBlock` (set when the first block is made: the compiled
@@ -74,6 +80,24 @@ def _estimate(F, S, theta, x, W, f, G):
             G[S.net_row[i], S.net_channel[i] - 1] += out
 
 
+@internal
+def _nominal(B, t, x, n, nx):
+    """f0(x) and G0(x) from the compiled ``f0 + G0 u``: at u = 0, then at each u = e_j."""
+    r = nx - n                               # the acceleration rows of a mechanical plant
+    v, d = B.nominal_u, B.nominal_d
+    for j in range(n):
+        v[j] = 0.0
+    call_plant(B.nominal, t, x, v, B.nominal_p, d)
+    for i in range(n):
+        B.f0[i] = d[r + i]
+    for j in range(n):
+        v[j] = 1.0
+        call_plant(B.nominal, t, x, v, B.nominal_p, d)
+        v[j] = 0.0
+        for i in range(n):
+            B.G0[i, j] = d[r + i] - B.f0[i]
+
+
 def _output(t, xp, up, cp, kp, yp):
     """u* (and the diagnostics) into y; the state's derivative into the block's scratch."""
     ks = carray(kp, _K)
@@ -85,6 +109,8 @@ def _output(t, xp, up, cp, kp, yp):
     adapt = u[r + n + nx] if B.S.adapt_input else 1.0   # (q_d, qdot_d, qddot_d) [, adapt]
     if B.prior:                              # the nominal model: f0(x), G0(x)
         _estimate(B.F0, B.S0, B.theta0, u[:nx], B.W0, B.f0, B.G0)
+    elif B.nominal != 0:
+        _nominal(B, t, u[:nx], n, nx)
     law(B.F, B.S, B.P, xc, u[:nx], u[r:r + nx], u[r + n:r + n + nx], adapt, B.f0, B.G0,
         B.none, B.W, B.dxc, y, B.none)
 
@@ -98,7 +124,6 @@ def _update(t, xp, up, cp, kp, dxp):
         dx[i] = B.dxc[i]
 
 
-@register
 def neural_block(sys, params):
     """The compiled form of a NeuralSMCController, or None for another kind of block."""
     global NEURAL
@@ -106,8 +131,9 @@ def neural_block(sys, params):
         return None
     law_ = sys.law
     prior = _prior_model(sys)
+    nominal = None
     if prior is None and (law_.f0 is not None or law_.G0 is not None):
-        raise NotCompilable(f"controller {sys.name!r}: its nominal model f0/G0 is Python code")
+        nominal = _compiled_nominal(sys)
     if law_.external:
         kinds = sorted({type(b).__name__ for b, _ in law_.external})
         raise NotCompilable(f"controller {sys.name!r}: basis {', '.join(kinds)} is evaluated "
@@ -125,20 +151,67 @@ def neural_block(sys, params):
         source, theta0 = prior
         F0, S0 = source.law.feature_map, source.law.spec
         W0 = work(F0, S0)
+    nx = sys.ninputs - (2 * n if S.order == 1 else 3 * n) - int(S.adapt_input)
     rec = NeuralBlock(F, S, P, W, np.zeros(sys.nstates), np.zeros(n), np.zeros((n, n)),
-                      np.zeros(0), prior is not None, F0, S0, theta0, W0)
+                      np.zeros(0), prior is not None, F0, S0, theta0, W0,
+                      0 if nominal is None else nominal.callback.address,
+                      np.zeros(0) if nominal is None else nominal.params.copy(), np.zeros(n),
+                      np.zeros(nx))
     if NEURAL is None:
         NEURAL = record_type(typeof(rec))
     st = as_struct(rec)
     held = StructAddress(st)
-    nx = sys.ninputs - (2 * n if S.order == 1 else 3 * n) - int(S.adapt_input)
     out_addr, out_fn = address(_output)
     upd_addr, upd_fn = address(_update)
     return CompiledBlock(sys.name, sys.nstates, sys.ninputs, sys.noutputs, feedthrough=True,
                          k=(held.address, nx, sys.nstates, sys.noutputs, sys.ninputs),
-                         output=out_addr, update=upd_addr, keep=(held, out_fn, upd_fn, rec),
+                         output=out_addr, update=upd_addr,
+                         keep=(held, out_fn, upd_fn, rec, nominal),
                          source="the neural law (compiled kernel)" + (
-                             "" if prior is None else ", on a frozen controller's model"))
+                             ", on a frozen controller's model" if prior is not None else
+                             ", its nominal model f0, G0 compiled by numba" if nominal else ""))
+
+
+_NOMINALS = weakref.WeakKeyDictionary()
+
+
+def _compiled_nominal(ctrl):
+    """The user's nominal model ``f0(x)``, ``G0(x)`` compiled by numba as ``f0 + G0 u`` (a
+    CompiledPlant), checked against the Python functions at seeded points; NotCompilable
+    if numba cannot compile them or they disagree."""
+    law_ = ctrl.law
+    key = law_
+    if key in _NOMINALS:
+        return _NOMINALS[key]
+    n, order = law_.n, law_.spec.order
+    f0 = law_.f0 if law_.f0 is not None else _zeros((n,))
+    G0 = law_.G0 if law_.G0 is not None else _zeros((n, n))
+    try:
+        cp = compile_user_plant(f0, G0, n, order=order)
+    except NotCompilable as exc:
+        raise NotCompilable(f"controller {ctrl.name!r}: its nominal model f0/G0: {exc}") \
+            from None
+    rng = np.random.default_rng(5)
+    nx = order * n
+    for _ in range(3):
+        x, u = rng.standard_normal(nx), rng.standard_normal(n)
+        with np.errstate(all="ignore"):
+            want = np.asarray(f0(x), float) + np.asarray(G0(x), float) @ u
+            got = cp(0.0, x, u)[nx - n:]
+        if not np.allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True):
+            raise NotCompilable(f"controller {ctrl.name!r}: its nominal model f0/G0 compiled "
+                                f"by numba differs from the Python functions at x = "
+                                f"{x.tolist()} ({got.tolist()} against {want.tolist()})")
+    _NOMINALS[key] = cp
+    return cp
+
+
+def _zeros(shape):
+    """The missing half of a nominal model (f0 without G0, or G0 without f0): zeros (a
+    function numba compiles)."""
+    def zeros(x):
+        return np.zeros(shape)
+    return zeros
 
 
 def _prior_model(ctrl):

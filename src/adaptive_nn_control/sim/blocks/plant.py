@@ -7,12 +7,11 @@ its state function, with ``p`` its constants (:data:`~.base.PLANT` kind).
 """
 
 from ..sampled_plant import SampledPlant
-from .base import PLANT, CompiledBlock, NotCompilable, register
+from .base import PLANT, CompiledBlock, NotCompilable
 
 __all__ = ["plant_block"]
 
 
-@register
 def plant_block(sys, params):
     """The compiled form of a plant of the package, or None for another kind of block."""
     if isinstance(sys, SampledPlant) or not hasattr(sys, "compiled") or \

@@ -26,14 +26,18 @@ LEVELS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 #: The levels of ``--quick`` (tests): three, a factor 4 apart.
 QUICK_LEVELS = (0.25, 1.0, 4.0)
 
-#: LQR is smooth but stiff at high levels (poles 16 times faster at level 16): LSODA
-#: switches to a stiff method there (about 20 000 evaluations over 60 s against
-#: 150 000 for RK45, same metrics to four digits) and stays explicit elsewhere.
-LQR_SOLVER = {"method": "LSODA", "rtol": 1e-6, "atol": 1e-8}
+#: LQR is smooth but stiff at high levels (poles 16 times faster at level 16): RK45
+#: takes about 150 000 evaluations over 60 s there (LSODA, switching to a stiff method,
+#: 20 000), which the compiled engine runs in under 0.2 s (LSODA, on python-control:
+#: 3 s); the metrics agree with LSODA's to four digits.
+LQR_SOLVER = {"method": "RK45", "rtol": 1e-6, "atol": 1e-8}
 
 #: The no-learning SMC's bounds cover a frozen model: large, so its switching
-#: is smooth (``sliding='smooth'``) and its solver stiff.
-FIXED_SMC_SOLVER = {"method": "BDF", "rtol": 1e-3, "atol": 1e-6}
+#: is smooth (``sliding='smooth'``) and stiff. RK45 at rtol 1e-5 takes 50 000 to
+#: 70 000 evaluations over 60 s (0.2 s compiled) and agrees with RK45 at rtol 1e-7
+#: to four digits in the RMS error and the control energy; BDF at rtol 1e-3 (on
+#: python-control, 4-13 s a run) was off by up to 0.2% in the error, 0.1% in energy.
+FIXED_SMC_SOLVER = {"method": "RK45", "rtol": 1e-5, "atol": 1e-7}
 
 
 #: What a level scales, in words.

@@ -65,7 +65,7 @@ def paper_controller_specs(lqr_weights=None, bound_margin=(0.35, 0.2), sched_poi
     - ``neural-no-sliding``: the neural law without its sliding term.
     - ``fixed-smc``: the neural law with no learning, psi fixed at the prior
       model's error against the designer's model over ``domain``, smooth
-      switching and BDF (with bounds that large the paper-exact switching
+      switching and RK45 at rtol 1e-5 (with bounds that large the paper-exact switching
       needs about 1e4 evaluations per simulated second).
     - ``lqr``: :func:`lqr_baseline` at the origin; level a: ``a^2 Q``,
       ``a^2 Qi`` against R.

@@ -238,7 +238,7 @@ def rigid_body_controller_specs(lqr_weights=None, bound_margin=0.35, sched_point
     - ``neural-no-sliding``: the neural law without its sliding term.
     - ``fixed-smc``: no learning, psi fixed at the prior's error against
       the designer's model over :data:`~adaptive_nn_control.RIGID_BODY_DOMAIN`,
-      smooth switching and BDF.
+      smooth switching and RK45 at rtol 1e-5 (FIXED_SMC_SOLVER).
     - ``lqr``: :func:`~adaptive_nn_control.lqr_baseline` at rest (omega =
       0, the only equilibrium without torque); level a: ``a^2 Q``, ``a^2 Qi``
       against R.

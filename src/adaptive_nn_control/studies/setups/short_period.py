@@ -235,7 +235,7 @@ def short_period_controller_specs(lqr_weights=None, bound_margin=0.35, sched_poi
     - ``neural-no-sliding``: the neural law without its sliding term.
     - ``fixed-smc``: no learning, psi fixed at the prior's error against
       the designer's model over :data:`~adaptive_nn_control.SHORT_PERIOD_DOMAIN`,
-      smooth switching and BDF.
+      smooth switching and RK45 at rtol 1e-5 (FIXED_SMC_SOLVER).
     - ``lqr``: :func:`~adaptive_nn_control.lqr_baseline` at ``trim``; level
       a: ``a^2 Q``, ``a^2 Qi`` against R.
     - ``gainsched-lqr``: :func:`~adaptive_nn_control.gainsched_lqr_baseline`
