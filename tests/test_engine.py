@@ -244,13 +244,14 @@ def test_what_the_engine_cannot_run_falls_back_with_the_reason(case):
     elif case == "solver-option":
         solver, expect = dict(anc.DEFAULT_SOLVER, dense_output=False), "dense_output"
     elif case == "nominal-model":
-        # a nominal model in Python (fixed_smc_baseline's, the networks at their priors,
-        # runs compiled: test_graph.py)
+        # a nominal model numba cannot compile (one it compiles, and fixed_smc_baseline's,
+        # the networks at their priors, run compiled: test_graph.py)
         plant = anc.paper_plant()
-        nominal = anc.paper_controller(plant, f0=lambda x: -x, G0=lambda x: np.eye(2))
+        nominal = anc.paper_controller(plant, f0=lambda x: np.array(x.tolist()),
+                                       G0=lambda x: np.eye(2))
         sys = anc.closed_loop(plant, nominal)
         X0 = anc.closed_loop_initial_state(sys, [0.5, -0.5])
-        expect = "f0/G0 is Python code"
+        expect = "nominal model f0/G0: numba could not compile"
     resp, info = anc.simulate(sys, ex.timepts, U, X0, solver=solver, domain="ignore")
     assert info["engine"] == "python-control"
     assert expect in info["engine_reason"]
@@ -387,7 +388,8 @@ def test_bad_engine_arguments_are_refused():
 
 
 def test_a_plant_that_returns_nan_fails_with_a_simulation_error():
-    """A non-finite derivative at the start ends the run (scipy's loop would never end)."""
+    """A non-finite derivative at the start ends the run (scipy's loop would never end), named
+    as python-control names it: the block, the time, the signal."""
     def f(x):
         return np.array([np.sqrt(x[0] - 1.0), -x[1]])          # NaN for x[0] < 1
 
@@ -396,5 +398,7 @@ def test_a_plant_that_returns_nan_fails_with_a_simulation_error():
                                               G_upper=np.eye(2) * 2.0, diagnostics=False)
     t = np.linspace(0, 1, 11)
     X0 = anc.closed_loop_initial_state(cl, [0.5, 0.0])
-    with np.errstate(invalid="ignore"), pytest.raises(anc.SimulationError, match="solver failed"):
-        anc.simulate(cl, t, np.zeros((4, t.size)), X0, engine="compiled", max_evaluations=BUDGET)
+    for eng in ("compiled", "python-control"):
+        with np.errstate(invalid="ignore"), pytest.raises(
+                anc.SimulationError, match=r"block 'plant'.* at t = 0 s: 'x\[0\]' is non-finite"):
+            anc.simulate(cl, t, np.zeros((4, t.size)), X0, engine=eng, max_evaluations=BUDGET)

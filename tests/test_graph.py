@@ -353,3 +353,48 @@ def test_a_gain_schedule_on_several_states_matches_scipys_interpolation():
     pts.append((0.0, np.zeros(gs.nstates), np.r_[0.6, 0.0, -0.6, np.zeros(gs.ninputs - 3)]))
     blk = _same_as_python(gs, pts, rtol=1e-9, atol=1e-9)
     assert "gain-scheduled LQR" in blk.source
+
+
+def test_what_an_outside_pass_broke():
+    """A stateless loop, a plant block claiming feedthrough, a NaN derivative at the start,
+    a nominal model whose global changed: each as python-control says it, or refused."""
+    g1 = ct.ss([], [], [], [[2.0]], inputs=["r"], outputs=["a"], name="g1")
+    g2 = ct.ss([], [], [], [[3.0]], inputs=["a"], outputs=["b"], name="g2")
+    static = ct.interconnect([g1, g2], inplist=["r"], outlist=["b"], name="static")
+    T = np.linspace(0, 1, 11)
+    resp, info = anc.simulate(static, T, np.sin(T), [])
+    assert info["engine"] == "python-control" and "no states" in info["engine_reason"]
+    np.testing.assert_allclose(resp.outputs, 6 * np.sin(T))
+    with pytest.raises(ValueError, match="no feedthrough"):
+        CompiledBlock("p", 1, 1, 1, feedthrough=True, kind=PLANT, update=1)
+    with pytest.raises(TypeError, match="nstates: expected an integer"):
+        CompiledBlock("p", 1.5, 1, 1, feedthrough=False, update=1, output=1)
+    sq = anc.control_affine_plant(lambda x: np.array([np.sqrt(x[0]), -x[1]]),
+                                  lambda x: np.eye(2), 2, states=["x", "z"], name="sq")
+    lqr = anc.lqr_baseline(anc.paper_plant())
+    for eng in ("compiled", "python-control"):
+        with np.errstate(invalid="ignore"), pytest.raises(anc.SimulationError,
+                                                          match="block 'sq'.* t = 0 s"):
+            anc.simulate(anc.closed_loop(sq, lqr), T, np.zeros((4, T.size)),
+                         [-1.0, 0.0, 0.0, 0.0], engine=eng, max_evaluations=BUDGET)
+
+
+SCALE = 0.5
+
+
+def _f0_reading_a_global(x):
+    return -SCALE * x
+
+
+def test_a_nominal_model_reading_a_global_is_compiled_again_when_it_changes():
+    global SCALE
+    plant, _, T, U, X0 = _paper(1.0)
+    ctrl = anc.paper_controller(plant, f0=_f0_reading_a_global, G0=lambda x: np.eye(2),
+                                sliding="smooth")
+    pts = [(0.0, ctrl.initial_state(), u) for _, _, u in _points(ctrl, n=2)]
+    try:
+        for value in (0.5, 3.0):
+            SCALE = value
+            _same_as_python(ctrl, pts, rtol=1e-9, atol=1e-9)
+    finally:
+        SCALE = 0.5

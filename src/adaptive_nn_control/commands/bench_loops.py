@@ -7,10 +7,15 @@ wall time, the evaluations and which engine ran. A loop the compiled
 engine cannot run is timed on python-control alone, with the reason.
 """
 
+import time
+
 import control as ct
 import numpy as np
 
-__all__ = ["loop_shapes", "loop_section"]
+__all__ = ["loop_shapes", "loop_section", "PC_WALL_S"]
+
+#: python-control's wall-time budget per loop (a run stopped there is reported as such).
+PC_WALL_S = 60.0
 
 
 def _ref_model(a=2.0):
@@ -69,11 +74,14 @@ def loop_shapes(T=60.0):
          np.r_[x0, 0.0, 0.0]),
         ("paper plant + fixed_smc_baseline", closed_loop(plant, fixed), t, U,
          np.r_[x0, fixed.initial_state()]),
+        ("paper plant + fixed_smc_baseline, psi started at 0.2", closed_loop(plant, fixed), t,
+         U, np.r_[x0, fixed.initial_state()[:2], np.full(fixed.nstates - 2, 0.2)]),
         ("reference model (ct.ss) + plant + neural controller", ref, t, R,
          np.r_[0.0, 0.0, ex.X0]),
         ("neural controller, 30% actuator loss at T/2 (with_effectiveness_loss)",
          closed_loop(with_effectiveness_loss(plant, T / 2, 0.7), ctrl), t, U, ex.X0),
-        ("neural controller with a nominal model f0, G0 in numpy", closed_loop(plant, nominal),
+        ("neural controller with a nominal model f0, G0 (numpy that numba compiles)",
+         closed_loop(plant, nominal),
          t, U, np.r_[x0, nominal.initial_state()]),
         ("two plants, two neural controllers, one ct.interconnect", two, t,
          U, X0_two),
@@ -85,21 +93,28 @@ def loop_shapes(T=60.0):
 
 def loop_section(quick, echo):
     """Each loop of :func:`loop_shapes` on python-control and on the compiled engine."""
+    from ..sim.checks import SimulationError
     from ..sim.simulate import simulate
     T = 2.0 if quick else 60.0
     rows = []
     echo(f"\nloop shapes, T = {T:g} s (the arm 20 s), default solver "
-         "(compiled: best of 3, warm; python-control: one run, at most 120 s):")
+         f"(compiled: best of 3, warm; python-control: one run, stopped at {PC_WALL_S:g} s):")
     echo("  loop                                                        python-control s  "
          "compiled s  speed-up  engine")
     for label, sys, t, U, X0 in loop_shapes(T):
         if quick:
             t, U = t[t <= 2.0], U[:, t <= 2.0]
-        row = {"loop": label}
-        _, info = simulate(sys, t, U, X0, engine="python-control", max_wall_s=120.0,
-                           domain="ignore")
-        row["python_control_s"] = info["wall_time_s"]
-        row["python_control_evaluations"] = info["rhs_evaluations"]
+        row = {"loop": label, "python_control_stopped": None}
+        t0 = time.perf_counter()
+        try:
+            _, info = simulate(sys, t, U, X0, engine="python-control", max_wall_s=PC_WALL_S,
+                               domain="ignore")
+            row["python_control_s"] = info["wall_time_s"]
+            row["python_control_evaluations"] = info["rhs_evaluations"]
+        except SimulationError as exc:          # its wall-time budget: at least that long
+            row["python_control_s"] = time.perf_counter() - t0
+            row["python_control_evaluations"] = None
+            row["python_control_stopped"] = str(exc)
         simulate(sys, t[:3], U[:, :3], X0, domain="ignore")          # compile, warm up
         walls = []
         for _ in range(3):
@@ -111,8 +126,9 @@ def loop_section(quick, echo):
         row["speedup"] = (row["python_control_s"] / row["compiled_s"]
                           if row["compiled_s"] else None)
         rows.append(row)
-        sp = "-" if row["speedup"] is None else f"{row['speedup']:.0f}x"
+        more = ">" if row["python_control_stopped"] else ""
+        sp = "-" if row["speedup"] is None else f"{more}{row['speedup']:.0f}x"
         cs = "-" if row["compiled_s"] is None else f"{row['compiled_s']:.4f}"
-        echo(f"  {label[:58]:58s}  {row['python_control_s']:16.3f}  {cs:>10s}  {sp:>8s}  "
-             f"{info['engine']}")
+        pc = f"{more}{row['python_control_s']:.3f}"
+        echo(f"  {label[:58]:58s}  {pc:>16s}  {cs:>10s}  {sp:>8s}  {info['engine']}")
     return rows

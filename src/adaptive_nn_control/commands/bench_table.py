@@ -95,8 +95,9 @@ def performance_table(now, before=None):
                    f"{rp['with_reports_s']:.4f} / {rp['without_reports_s']:.4f} |")
     for row in now.get("loops", ()):
         cs = "falls back" if row["compiled_s"] is None else f"{row['compiled_s']:.3f}"
+        more = "over " if row.get("python_control_stopped") else ""
         out.append(f"| {row['loop']}: python-control / compiled engine (s) | - | "
-                   f"{row['python_control_s']:.2f} / {cs} |")
+                   f"{more}{row['python_control_s']:.2f} / {cs} |")
     sw = now.get("sweep")
     if sw:
         out.append(f"| Monte Carlo sweep, {sw['runs']} paper runs of {sw['T']:g} s: serial / "

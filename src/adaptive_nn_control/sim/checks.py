@@ -37,9 +37,11 @@ def check_response(resp):
     """
     if not getattr(resp, "success", True):
         raise SimulationError(f"solver failed: {resp.message}")
-    for what, data, labels in (("state", resp.states, resp.state_labels),
+    # a stateless response's x is None, and python-control 0.10.2's ``resp.states`` then
+    # raises AttributeError: read the array itself
+    for what, data, labels in (("state", getattr(resp, "x", None), resp.state_labels),
                                ("output", resp.outputs, resp.output_labels)):
-        if data is None or not labels:
+        if data is None or not labels or np.size(data) == 0:
             continue
         data = np.asarray(data).reshape(len(labels), -1)
         bad = ~np.isfinite(data)

@@ -97,6 +97,8 @@ def plan(sys):
         try:
             return graph.plan(sys)
         except NotCompilable as exc:
+            if len(sys.syslist) != 2:
+                raise
             raise NotCompilable(f"{exc} (and the two-block engine: {two_block})") from None
 
 
@@ -241,6 +243,8 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
                      Uo[:, :n_eval], status == 0, message)
     t_last = float(steps[-1]) if steps.size else float(T[0])
     fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
+    if status == -1 and not steps.size:     # no step at all: a non-finite derivative at t0?
+        fault = (float(T[0]), y0.copy())
     status, message, fault = _shape_fault(p, L, status, message, fault)
     return resp, int(nfev), status, message, t_last, fault
 

@@ -78,8 +78,10 @@ def feedthrough_order(sys, feedthrough):
             cycle = _cycle(pending, deps)
             raise NotCompilable(
                 f"system {sys.name!r}: an algebraic loop through the blocks "
-                f"{', '.join(repr(names[b]) for b in cycle)} (each one's output depends "
-                "directly on its input, around the loop)")
+                f"{', '.join(repr(names[b]) for b in cycle)} (each has an output that depends "
+                "directly on an input, around the loop; the engine orders whole blocks, so a "
+                "loop closed only through outputs without feedthrough is refused too, and "
+                "python-control, which iterates, may still run it)")
         for b in ready:
             order.append(b)
             done.add(b)
@@ -104,11 +106,18 @@ def plan(sys):
     if sys.isdtime(strict=True):
         raise NotCompilable(f"system {sys.name!r}: a discrete-time loop runs compiled when it "
                             "is a sampled_plant and a NeuralSMCController with the same dt")
+    if sys.nstates == 0:
+        raise NotCompilable(f"system {sys.name!r} has no states: its outputs are a static "
+                            "function of its inputs, which python-control evaluates directly")
     for b in sys.syslist:
         if b.isdtime(strict=True):
             raise NotCompilable(f"block {b.name!r}: a discrete-time block (dt = {b.dt}) in a "
                                 "continuous-time loop")
     blocks = _blocks(sys, None)
+    for b in blocks:
+        if b.discrete:
+            raise NotCompilable(f"block {b.name!r}: its compiled form is discrete-time, in a "
+                                "continuous-time loop")
     order = feedthrough_order(sys, [b.feedthrough for b in blocks])
     kinds = ", ".join(f"{b.name!r} ({b.source})" for b in blocks)
     return GraphPlan(sys, order, f"graph of {len(blocks)} compiled blocks: {kinds}")
@@ -176,6 +185,8 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
                     Uo[:, :n_eval], status == 0, message)
     t_last = float(steps[-1]) if steps.size else float(T[0])
     fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
+    if status == -1 and not steps.size:     # no step at all: a non-finite derivative at t0?
+        fault = (float(T[0]), y0.copy())
     for b, blk in enumerate(blocks):
         if blk.fault is not None:
             c0, nc, k0, nk = (G.blocks[b, j] for j in (graph_rhs.C0, graph_rhs.NC,

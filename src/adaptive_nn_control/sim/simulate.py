@@ -301,6 +301,12 @@ def _compiled_failure(plan, status, message, t_last, fault, U, T, params,
             f"a non-finite value (NaN or inf) in the closed loop's right-hand side in the "
             f"step after t = {t_last:.6g} s; the closed loop diverged (check the bounds on "
             "G, eps and the rates, and the plant's domain)")
+    if status == -1 and fault is not None:     # no step from the start: a non-finite value?
+        t, X = fault[:2]
+        u = np.array([np.interp(t, T, row) for row in U])
+        where = diagnose(plan.sys, t, X, u, params)
+        if where:
+            raise SimulationError(where)
     if status == -2:
         raise SimulationError(_spent(f"budget of {max_evaluations} right-hand-side "
                                      "evaluations (max_evaluations)", t_last))

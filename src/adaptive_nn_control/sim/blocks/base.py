@@ -42,6 +42,8 @@ state come from one computation (the neural law) computes both in the
 output call and keeps the state's part for the state call.
 """
 
+import operator
+
 import numpy as np
 from numba import types
 
@@ -82,7 +84,9 @@ class CompiledBlock:
                  kind=BLOCK, output=0, update=0, discrete=False, keep=(), source="",
                  fault=None):
         self.name = str(name)
-        self.nstates, self.ninputs, self.noutputs = int(nstates), int(ninputs), int(noutputs)
+        self.nstates, self.ninputs, self.noutputs = (
+            _count(v, nm) for v, nm in ((nstates, "nstates"), (ninputs, "ninputs"),
+                                        (noutputs, "noutputs")))
         self.feedthrough, self.discrete = bool(feedthrough), bool(discrete)
         self.c = np.ascontiguousarray(c, dtype=np.float64).ravel()
         self.k = np.ascontiguousarray(k, dtype=np.int64).ravel()
@@ -98,6 +102,9 @@ class CompiledBlock:
                              "function")
         if self.kind == PLANT and self.noutputs != self.nstates:
             raise ValueError(f"block {self.name!r}: a plant's outputs are its states")
+        if self.kind == PLANT and self.feedthrough:
+            raise ValueError(f"block {self.name!r}: a plant's outputs are its states, so it "
+                             "has no feedthrough (feedthrough=True received)")
 
     def __repr__(self):
         return (f"<CompiledBlock {self.name!r}: {self.nstates} states, {self.ninputs} inputs, "
@@ -116,6 +123,19 @@ def address(py_func):
         _CFUNCS[py_func] = cfunc(BLOCK_SIGNATURE, cache=True, error_model="numpy")(py_func)
     fn = _CFUNCS[py_func]
     return fn.address, fn
+
+
+def _count(value, name):
+    """A size: an integer >= 0 (a bool, a float or a negative number is refused)."""
+    if isinstance(value, bool):
+        raise TypeError(f"{name}: expected an integer >= 0; received {value!r}")
+    try:
+        n = operator.index(value)
+    except TypeError:
+        raise TypeError(f"{name}: expected an integer >= 0; received {value!r}") from None
+    if n < 0:
+        raise ValueError(f"{name}: expected an integer >= 0; received {n}")
+    return n
 
 
 def check_sizes(sys, block):

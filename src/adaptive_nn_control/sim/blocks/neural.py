@@ -177,20 +177,33 @@ _NOMINALS = weakref.WeakKeyDictionary()
 
 def _compiled_nominal(ctrl):
     """The user's nominal model ``f0(x)``, ``G0(x)`` compiled by numba as ``f0 + G0 u`` (a
-    CompiledPlant), checked against the Python functions at seeded points; NotCompilable
-    if numba cannot compile them or they disagree."""
+    CompiledPlant), checked against the Python functions at seeded points at every use
+    (numba freezes the globals and closure values the functions read when it compiles
+    them: if one has changed since, they are compiled again); NotCompilable if numba
+    cannot compile them or they disagree."""
     law_ = ctrl.law
-    key = law_
-    if key in _NOMINALS:
-        return _NOMINALS[key]
     n, order = law_.n, law_.spec.order
     f0 = law_.f0 if law_.f0 is not None else _zeros((n,))
     G0 = law_.G0 if law_.G0 is not None else _zeros((n, n))
+    cp = _NOMINALS.get(law_)
+    if cp is not None and _agrees(cp, f0, G0, n, order) is None:
+        return cp
     try:
         cp = compile_user_plant(f0, G0, n, order=order)
     except NotCompilable as exc:
         raise NotCompilable(f"controller {ctrl.name!r}: its nominal model f0/G0: {exc}") \
             from None
+    bad = _agrees(cp, f0, G0, n, order)
+    if bad is not None:
+        raise NotCompilable(f"controller {ctrl.name!r}: its nominal model f0/G0 compiled by "
+                            f"numba differs from the Python functions {bad}")
+    _NOMINALS[law_] = cp
+    return cp
+
+
+def _agrees(cp, f0, G0, n, order):
+    """None if the compiled ``f0 + G0 u`` equals the Python functions' at seeded points, else
+    where and how they differ."""
     rng = np.random.default_rng(5)
     nx = order * n
     for _ in range(3):
@@ -199,11 +212,8 @@ def _compiled_nominal(ctrl):
             want = np.asarray(f0(x), float) + np.asarray(G0(x), float) @ u
             got = cp(0.0, x, u)[nx - n:]
         if not np.allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True):
-            raise NotCompilable(f"controller {ctrl.name!r}: its nominal model f0/G0 compiled "
-                                f"by numba differs from the Python functions at x = "
-                                f"{x.tolist()} ({got.tolist()} against {want.tolist()})")
-    _NOMINALS[key] = cp
-    return cp
+            return f"at x = {x.tolist()} ({got.tolist()} against {want.tolist()})"
+    return None
 
 
 def _zeros(shape):
