@@ -55,7 +55,7 @@ test-cpu: $(VENV)/.installed-test
 bench: $(VENV)/.installed
 	MPLBACKEND=Agg $(PY) -m adaptive_nn_control bench --json docs/results/bench.json
 
-# the effort-matched comparison of every study (about 10 minutes on 2 cores),
+# the effort-matched comparison of every study (about 1.5 minutes on 2 cores),
 # its compact result committed in docs/results/, then the generated tables from it
 compare: $(VENV)/.installed
 	MPLBACKEND=Agg $(PY) -m adaptive_nn_control compare --out $(OUT)/compare \
