@@ -9,7 +9,6 @@ says why), the states within 1e-6 and the outputs what python-control's
 output function gives at the compiled states.
 """
 
-import warnings
 
 import control as ct
 import numpy as np
@@ -20,7 +19,7 @@ import adaptive_nn_control as anc
 from adaptive_nn_control._numba.calls import call_block, call_plant
 from adaptive_nn_control.plants.paper import PAPER_A
 from adaptive_nn_control.plants.variants import scaled_model, with_effectiveness_loss
-from adaptive_nn_control.sim import graph, graph_rhs, rk
+from adaptive_nn_control.sim import graph_rhs, rk
 from adaptive_nn_control.sim.blocks.base import PLANT, CompiledBlock
 from adaptive_nn_control.sim.blocks.registry import compiled_block
 from adaptive_nn_control.studies.setups.paper import PAPER_MISMATCH

@@ -24,7 +24,8 @@ The modules: :mod:`.decorators` (how a compiled function is compiled),
 :mod:`.recordtype` (a record's struct type), :mod:`.structs` (records as
 structs, made in compiled code or from Python), :mod:`.written` (a struct
 written from Python as numba lays it out), :mod:`.pointers` (compiled
-functions by their address).
+functions by their address), :mod:`.calls` (a C function, a struct or a buffer by
+its address: the graph engine's blocks), :mod:`.search` (a sorted array searched).
 """
 
 from .decorators import by_pointer, internal
@@ -33,5 +34,5 @@ from .recordtype import Record, RecordStruct
 from .structs import as_struct, as_structs, struct_from
 from .written import StructAddress
 
-__all__ = ["Record", "RecordStruct", "StructAddress", "as_struct", "as_structs", "struct_from", "internal",
-           "by_pointer", "FunctionPointer", "pointer"]
+__all__ = ["Record", "RecordStruct", "StructAddress", "as_struct", "as_structs", "struct_from",
+           "internal", "by_pointer", "FunctionPointer", "pointer"]

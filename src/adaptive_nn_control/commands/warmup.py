@@ -4,7 +4,8 @@ numba compiles the package's kernel the first time a process needs it and
 caches the machine code on disk, so only the first run on a machine (or
 after an upgrade, or with a new cache folder) pays for the compile. This
 command pays it at once for every path the package ships: the compiled
-engine's continuous and sampled-data loops, the python-control blocks'
+engine's continuous and sampled-data loops, the graph engine and each kind
+of block (the benchmark's loop shapes), the python-control blocks'
 calls into the kernel (continuous and sampled), the law's evaluation from
 Python, and the hand-written plants. Run it when an image is built, or once
 per Dask worker whose cache is not shared.
@@ -67,11 +68,17 @@ def _steps():
         for name in ("paper_rhs", "short_period_rhs", "rigid_body_rhs", "two_link_arm_rhs"):
             compiled.callback(name)
 
+    def graph():
+        from .bench_loops import loop_shapes
+        for _, sys, t, U, X0 in loop_shapes(T=0.2):
+            simulate(sys, t[:3], U[:, :3], X0, engine="auto", domain="ignore")
+
     return [("compiled engine, continuous loop", continuous),
             ("compiled engine, sampled-data loop", sampled),
             ("python-control blocks (continuous and sampled)", python_control),
             ("the law evaluated from Python", evaluation),
-            ("the hand-written plants", plants)]
+            ("the hand-written plants", plants),
+            ("the graph engine and every kind of block", graph)]
 
 
 def warmup(echo=print):

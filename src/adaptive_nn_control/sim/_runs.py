@@ -12,8 +12,8 @@ from ._parallel_compile import beside
 from . import progress
 from . import rk
 
-__all__ = ["SHAPE_FAULT", "check_solver", "tolerances", "outputs", "response", "with_response", "partial",
-           "partial_on_interrupt", "compile_beside"]
+__all__ = ["SHAPE_FAULT", "check_solver", "tolerances", "outputs", "response", "with_response",
+           "partial", "partial_on_interrupt", "compile_beside"]
 
 #: The status of a run stopped by a user's function returning a wrong shape (its
 #: fault: the :class:`~adaptive_nn_control._checks.ShapeError`).

@@ -23,7 +23,10 @@
   :func:`scipy.integrate.solve_ivp` does in the sampled plant
   (:mod:`.sampled`).
 
-Anything else raises :class:`~adaptive_nn_control.plants.compiled.NotCompilable`
+Any other interconnection goes to the graph engine (:mod:`.graph`), which runs
+any loop whose blocks all have a compiled form (:mod:`.blocks`).
+
+What neither can run raises :class:`~adaptive_nn_control.plants.compiled.NotCompilable`
 naming the block and the reason; :func:`~adaptive_nn_control.simulate`
 then falls back to python-control (``engine="auto"``) or raises
 (``engine="compiled"``). :func:`run` integrates with :mod:`.rk` and
@@ -47,7 +50,8 @@ from . import rk
 from . import sampled as sampled_kernel
 from .fused import FusedClosedLoop
 
-__all__ = ["ENGINES", "SHAPE_FAULT", "EnginePlan", "plan", "check_solver", "make_loop", "run"]
+__all__ = ["ENGINES", "SHAPE_FAULT", "EnginePlan", "plan", "check_solver", "make_loop", "run",
+           "with_response"]
 
 #: The values of ``simulate(..., engine=...)``.
 ENGINES = ("auto", "compiled", "python-control")

@@ -19,8 +19,8 @@ import numpy as np
 from .._numba import as_structs, pointer
 from .blocks.registry import compiled_block
 from ..plants.compiled import NotCompilable
-from ._runs import (SHAPE_FAULT, check_solver, compile_beside, outputs, partial_on_interrupt, response,
-                    tolerances)
+from ._runs import (SHAPE_FAULT, check_solver, compile_beside, outputs, partial_on_interrupt,
+                    response, tolerances)
 from . import graph_rhs
 from . import rk
 

@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit, typeof
 
 from .._numba import by_pointer, internal, pointer
+from .._numba.search import bisect_left
 
 from ..law.kernel import law, work
 
@@ -99,15 +100,8 @@ def pointers(L, F, S, P, plant_fn, W):
 @internal
 def inputs_at(L, t, u):
     """u(t) into ``u``: linear interpolation between the time points, as python-control's ``ufun``."""
-    T, N = L.T, L.T.shape[0]
-    lo, hi = 0, N                        # numpy's searchsorted(T, t, side="left"), written out
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if T[mid] < t:
-            lo = mid + 1
-        else:
-            hi = mid
-    idx = min(max(lo, 1), N - 1)
+    N = L.T.shape[0]
+    idx = min(max(bisect_left(L.T, t), 1), N - 1)
     dt = (t - L.T[idx - 1]) / (L.T[idx] - L.T[idx - 1])
     for i in range(u.shape[0]):
         u[i] = L.U[i, idx - 1] * (1.0 - dt) + L.U[i, idx] * dt

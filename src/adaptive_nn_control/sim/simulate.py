@@ -123,12 +123,16 @@ def simulate(sys, timepts, inputs, X0, params=None, *, engine="auto", solver=Non
     - ``"compiled"``: the whole loop (plant, controller, python-control's
       linear input interpolation, the outputs at the requested times)
       integrated in compiled code by a port of scipy's RK23 and RK45
-      (:mod:`adaptive_nn_control.sim.rk`), tens of times faster. It runs a
-      loop of a compiled plant and a :class:`NeuralSMCController`: from
-      :func:`create_neural_smc_iosystem`, :func:`closed_loop`, your own
-      ``ct.interconnect`` of the two, or :func:`fused_closed_loop`; and the
-      sampled-data loop of a :func:`sampled_plant` and a controller built
-      with the same ``dt``.
+      (:mod:`adaptive_nn_control.sim.rk`), tens of times faster. It runs
+      any ``ct.interconnect`` (or :func:`closed_loop`,
+      :func:`create_neural_smc_iosystem`, :func:`fused_closed_loop`) whose
+      blocks all have a compiled form: python-control's continuous linear
+      blocks, the package's plants (and their variants), neural
+      controllers, and the baselines (LQR, gain-scheduled LQR, fixed-gain
+      SMC, the feedforward, computed torque); and the sampled-data loop of a
+      :func:`sampled_plant` and a controller built with the same ``dt``.
+      ``info["engine_reason"]`` names the blocks and how each was compiled,
+      or the block that sent the loop to python-control.
 
     Parameters
     ----------

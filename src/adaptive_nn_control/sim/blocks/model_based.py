@@ -30,6 +30,7 @@ import numpy as np
 from numba import carray
 
 from ..._numba import internal
+from ..._numba.search import bisect_left
 from ...baselines._lqr_law import Feedforward, FixedGain, IntegralLQR, ScheduledGain, \
     TrackingError
 from ...baselines.computed_torque import _ComputedTorque
@@ -242,14 +243,7 @@ def _output(t, xp, up, cp, kp, yp):
             for i in range(nK):
                 K[i] = gains[(n_nodes - 1) * nK + i]
         else:
-            lo, hi = 0, n_nodes                  # bisect_left(nodes, s)
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if nodes[mid] < s:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            j = min(max(lo, 1), n_nodes - 1) - 1
+            j = min(max(bisect_left(nodes, s), 1), n_nodes - 1) - 1
             for i in range(nK):
                 K[i] = slopes[j * nK + i] * (s - nodes[j]) + gains[j * nK + i]
     for i in range(m):                           # u = u_d - K [x - x_d; eta]
