@@ -23,7 +23,9 @@ The linear solve is Gaussian elimination with partial pivoting (LAPACK's
 the block, as python-control's run would.
 
 Constants: ``c = [model's p, gain data, scratch]``, ``k = [kind, m, nx,
-len p, address of the model's callback, gain layout...]``.
+len p, address of the model's callback, gain layout..., len c, the scratch's
+offset, ...]``. One output function per kind (:data:`_OUTPUTS`), so that a
+loop compiles only the kinds it holds.
 """
 
 import numpy as np
@@ -40,10 +42,11 @@ from .base import CompiledBlock, NotCompilable, address
 __all__ = ["model_block"]
 
 FEEDFORWARD, LQR_FIXED, LQR_SCHEDULED, COMPUTED_TORQUE, LQR_SCHEDULED_ND = 0, 1, 2, 3, 4
-# k: kind, m, nx, len p, model address, n_nodes (scheduled), sched index, len c, then for
-# a schedule on d states: d, the simplices' count, the scheduled states (d), the
-# simplices' vertices (d + 1 each), whether each has a facet on the hull
-_K = 8
+# k: kind, m, nx, len p, model address, n_nodes (scheduled), sched index, len c, the
+# scratch's offset in c; then for a schedule on d states: d, the simplices' count, the
+# scheduled states (d), the simplices' vertices (d + 1 each), whether each has a facet on
+# the hull
+_K = 9
 
 
 @internal
@@ -175,67 +178,76 @@ def _inside(tr, sx, d, x, sched, eps, bary):
     return True
 
 
-def _output(t, xp, up, cp, kp, yp):
-    """The law of the block's kind (see the module's docstring)."""
+@internal
+def _parts(kp, cp):
+    """The header's numbers and the views of ``c``: the model's constants, the gain data,
+    the scratch (the model's x and u, its derivative, f, the right-hand side a, G, K)."""
     ks = carray(kp, _K)
-    kind, m, nx, n_p = ks[0], ks[1], ks[2], ks[3]
-    addr, n_nodes, sched, n_c = ks[4], ks[5], ks[6], ks[7]
+    m, nx, n_p, addr, n_c, s0 = ks[1], ks[2], ks[3], ks[4], ks[7], ks[8]
     c = carray(cp, n_c)
-    y = carray(yp, m)
-    p = c[:n_p]
     nK = m * (nx + m)
-    g0 = n_p                                     # the gain data
-    if kind == FEEDFORWARD or kind == COMPUTED_TORQUE:
-        n_gain = 2 * m if kind == COMPUTED_TORQUE else 0
-    elif kind == LQR_FIXED:
-        n_gain = nK
-    elif kind == LQR_SCHEDULED:
-        n_gain = n_nodes + n_nodes * nK + max(n_nodes - 1, 0) * nK
-    else:
-        kd = carray(kp, _K + 2)
-        d, ns = kd[_K], kd[_K + 1]
-        n_gain = 2 * d + ns * (d + 1) * d + n_nodes * d + n_nodes * nK + (d + 1)
-    s0 = g0 + n_gain                             # the scratch
     xz, uz, dx = c[s0:s0 + nx], c[s0 + nx:s0 + nx + m], c[s0 + nx + m:s0 + 2 * nx + m]
     w0 = s0 + 2 * nx + m
     f, a = c[w0:w0 + m], c[w0 + m:w0 + 2 * m]
     G = c[w0 + 2 * m:w0 + 2 * m + m * m]                 # m by m, row-major
     K = c[w0 + 2 * m + m * m:w0 + 2 * m + m * m + nK]    # m by nx + m, row-major
-    if kind == FEEDFORWARD:                      # inputs [x_d (nx), target (m)]
-        u = carray(up, nx + m)
-        _model(addr, t, u[:nx], p, m, nx, xz, uz, dx, f, G)
-        for i in range(m):
-            a[i] = u[nx + i] - f[i]
-        _solve(G, a, y)
-        return
-    if kind == COMPUTED_TORQUE:                  # inputs [x (2m), q_d, qdot_d, qddot_d]
-        u = carray(up, 5 * m)
-        Kp, Kd = c[g0:g0 + m], c[g0 + m:g0 + 2 * m]
-        _model(addr, t, u[:2 * m], p, m, nx, xz, uz, dx, f, G)
-        for i in range(m):
-            a[i] = (u[4 * m + i] - Kd[i] * (u[m + i] - u[3 * m + i])
-                    - Kp[i] * (u[i] - u[2 * m + i]) - f[i])
-        _solve(G, a, y)
-        return
-    # LQR: inputs [x (nx), x_d (nx), target (m)], state eta (m)
-    u = carray(up, 2 * nx + m)
-    eta = carray(xp, m)
+    return ks, m, nx, addr, c[:n_p], c[n_p:s0], xz, uz, dx, f, a, G, K
+
+
+def _feedforward(t, xp, up, cp, kp, yp):
+    """u_d = G(x_d)^-1 (target - f(x_d)), inputs [x_d (nx), target (m)]."""
+    ks, m, nx, addr, p, g, xz, uz, dx, f, a, G, K = _parts(kp, cp)
+    u, y = carray(up, nx + m), carray(yp, m)
+    _model(addr, t, u[:nx], p, m, nx, xz, uz, dx, f, G)
+    for i in range(m):
+        a[i] = u[nx + i] - f[i]
+    _solve(G, a, y)
+
+
+def _computed_torque(t, xp, up, cp, kp, yp):
+    """u = G(x)^-1 (qddot_d - K_d (qdot - qdot_d) - K_p (q - q_d) - f(x)), inputs [x (2m),
+    q_d, qdot_d, qddot_d]; the gain data [K_p, K_d]."""
+    ks, m, nx, addr, p, g, xz, uz, dx, f, a, G, K = _parts(kp, cp)
+    u, y = carray(up, 5 * m), carray(yp, m)
+    Kp, Kd = g[:m], g[m:2 * m]
+    _model(addr, t, u[:2 * m], p, m, nx, xz, uz, dx, f, G)
+    for i in range(m):
+        a[i] = (u[4 * m + i] - Kd[i] * (u[m + i] - u[3 * m + i])
+                - Kp[i] * (u[i] - u[2 * m + i]) - f[i])
+    _solve(G, a, y)
+
+
+@internal
+def _lqr_law(addr, t, u, eta, p, m, nx, xz, uz, dx, f, a, G, K, y):
+    """u = u_d - K [x - x_d; eta], u_d the feedforward at x_d; inputs [x (nx), x_d (nx),
+    target (m)], K already in place."""
     _model(addr, t, u[nx:2 * nx], p, m, nx, xz, uz, dx, f, G)
     for i in range(m):
         a[i] = u[2 * nx + i] - f[i]
     _solve(G, a, y)                              # u_d
-    if kind == LQR_FIXED:
+    for i in range(m):
+        acc = y[i]
+        for j in range(nx):
+            acc -= K[i * (nx + m) + j] * (u[j] - u[nx + j])
+        for j in range(m):
+            acc -= K[i * (nx + m) + nx + j] * eta[j]
+        y[i] = acc
+
+
+def _lqr(t, xp, up, cp, kp, yp):
+    """LQR with integral action: K fixed, or on one scheduled state as
+    ScheduledGain._at_1d (the gain data [nodes, gains, slopes])."""
+    ks, m, nx, addr, p, g, xz, uz, dx, f, a, G, K = _parts(kp, cp)
+    u, eta, y = carray(up, 2 * nx + m), carray(xp, m), carray(yp, m)
+    nK = m * (nx + m)
+    if ks[0] == LQR_FIXED:
         for i in range(nK):
-            K[i] = c[g0 + i]
-    elif kind == LQR_SCHEDULED_ND:
-        kd = carray(kp, _K + 2)
-        _gain_nd(carray(kp, _K + 2 + kd[_K] + kd[_K + 1] * (kd[_K] + 2)), c[g0:g0 + n_gain],
-                 u, nK, K)
-    else:                                        # K at s = x[sched], as ScheduledGain._at_1d
-        s = u[sched]
-        nodes = c[g0:g0 + n_nodes]
-        gains = c[g0 + n_nodes:g0 + n_nodes + n_nodes * nK]
-        slopes = c[g0 + n_nodes + n_nodes * nK:g0 + n_gain]
+            K[i] = g[i]
+    else:                                        # K at s = x[sched]
+        n_nodes, s = ks[5], u[ks[6]]
+        nodes = g[:n_nodes]
+        gains = g[n_nodes:n_nodes + n_nodes * nK]
+        slopes = g[n_nodes + n_nodes * nK:]
         if s < nodes[0] or n_nodes == 1:
             for i in range(nK):
                 K[i] = gains[i]
@@ -246,13 +258,20 @@ def _output(t, xp, up, cp, kp, yp):
             j = min(max(bisect_left(nodes, s), 1), n_nodes - 1) - 1
             for i in range(nK):
                 K[i] = slopes[j * nK + i] * (s - nodes[j]) + gains[j * nK + i]
-    for i in range(m):                           # u = u_d - K [x - x_d; eta]
-        acc = y[i]
-        for j in range(nx):
-            acc -= K[i * (nx + m) + j] * (u[j] - u[nx + j])
-        for j in range(m):
-            acc -= K[i * (nx + m) + nx + j] * eta[j]
-        y[i] = acc
+    _lqr_law(addr, t, u, eta, p, m, nx, xz, uz, dx, f, a, G, K, y)
+
+
+def _lqr_nd(t, xp, up, cp, kp, yp):
+    """LQR with integral action, K scheduled on several states (:func:`_gain_nd`)."""
+    ks, m, nx, addr, p, g, xz, uz, dx, f, a, G, K = _parts(kp, cp)
+    u, eta, y = carray(up, 2 * nx + m), carray(xp, m), carray(yp, m)
+    kd = carray(kp, _K + 2)
+    _gain_nd(carray(kp, _K + 2 + kd[_K] + kd[_K + 1] * (kd[_K] + 2)), g, u, m * (nx + m), K)
+    _lqr_law(addr, t, u, eta, p, m, nx, xz, uz, dx, f, a, G, K, y)
+
+
+_OUTPUTS = {FEEDFORWARD: _feedforward, COMPUTED_TORQUE: _computed_torque, LQR_FIXED: _lqr,
+            LQR_SCHEDULED: _lqr, LQR_SCHEDULED_ND: _lqr_nd}
 
 
 def _update(t, xp, up, cp, kp, dxp):
@@ -321,7 +340,7 @@ def model_block(sys, params):
     m, nx = model.ninputs, model.nstates
     scratch = np.zeros(2 * nx + m + 2 * m + m * m + m * (nx + m))
     c = np.concatenate([cp.params, data, scratch])
-    out_addr, out_fn = address(_output)
+    out_addr, out_fn = address(_OUTPUTS[kind])
     upd_addr, upd_fn = address(_update) if kind in (LQR_FIXED, LQR_SCHEDULED,
                                                     LQR_SCHEDULED_ND) else (0, None)
     names = {FEEDFORWARD: "model feedforward", LQR_FIXED: "LQR",
@@ -332,8 +351,8 @@ def model_block(sys, params):
         return cp.shape_fault(c[:cp.params.size], name)
     return CompiledBlock(sys.name, sys.nstates, sys.ninputs, sys.noutputs, feedthrough=True,
                          c=c, k=np.r_[np.array([kind, m, nx, cp.params.size,
-                                                cp.callback.address, n_nodes, sched, c.size],
-                                               dtype=np.int64),
+                                                cp.callback.address, n_nodes, sched, c.size,
+                                                cp.params.size + data.size], dtype=np.int64),
                                       np.asarray(extra, dtype=np.int64)],
                          output=out_addr, update=upd_addr, keep=(cp, out_fn, upd_fn),
                          source=f"{names[kind]} on the model {model.name!r} ({cp.source})",
