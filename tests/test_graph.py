@@ -397,3 +397,28 @@ def test_a_nominal_model_reading_a_global_is_compiled_again_when_it_changes():
             _same_as_python(ctrl, pts, rtol=1e-9, atol=1e-9)
     finally:
         SCALE = 0.5
+
+
+def test_a_schedule_just_outside_a_slanted_face_takes_the_nearest_gain_as_scipy():
+    """scipy's find_simplex: outside the hull by more than 100 eps (barycentric) is outside
+    (the nearest point's gain), also where the bounding box does not tell (a slanted face)."""
+    plant = anc.rigid_body_plant()
+    gs = anc.gainsched_lqr_baseline(plant, np.vstack([np.zeros(3), np.eye(3)]),
+                                    sched_states=(0, 1, 2))
+    normal = np.ones(3) / np.sqrt(3.0)
+    face = np.array([0.2, 0.3, 0.5])                      # on the face x + y + z = 1
+    pts = [(0.0, np.zeros(gs.nstates), np.r_[face + dd * normal, np.zeros(gs.ninputs - 3)])
+           for dd in (0.0, 1e-13, 1e-10, 1e-9, 1e-8, -1e-10)]
+    _same_as_python(gs, pts, rtol=1e-9, atol=1e-9)
+
+
+def test_a_nominal_model_defined_only_where_the_loop_runs_falls_back():
+    import math
+    plant, _, T, U, X0 = _paper(1.0)
+    ctrl = anc.paper_controller(plant, f0=lambda x: np.array([math.sqrt(x[0] + 0.5), 0.0]),
+                                sliding="smooth")
+    _, info = anc.simulate(anc.closed_loop(plant, ctrl), T, U,
+                           np.r_[-0.3, 0.0, ctrl.initial_state()], max_evaluations=BUDGET,
+                           domain="ignore")
+    assert info["engine"] == "python-control"
+    assert "not checked" in info["engine_reason"] and "ValueError" in info["engine_reason"]

@@ -44,8 +44,8 @@ __all__ = ["model_block"]
 FEEDFORWARD, LQR_FIXED, LQR_SCHEDULED, COMPUTED_TORQUE, LQR_SCHEDULED_ND = 0, 1, 2, 3, 4
 # k: kind, m, nx, len p, model address, n_nodes (scheduled), sched index, len c, the
 # scratch's offset in c; then for a schedule on d states: d, the simplices' count, the
-# scheduled states (d), the simplices' vertices (d + 1 each), whether each has a facet on
-# the hull
+# scheduled states (d), the simplices' vertices (d + 1 each), their neighbours (d + 1 each,
+# -1 on the hull)
 _K = 9
 
 
@@ -108,7 +108,7 @@ def _gain_nd(ks, g, x, nK, K):
     d, ns = ks[_K], ks[_K + 1]
     sched = ks[_K + 2:_K + 2 + d]
     vert = ks[_K + 2 + d:_K + 2 + d + ns * (d + 1)]
-    on_hull = ks[_K + 2 + d + ns * (d + 1):_K + 2 + d + ns * (d + 2)]
+    nbr = ks[_K + 2 + d + ns * (d + 1):_K + 2 + d + 2 * ns * (d + 1)]   # scipy's neighbors
     n_pts = (g.shape[0] - 2 * d - ns * (d + 1) * d - (d + 1)) // (d + nK)
     lo, hi = g[:d], g[d:2 * d]
     tr = g[2 * d:2 * d + ns * (d + 1) * d]                 # scipy's Delaunay.transform
@@ -126,19 +126,10 @@ def _gain_nd(ks, g, x, nK, K):
     found = -1
     outside = False
     for j in range(d):                                     # scipy: outside the bounding box
-        if x[sched[j]] < lo[j] - 100 * _EPS or x[sched[j]] > hi[j] + 100 * _EPS:
+        if x[sched[j]] < lo[j] - _EPS100 or x[sched[j]] > hi[j] + _EPS100:
             outside = True
     if not outside:
-        for phase in range(2):                             # eps, then eps_broad on the hull
-            eps = 100 * _EPS if phase == 0 else np.sqrt(_EPS)
-            for sx in range(ns):
-                if phase == 1 and on_hull[sx] == 0:
-                    continue
-                if _inside(tr, sx, d, x, sched, eps, bary):
-                    found = sx
-                    break
-            if found >= 0:
-                break
+        found = _find_simplex(tr, nbr, d, ns, x, sched, bary)
     if found >= 0:
         for i in range(nK):
             acc = 0.0
@@ -158,6 +149,35 @@ def _gain_nd(ks, g, x, nK, K):
 
 
 _EPS = np.finfo(np.float64).eps
+_EPS100, _EPS_BROAD = 100 * _EPS, np.sqrt(_EPS)          # scipy's find_simplex tolerances
+
+
+@internal
+def _find_simplex(tr, nbr, d, ns, x, sched, bary):
+    """The simplex holding mu = x[sched], or -1: scipy's brute-force ``find_simplex``. A
+    simplex holds mu if its barycentric coordinates lie in [-eps, 1 + eps]; next to a
+    degenerate simplex (NaN transform), a neighbour holds it with the looser eps_broad
+    toward the degenerate one. Which of two simplices sharing a face holds a point on it
+    does not matter: the interpolation is continuous."""
+    for sx in range(ns):
+        if tr[sx * (d + 1) * d] == tr[sx * (d + 1) * d]:          # not degenerate
+            if _inside(tr, sx, d, x, sched, _EPS100, bary):
+                return sx
+            continue
+        for q in range(d + 1):
+            nb = nbr[sx * (d + 1) + q]
+            if nb < 0 or tr[nb * (d + 1) * d] != tr[nb * (d + 1) * d]:
+                continue
+            _inside(tr, nb, d, x, sched, _EPS100, bary)           # its coordinates
+            ok = True
+            for i in range(d + 1):
+                leeway = _EPS_BROAD if nbr[nb * (d + 1) + i] == sx else _EPS100
+                if not (bary[i] >= -leeway and bary[i] <= 1.0 + _EPS100):
+                    ok = False
+                    break
+            if ok:
+                return nb
+    return -1
 
 
 @internal
@@ -266,7 +286,8 @@ def _lqr_nd(t, xp, up, cp, kp, yp):
     ks, m, nx, addr, p, g, xz, uz, dx, f, a, G, K = _parts(kp, cp)
     u, eta, y = carray(up, 2 * nx + m), carray(xp, m), carray(yp, m)
     kd = carray(kp, _K + 2)
-    _gain_nd(carray(kp, _K + 2 + kd[_K] + kd[_K + 1] * (kd[_K] + 2)), g, u, m * (nx + m), K)
+    _gain_nd(carray(kp, _K + 2 + kd[_K] + 2 * kd[_K + 1] * (kd[_K] + 1)), g, u, m * (nx + m),
+             K)
     _lqr_law(addr, t, u, eta, p, m, nx, xz, uz, dx, f, a, G, K, y)
 
 
@@ -296,7 +317,7 @@ def _schedule_nd(gain, name):
     data = np.concatenate([tri.min_bound, tri.max_bound, tri.transform.ravel(), pts.ravel(),
                            vals.ravel(), np.zeros(d + 1)])
     extra = np.concatenate([[d, ns], np.asarray(gain.sched, dtype=np.int64),
-                            tri.simplices.ravel(), np.any(tri.neighbors < 0, axis=1)])
+                            tri.simplices.ravel(), tri.neighbors.ravel()])
     return data, extra, pts.shape[0]
 
 

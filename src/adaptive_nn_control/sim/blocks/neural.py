@@ -208,9 +208,13 @@ def _agrees(cp, f0, G0, n, order):
     nx = order * n
     for _ in range(3):
         x, u = rng.standard_normal(nx), rng.standard_normal(n)
-        with np.errstate(all="ignore"):
-            want = np.asarray(f0(x), float) + np.asarray(G0(x), float) @ u
-            got = cp(0.0, x, u)[nx - n:]
+        try:
+            with np.errstate(all="ignore"):
+                want = np.asarray(f0(x), float) + np.asarray(G0(x), float) @ u
+                got = cp(0.0, x, u)[nx - n:]
+        except Exception as exc:         # a function defined only where the loop runs
+            return (f"(not checked: at x = {x.tolist()} the Python functions raised "
+                    f"{type(exc).__name__}: {exc})")
         if not np.allclose(got, want, rtol=1e-9, atol=1e-12, equal_nan=True):
             return f"at x = {x.tolist()} ({got.tolist()} against {want.tolist()})"
     return None
