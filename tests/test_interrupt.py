@@ -86,16 +86,16 @@ def test_a_signal_stops_a_long_compiled_run_within_two_seconds(mode, tmp_path):
 LATE = textwrap.dedent("""
     import os, signal, sys
     import adaptive_nn_control as anc
-    from adaptive_nn_control.sim import engine
+    from adaptive_nn_control.sim import _runs
 
     ex = anc.paper_example(T=0.5)
-    make = engine._response
+    make = _runs.response                   # where a compiled run makes its response
 
     def late(*args, **kwargs):              # Ctrl-C after the integrator's last report
         os.kill(os.getpid(), signal.SIGINT)
         return make(*args, **kwargs)
 
-    engine._response = late
+    _runs.response = late
     try:
         anc.simulate(ex.clsys, ex.timepts, ex.inputs, ex.X0, engine="compiled")
     except KeyboardInterrupt as exc:

@@ -13,7 +13,7 @@ from . import progress
 from . import rk
 
 __all__ = ["SHAPE_FAULT", "check_solver", "tolerances", "outputs", "response", "with_response",
-           "partial", "partial_on_interrupt", "compile_beside"]
+           "partial", "partial_on_interrupt", "compile_beside", "integrate"]
 
 #: The status of a run stopped by a user's function returning a wrong shape (its
 #: fault: the :class:`~adaptive_nn_control._checks.ShapeError`).
@@ -135,3 +135,25 @@ def compile_beside(integrator, args, pointers, token):
             fn.compile()
 
 
+
+
+def integrate(sys, params, args, pointers, R, T, t_eval, X, Y, U, y0, token):
+    """:func:`~.rk.solve` on ``args`` (the functions behind ``pointers`` compiled first, the
+    integrator beside them): ``(resp, rhs_evaluations, status, message, t_last, fault)``.
+
+    ``t_last``: the end of the last accepted step; ``fault``: after a non-finite value
+    (status -3), ``(t, X)`` of the first stage whose derivative was not finite, and after
+    no step at all (status -1: a non-finite derivative at the start, most likely)
+    ``(t0, X0)``; else None.
+    """
+    with partial_on_interrupt(sys, params, t_eval, X, Y, U, R.filled):
+        compile_beside(rk.solve, args, pointers, token)
+        status, X, Y, U, n_eval, nfev, steps = rk.solve(*args)
+    message = None if status == 0 else rk.STATUS_MESSAGES[status]
+    resp = response(sys, params, t_eval[:n_eval], X[:, :n_eval], Y[:, :n_eval],
+                    U[:, :n_eval], status == 0, message)
+    t_last = float(steps[-1]) if steps.size else float(T[0])
+    fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
+    if status == -1 and not steps.size:
+        fault = (float(T[0]), y0.copy())
+    return resp, int(nfev), status, message, t_last, fault

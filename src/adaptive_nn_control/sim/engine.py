@@ -43,7 +43,7 @@ from ..plants.compiled import NotCompilable
 from .sampled_plant import SampledPlant, period_budget_spent
 from ._runs import (SHAPE_FAULT, check_solver, compile_beside as _compile, outputs as _outputs,
                     partial_on_interrupt as _partial_on_interrupt, response as _response,
-                    tolerances as _tolerances, with_response)
+                    tolerances as _tolerances, with_response, integrate)
 from . import graph
 from . import loop as loop_kernel
 from . import rk
@@ -239,18 +239,10 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     args = (Ls, Fs, Ss, Ps, plant_fn, Ws, Rs, rhs_fn, law_fn, float(T[0]), float(T[-1]), y0,
             t_eval, X, Y, Uo, rtol, atol, max_step, first_step, int(max_evaluations or 0),
             token)
-    with _partial_on_interrupt(sys, params, t_eval, X, Y, Uo, R.filled):
-        _compile(rk.solve, args, (rhs_fn, law_fn), token)
-        status, X, Y, Uo, n_eval, nfev, steps = rk.solve(*args)
-    message = None if status == 0 else rk.STATUS_MESSAGES[status]
-    resp = _response(sys, params, t_eval[:n_eval], X[:, :n_eval], Y[:, :n_eval],
-                     Uo[:, :n_eval], status == 0, message)
-    t_last = float(steps[-1]) if steps.size else float(T[0])
-    fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
-    if status == -1 and not steps.size:     # no step at all: a non-finite derivative at t0?
-        fault = (float(T[0]), y0.copy())
+    resp, nfev, status, message, t_last, fault = integrate(
+        sys, params, args, (rhs_fn, law_fn), R, T, t_eval, X, Y, Uo, y0, token)
     status, message, fault = _shape_fault(p, L, status, message, fault)
-    return resp, int(nfev), status, message, t_last, fault
+    return resp, nfev, status, message, t_last, fault
 
 
 def _shape_fault(p, L, status, message, fault):

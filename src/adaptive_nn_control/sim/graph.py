@@ -19,8 +19,7 @@ import numpy as np
 from .._numba import as_structs, pointer
 from .blocks.registry import compiled_block
 from ..plants.compiled import NotCompilable
-from ._runs import (SHAPE_FAULT, check_solver, compile_beside, outputs, partial_on_interrupt,
-                    response, tolerances)
+from ._runs import SHAPE_FAULT, check_solver, integrate, outputs, tolerances
 from . import graph_rhs
 from . import rk
 
@@ -177,21 +176,13 @@ def run(p, timepts, U, X0, params, solver, t_eval, max_evaluations=None, token=-
     rhs_fn = pointer_of(Gs, Ws)
     args = (Gs, 0, 0, 0, 0, Ws, Rs, rhs_fn, 0, float(T[0]), float(T[-1]), y0, t_eval, X, Y,
             Uo, rtol, atol, max_step, first_step, int(max_evaluations or 0), token)
-    with partial_on_interrupt(sys, params, t_eval, X, Y, Uo, R.filled):
-        compile_beside(rk.solve, args, (rhs_fn,), token)
-        status, X, Y, Uo, n_eval, nfev, steps = rk.solve(*args)
-    message = None if status == 0 else rk.STATUS_MESSAGES[status]
-    resp = response(sys, params, t_eval[:n_eval], X[:, :n_eval], Y[:, :n_eval],
-                    Uo[:, :n_eval], status == 0, message)
-    t_last = float(steps[-1]) if steps.size else float(T[0])
-    fault = (float(R.fault[0]), R.y_stage.copy()) if status == -3 else None
-    if status == -1 and not steps.size:     # no step at all: a non-finite derivative at t0?
-        fault = (float(T[0]), y0.copy())
+    resp, nfev, status, message, t_last, fault = integrate(
+        sys, params, args, (rhs_fn,), R, T, t_eval, X, Y, Uo, y0, token)
     for b, blk in enumerate(blocks):
         if blk.fault is not None:
             c0, nc, k0, nk = (G.blocks[b, j] for j in (graph_rhs.C0, graph_rhs.NC,
                                                          graph_rhs.K0, graph_rhs.NK))
             shape = blk.fault(G.c[c0:c0 + nc], G.k[k0:k0 + nk])
             if shape is not None:
-                return resp, int(nfev), SHAPE_FAULT, str(shape), t_last, shape
-    return resp, int(nfev), status, message, t_last, fault
+                return resp, nfev, SHAPE_FAULT, str(shape), t_last, shape
+    return resp, nfev, status, message, t_last, fault
